@@ -1,0 +1,232 @@
+"""The paper's kinematic thread: a chain of nodes with a maximum neighbour distance and a
+maximum turning angle, manipulated by dragging one node. Vectorised over the batch.
+
+A manipulation drags the grasped node g along the straight line to its target in K equal
+sub-steps no longer than `substep * spacing`. After every sub-step the thread is updated
+outward from g, one node at a time on both sides ("follow the leader"): node i moves to the
+point nearest its current position that satisfies its constraints with respect to the
+already updated node i-1 (the anchor) and segment (i-2, i-1) (the reference direction):
+
+* distance to the anchor = spacing: the thread is inextensible, like a real thread and
+  the MuJoCo cable, so the paper's maximum distance holds with equality;
+* angle between the reference direction and the new segment <= max_angle;
+* inside the field: a segment that would cross the field's edge stops on it (it keeps its
+  direction and gets shorter), so a thread pushed into the edge piles up there as slack.
+
+The gripper does not rotate: the tangent t of the thread at g (the bisector of its two
+segments) is frozen at pick-up, and the segments next to g stay within max_angle / 2 of
++t and -t, so the turning angle at g never exceeds max_angle. A node that sits on its
+anchor continues straight ahead. Segments shorter than DEGENERATE (only possible at the
+field's edge) are snapped to length 0 and pass the reference direction on.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from mjthread.backends.base import Backend
+from mjthread.geometry import FIELD_HALF, cell_size
+from mjthread.shapes import random_walks
+
+DEGENERATE = 1e-9
+"""Segments shorter than this (field units) are snapped to zero length."""
+
+
+@dataclasses.dataclass(frozen=True)
+class KinematicConfig:
+    """Parameters of the kinematic thread."""
+
+    n_nodes: int = 32
+    """Nodes per thread (length (n_nodes - 1) * spacing)."""
+    spacing: float = cell_size(48)
+    """Maximum distance between neighbouring nodes, field units (one 48x48 grid cell)."""
+    max_angle: float = 30.0
+    """Maximum turning angle between adjacent segments, degrees."""
+    substep: float = 0.5
+    """Longest sub-step of the dragged node, as a fraction of the spacing."""
+
+    def __post_init__(self):
+        if isinstance(self.n_nodes, bool) or not isinstance(self.n_nodes, int) or self.n_nodes < 2:
+            raise ValueError(f"n_nodes must be an integer >= 2, got {self.n_nodes!r}")
+        if not (0.0 < self.spacing <= 0.5):
+            raise ValueError(f"spacing must be in (0, 0.5], got {self.spacing!r}")
+        if not (0.0 < self.max_angle < 180.0):
+            raise ValueError(f"max_angle must be in (0, 180) degrees, got {self.max_angle!r}")
+        if not (0.0 < self.substep <= 1.0):
+            raise ValueError(f"substep must be in (0, 1], got {self.substep!r}")
+        if (self.n_nodes - 1) * self.spacing >= 2.0 * FIELD_HALF:
+            raise ValueError(f"a thread of {self.n_nodes} nodes at spacing {self.spacing} does not fit the field")
+
+    @property
+    def max_angle_rad(self) -> float:
+        """max_angle in radians."""
+        return math.radians(self.max_angle)
+
+    def substeps(self, length: np.ndarray) -> np.ndarray:
+        """Number of drag sub-steps for drags of the given lengths: (...,) -> (...,) int64 >= 1."""
+        return np.maximum(1, np.ceil(length / (self.substep * self.spacing))).astype(np.int64)
+
+
+class KinematicBackend(Backend):
+    """The paper's constraint model, vectorised over the batch (numpy, float64)."""
+
+    name = "kinematic"
+
+    def __init__(self, **options):
+        self.config = KinematicConfig(**options)
+        self.n_nodes = self.config.n_nodes
+        self.spacing = self.config.spacing
+
+    def random_states(self, count: int, rng: np.random.Generator) -> np.ndarray:
+        """Smooth random walks inside the field (see `mjthread.shapes`): (count, n, 2)."""
+        cfg = self.config
+        return random_walks(count, cfg.n_nodes, cfg.spacing, cfg.max_angle_rad, rng)
+
+    def drag_frames(self, states: np.ndarray, node: np.ndarray, target: np.ndarray) -> list[np.ndarray]:
+        """The states after every drag sub-step, for pictures: list of (M, n, 2), one per sub-step.
+
+        Arguments as in `_manipulate` (validated, node >= 0). Element b of frame s is its
+        final state once s >= its own sub-step count.
+        """
+        frames: list[np.ndarray] = []
+        self._drag(states, node, target, frames)
+        return frames
+
+    def _manipulate(self, states, node, target):
+        return self._drag(states, node, target, None)
+
+    def _drag(self, states, node, target, frames):
+        cfg = self.config
+        m, n = states.shape[:2]
+        rows = np.arange(m)
+        start = states[rows, node]
+        delta = target - start
+        steps = cfg.substeps(np.sqrt((delta ** 2).sum(axis=1)))
+        order = np.argsort(-steps, kind="stable")
+        states, node, start, delta, target, steps = (a[order] for a in (states, node, start, delta, target, steps))
+
+        # Column j of X, Y walks state j (in sub-step order) outward from its grasped node g:
+        # entries 0..n-g-1 are nodes g..n-1, entries n-g..n are nodes g, g-1, ..., 0. The two
+        # entries that hold g are the gripper; each starts a chain with its own direction.
+        sequence = _walk_order(node, n)  # (m, n + 1) node indices
+        X = np.ascontiguousarray(states[rows[:, None], sequence, 0].T)  # (n + 1, m)
+        Y = np.ascontiguousarray(states[rows[:, None], sequence, 1].T)
+        tx, ty = _gripper_tangent(states, node)
+        restart = n - node  # entry where the second chain (side g-1 .. 0) starts
+        restarts_at = [np.flatnonzero(restart == k) for k in range(n + 1)]
+        entry = np.arange(n + 1)[:, None]
+        near_grip = (entry == 1) | (entry == restart + 1)  # (n + 1, m): segment touching the gripper
+        half = 0.5 * cfg.max_angle_rad
+        cos_lim = np.where(near_grip, math.cos(half), math.cos(cfg.max_angle_rad))
+        sin_lim = np.where(near_grip, math.sin(half), math.sin(cfg.max_angle_rad))
+
+        for s in range(1, int(steps[0]) + 1):
+            cols = int(np.searchsorted(-steps, -s, side="right"))
+            frac = s / steps[:cols]
+            last = frac == 1.0
+            gx = np.where(last, target[:cols, 0], start[:cols, 0] + delta[:cols, 0] * frac)
+            gy = np.where(last, target[:cols, 1], start[:cols, 1] + delta[:cols, 1] * frac)
+            X[0, :cols], Y[0, :cols] = gx, gy
+            ux, uy = tx[:cols], ty[:cols]
+            for k in range(1, n + 1):
+                X[k, :cols], Y[k, :cols], ux, uy = _follow(
+                    X[k - 1, :cols], Y[k - 1, :cols], X[k, :cols], Y[k, :cols], ux, uy,
+                    cos_lim[k, :cols], sin_lim[k, :cols], cfg.spacing,
+                )
+                here = restarts_at[k]
+                here = here[here < cols]
+                if here.size:
+                    X[k, here], Y[k, here] = gx[here], gy[here]
+                    ux[here], uy[here] = -tx[here], -ty[here]
+            if frames is not None:
+                frames.append(_unwalk(X, Y, sequence, order))
+        return _unwalk(X, Y, sequence, order)
+
+
+def _walk_order(node: np.ndarray, n: int) -> np.ndarray:
+    """Node index at each entry of each column: (m,) -> (m, n + 1), see `_drag`."""
+    entry = np.arange(n + 1)
+    g = node[:, None]
+    return np.where(entry < n - g, g + entry, g - (entry - (n - g)))
+
+
+def _unwalk(X, Y, sequence, order):
+    """Columns back to states in input order: X, Y (n + 1, m) -> (m, n, 2)."""
+    m, n = sequence.shape[0], sequence.shape[1] - 1
+    out = np.empty((m, n, 2))
+    rows = order[:, None]
+    out[rows, sequence, 0] = X.T  # both entries of the grasped node hold the gripper
+    out[rows, sequence, 1] = Y.T
+    return out
+
+
+def _gripper_tangent(states: np.ndarray, node: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Unit tangent of each thread at its grasped node: (m, n, 2), (m,) -> x (m,), y (m,).
+
+    The bisector of the two segments at the node (the one segment at an end); (1, 0) when
+    the segments are degenerate.
+    """
+    m, n = states.shape[:2]
+    rows = np.arange(m)
+    here = states[rows, node]
+    before = here - states[rows, np.maximum(node - 1, 0)]
+    after = states[rows, np.minimum(node + 1, n - 1)] - here
+    t = _unit(before) + _unit(after)
+    t = _unit(np.where((np.abs(t).sum(axis=1) > DEGENERATE)[:, None], t, np.array([1.0, 0.0])))
+    return t[:, 0], t[:, 1]
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    """Unit vectors of v (..., 2); zero vectors stay zero."""
+    norm = np.sqrt((v ** 2).sum(axis=-1, keepdims=True))
+    return np.where(norm > DEGENERATE, v / np.maximum(norm, DEGENERATE), 0.0)
+
+
+def _follow(ax, ay, qx, qy, ux, uy, cos_lim, sin_lim, spacing):
+    """Move each node q to the nearest point allowed by anchor a and reference direction u.
+
+    All arrays (C,), the limits (cosine and sine of the largest angle) too. Returns the new
+    node (x, y) and the next reference direction (x, y).
+    """
+    vx = qx - ax
+    vy = qy - ay
+    norm = np.sqrt(vx * vx + vy * vy)
+    in_cone = vx * ux + vy * uy >= norm * cos_lim
+    sign = np.copysign(sin_lim, ux * vy - uy * vx)
+    inverse = 1.0 / np.maximum(norm, DEGENERATE)
+    dx = np.where(in_cone, vx * inverse, ux * cos_lim - sign * uy)
+    dy = np.where(in_cone, vy * inverse, uy * cos_lim + sign * ux)
+    if norm.min() <= DEGENERATE:
+        on_anchor = norm <= DEGENERATE
+        dx[on_anchor], dy[on_anchor] = ux[on_anchor], uy[on_anchor]
+    px = ax + spacing * dx
+    py = ay + spacing * dy
+    if np.abs(px).max() > FIELD_HALF or np.abs(py).max() > FIELD_HALF:
+        # Few nodes cross the edge in any one step: scalar code beats numpy's per-call cost.
+        out = np.flatnonzero((np.abs(px) > FIELD_HALF) | (np.abs(py) > FIELD_HALF))
+        columns = (ax[out], ay[out], dx[out], dy[out], ux[out], uy[out])
+        fixed = [stop_at_edge(*args, spacing) for args in zip(*(c.tolist() for c in columns))]
+        px[out], py[out], dx[out], dy[out] = np.array(fixed).T
+    return px, py, dx, dy
+
+
+def stop_at_edge(ax: float, ay: float, dx: float, dy: float, ux: float, uy: float, spacing: float):
+    """Shorten a segment that would leave the field so that it ends on the field's edge.
+
+    Anchor a (inside the field), unit segment direction d, reference direction u. Returns
+    the new point and the next reference direction (d, or u if the segment shrank to
+    nothing) as (px, py, next_x, next_y).
+    """
+    room = 1.0
+    for a, d in ((ax, dx), (ay, dy)):
+        if abs(a + spacing * d) > FIELD_HALF:
+            room = min(room, (math.copysign(FIELD_HALF, d) - a) / (spacing * d))
+    length = spacing * room
+    if length <= DEGENERATE:
+        return ax, ay, ux, uy
+    px = min(max(ax + length * dx, -FIELD_HALF), FIELD_HALF)
+    py = min(max(ay + length * dy, -FIELD_HALF), FIELD_HALF)
+    return px, py, dx, dy

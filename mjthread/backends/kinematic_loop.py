@@ -1,0 +1,83 @@
+"""A plain per-state Python implementation of the kinematic manipulation.
+
+It follows the description in `mjthread.backends.kinematic` line by line, with scalar
+floats and no numpy on the hot path. It is the slow, readable reference that the tests
+compare the vectorised backend against, and the baseline of `bench/bench_kinematic.py`.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from mjthread.backends.kinematic import DEGENERATE, KinematicConfig, stop_at_edge
+from mjthread.geometry import FIELD_HALF
+
+
+def manipulate_one(config: KinematicConfig, state: np.ndarray, node: int, target) -> np.ndarray:
+    """Drag `node` of one state (n, 2) to `target` (2,), inside the field. Returns (n, 2)."""
+    pts = [[float(x), float(y)] for x, y in state]
+    if node < 0:
+        return np.array(pts)
+    n = len(pts)
+    sx, sy = pts[node]
+    tgt_x, tgt_y = float(target[0]), float(target[1])
+    dx, dy = tgt_x - sx, tgt_y - sy
+    steps = int(config.substeps(np.array(math.sqrt(dx * dx + dy * dy))))
+    tx, ty = _tangent(pts, node)
+    half = 0.5 * config.max_angle_rad
+    for s in range(1, steps + 1):
+        frac = s / steps
+        pts[node] = [tgt_x, tgt_y] if frac == 1.0 else [sx + dx * frac, sy + dy * frac]
+        for direction, (ux, uy) in ((1, (tx, ty)), (-1, (-tx, -ty))):
+            limit = half
+            i = node + direction
+            while 0 <= i < n:
+                anchor = pts[i - direction]
+                pts[i], (ux, uy) = _follow(anchor, pts[i], (ux, uy), limit, config.spacing)
+                limit = config.max_angle_rad
+                i += direction
+    return np.array(pts)
+
+
+def manipulate(config: KinematicConfig, states: np.ndarray, node: np.ndarray, target: np.ndarray) -> np.ndarray:
+    """`manipulate_one` over a batch: (B, n, 2), (B,), (B, 2) -> (B, n, 2)."""
+    return np.stack([manipulate_one(config, s, int(g), t) for s, g, t in zip(states, node, target)])
+
+
+def _unit(x, y):
+    norm = math.sqrt(x * x + y * y)
+    return (x / norm, y / norm) if norm > DEGENERATE else (0.0, 0.0)
+
+
+def _tangent(pts, node):
+    n = len(pts)
+    here = pts[node]
+    bx, by = _unit(here[0] - pts[max(node - 1, 0)][0], here[1] - pts[max(node - 1, 0)][1])
+    ax, ay = _unit(pts[min(node + 1, n - 1)][0] - here[0], pts[min(node + 1, n - 1)][1] - here[1])
+    tx, ty = bx + ax, by + ay
+    if abs(tx) + abs(ty) <= DEGENERATE:
+        tx, ty = 1.0, 0.0
+    return _unit(tx, ty)
+
+
+def _follow(anchor, point, u, limit, spacing):
+    """New position of `point` and the next reference direction."""
+    ax, ay = anchor
+    ux, uy = u
+    cos_lim, sin_lim = math.cos(limit), math.sin(limit)
+    vx, vy = point[0] - ax, point[1] - ay
+    norm = math.sqrt(vx * vx + vy * vy)
+    if norm <= DEGENERATE:
+        dx, dy = ux, uy
+    elif vx * ux + vy * uy >= norm * cos_lim:
+        inverse = 1.0 / norm
+        dx, dy = vx * inverse, vy * inverse
+    else:
+        sign = math.copysign(sin_lim, ux * vy - uy * vx)
+        dx, dy = ux * cos_lim - sign * uy, uy * cos_lim + sign * ux
+    px, py = ax + spacing * dx, ay + spacing * dy
+    if abs(px) > FIELD_HALF or abs(py) > FIELD_HALF:
+        px, py, dx, dy = stop_at_edge(ax, ay, dx, dy, ux, uy, spacing)
+    return [px, py], (dx, dy)

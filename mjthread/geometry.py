@@ -1,0 +1,83 @@
+"""The field, its grid, and the distance metric between thread states.
+
+The table is the square [-1, 1]^2 ("the field"). A grid of R x R cells covers it; cell
+(row, col) spans x in [-1 + col*c, -1 + (col+1)*c) and y in (1 - (row+1)*c, 1 - row*c]
+with c = 2/R, so that an image of the grid shows the table seen from above with +y up
+(row 0 is the top edge y = +1, column 0 the left edge x = -1). Points on the far edges
+are clamped into the last row or column. A cell's coordinate is its centre.
+
+A thread state is an array of node positions, shape (n, 2), in field units; batches are
+(..., n, 2).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+FIELD_HALF = 1.0
+"""The field is [-FIELD_HALF, FIELD_HALF]^2."""
+RESOLUTION = 48
+"""Cells per side of the paper's grid (the CNN's input and output maps)."""
+
+
+def cell_size(resolution: int = RESOLUTION) -> float:
+    """Side length of one cell of an R x R grid over the field: 2 / R."""
+    return 2.0 * FIELD_HALF / resolution
+
+
+def point_to_cell(points: np.ndarray, resolution: int = RESOLUTION) -> tuple[np.ndarray, np.ndarray]:
+    """Grid cell of each point: points (..., 2) -> (row, col), each (...,) int64 in [0, R)."""
+    points = np.asarray(points, dtype=np.float64)
+    c = cell_size(resolution)
+    col = np.floor((points[..., 0] + FIELD_HALF) / c).astype(np.int64)
+    row = np.floor((FIELD_HALF - points[..., 1]) / c).astype(np.int64)
+    return np.clip(row, 0, resolution - 1), np.clip(col, 0, resolution - 1)
+
+
+def cell_to_point(row: np.ndarray, col: np.ndarray, resolution: int = RESOLUTION) -> np.ndarray:
+    """Centre of each cell: row, col (...,) int -> points (..., 2) float64."""
+    c = cell_size(resolution)
+    x = -FIELD_HALF + (np.asarray(col, dtype=np.float64) + 0.5) * c
+    y = FIELD_HALF - (np.asarray(row, dtype=np.float64) + 0.5) * c
+    return np.stack([x, y], axis=-1)
+
+
+def distance(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Mean Euclidean distance between corresponding nodes: (..., n, 2) x2 -> (...,)."""
+    a = np.asarray(a, dtype=np.float64)
+    b = np.asarray(b, dtype=np.float64)
+    if a.shape[-2:] != b.shape[-2:] or a.shape[-1] != 2:
+        raise ValueError(f"distance: a {a.shape} and b {b.shape} must both be (..., n, 2) with the same n")
+    return np.sqrt(((a - b) ** 2).sum(axis=-1)).mean(axis=-1)
+
+
+def task_score(final: np.ndarray, start: np.ndarray, goal: np.ndarray) -> np.ndarray:
+    """The paper's score D(final, goal) / D(start, goal): 0 perfect, 1 no improvement, >1 worse.
+
+    All three are (..., n, 2); returns (...,). Not clipped.
+    """
+    return distance(final, goal) / distance(start, goal)
+
+
+def segment_lengths(states: np.ndarray) -> np.ndarray:
+    """Distance between neighbouring nodes: (..., n, 2) -> (..., n-1)."""
+    d = np.diff(np.asarray(states, dtype=np.float64), axis=-2)
+    return np.sqrt((d ** 2).sum(axis=-1))
+
+
+def turning_angles(states: np.ndarray) -> np.ndarray:
+    """Angle (radians, in [0, pi]) between adjacent segments at each interior node.
+
+    (..., n, 2) -> (..., n-2). A zero-length segment has no direction: the angles at its
+    two ends are 0.
+    """
+    d = np.diff(np.asarray(states, dtype=np.float64), axis=-2)
+    a, b = d[..., :-1, :], d[..., 1:, :]
+    cross = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+    dot = (a * b).sum(axis=-1)
+    return np.arctan2(np.abs(cross), dot)
+
+
+def inside_field(points: np.ndarray, tol: float = 0.0) -> np.ndarray:
+    """Whether each point lies in the field (within tol): (..., 2) -> (...,) bool."""
+    return (np.abs(np.asarray(points)) <= FIELD_HALF + tol).all(axis=-1)

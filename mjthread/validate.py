@@ -1,0 +1,69 @@
+"""Argument checks for the public API: each failure is one ValueError naming the argument."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from mjthread.geometry import FIELD_HALF
+
+FIELD_TOLERANCE = 1e-9
+"""States may stray this far outside the field (rounding) before they are rejected."""
+
+
+def states(value, *, name: str = "states", n_nodes: int | None = None, batched: bool = True) -> np.ndarray:
+    """A float64 array of thread states, (B, n, 2) if batched else (n, 2), finite, in the field."""
+    arr = _float_array(value, name)
+    want = 3 if batched else 2
+    shape_text = "(B, n, 2)" if batched else "(n, 2)"
+    if arr.ndim != want or arr.shape[-1] != 2 or arr.shape[-2] < 2:
+        raise ValueError(f"{name} must have shape {shape_text} with n >= 2, got {arr.shape}")
+    if n_nodes is not None and arr.shape[-2] != n_nodes:
+        raise ValueError(f"{name} has {arr.shape[-2]} nodes per thread, this backend has {n_nodes}")
+    _finite(arr, name)
+    if np.abs(arr).max(initial=0.0) > FIELD_HALF + FIELD_TOLERANCE:
+        raise ValueError(f"{name} has nodes outside the field [-{FIELD_HALF:g}, {FIELD_HALF:g}]^2")
+    return arr
+
+
+def nodes(value, *, batch: int, n_nodes: int, name: str = "node") -> np.ndarray:
+    """Grasped node per state, (B,) int64 in [-1, n); -1 means no manipulation."""
+    arr = np.asarray(value)
+    if arr.shape != (batch,):
+        raise ValueError(f"{name} must have shape ({batch},), got {arr.shape}")
+    if arr.size and not np.issubdtype(arr.dtype, np.integer):
+        raise ValueError(f"{name} must hold integers, got dtype {arr.dtype}")
+    arr = arr.astype(np.int64)
+    if arr.size and (arr.min() < -1 or arr.max() >= n_nodes):
+        raise ValueError(f"{name} must lie in [-1, {n_nodes - 1}] (-1 = no manipulation), got {arr.min()}..{arr.max()}")
+    return arr
+
+
+def targets(value, *, batch: int, name: str = "target") -> np.ndarray:
+    """Place position per state, (B, 2) float64, finite (clipped to the field by the caller)."""
+    arr = _float_array(value, name)
+    if arr.shape != (batch, 2):
+        raise ValueError(f"{name} must have shape ({batch}, 2), got {arr.shape}")
+    _finite(arr, name)
+    return arr
+
+
+def positive_int(value, name: str, minimum: int = 1) -> int:
+    """An integer >= minimum."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        raise ValueError(f"{name} must be an integer, got {value!r}")
+    if value < minimum:
+        raise ValueError(f"{name} must be >= {minimum}, got {value}")
+    return int(value)
+
+
+def _float_array(value, name: str) -> np.ndarray:
+    try:
+        arr = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{name} must be a numeric array: {exc}") from None
+    return arr
+
+
+def _finite(arr: np.ndarray, name: str) -> None:
+    if not np.isfinite(arr).all():
+        raise ValueError(f"{name} contains NaN or infinite values")

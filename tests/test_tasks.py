@@ -1,0 +1,49 @@
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from mjthread import distance, make_backend, make_tasks
+
+
+@settings(max_examples=15)
+@given(st.integers(0, 2**32 - 1), st.integers(1, 3), st.integers(1, 12))
+def test_tasks_are_viable_reproducible_and_reached_by_their_moves(seed, moves, count):
+    backend = make_backend("kinematic", n_nodes=12)
+    tasks = make_tasks(backend, count, moves=moves, rng=np.random.default_rng(seed))
+    assert len(tasks) == count and tasks.moves == moves
+    assert tasks.start.shape == tasks.goal.shape == (count, 12, 2)
+    assert (tasks.initial_distance > 0.1).all()
+    again = make_tasks(backend, count, moves=moves, rng=np.random.default_rng(seed))
+    assert np.array_equal(tasks.start, again.start) and np.array_equal(tasks.goal, again.goal)
+    state = tasks.start
+    for k in range(moves):
+        state = backend.apply(state, tasks.nodes[:, k], tasks.targets[:, k])
+    assert np.array_equal(state, tasks.goal)
+
+
+def test_threshold_is_respected():
+    tasks = make_tasks(make_backend("kinematic"), 32, moves=1, rng=np.random.default_rng(0), threshold=0.4)
+    assert (distance(tasks.start, tasks.goal) > 0.4).all()
+
+
+def test_subset_selects_tasks():
+    tasks = make_tasks(make_backend("kinematic"), 5, moves=2, rng=np.random.default_rng(0))
+    part = tasks.subset([1, 3])
+    assert np.array_equal(part.goal, tasks.goal[[1, 3]]) and part.nodes.shape == (2, 2)
+
+
+@pytest.mark.parametrize("kwargs, match", [({"moves": 0}, "moves"), ({"moves": 1, "threshold": -1}, "threshold"), ({"moves": 1.5}, "moves")])
+def test_bad_task_arguments(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        make_tasks(make_backend("kinematic"), 4, rng=np.random.default_rng(0), **kwargs)
+
+
+def test_bad_count():
+    with pytest.raises(ValueError, match="count"):
+        make_tasks(make_backend("kinematic"), 0, moves=1, rng=np.random.default_rng(0))
+
+
+def test_impossible_threshold_fails_instead_of_looping():
+    with pytest.raises(ValueError, match="threshold"):
+        make_tasks(make_backend("kinematic", n_nodes=4), 2, moves=1, rng=np.random.default_rng(0), threshold=5.0)
