@@ -1,0 +1,138 @@
+"""An individual of the GA: one CPPN per kernel of the fixed-architecture CNN."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from typing import Sequence
+
+import numpy as np
+
+from evolve.cppn import CPPN, CPPNConfig, random_cppn
+from evolve.paint import PaintCache, paint
+
+FORMAT = "evolve.ensemble/1"
+"""Tag of the ensemble JSON format."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Architecture:
+    """The CNN's layers: (input maps, output maps) per convolution, and the kernel size."""
+
+    layers: tuple[tuple[int, int], ...] = ((2, 8), (8, 8), (8, 8), (8, 2))
+    """(in, out) maps of each convolution layer; Table I of the paper by default."""
+    kernel_size: int = 17
+    """Kernel side at the 48x48 field resolution (odd)."""
+
+    def __post_init__(self):
+        layers = tuple(tuple(int(v) for v in layer) for layer in self.layers)
+        object.__setattr__(self, "layers", layers)
+        if not layers or any(len(layer) != 2 or min(layer) < 1 for layer in layers):
+            raise ValueError(f"architecture layers must be (in, out) pairs of positive ints, got {self.layers}")
+        if layers[0][0] != 2:
+            raise ValueError(f"architecture: the first layer must take 2 maps (current, goal), got {layers[0][0]}")
+        if layers[-1][1] != 2:
+            raise ValueError(f"architecture: the last layer must give 2 maps (pick, place), got {layers[-1][1]}")
+        for k, (a, b) in enumerate(zip(layers, layers[1:])):
+            if a[1] != b[0]:
+                raise ValueError(f"architecture: layer {k} gives {a[1]} maps but layer {k + 1} takes {b[0]}")
+        if self.kernel_size < 1 or self.kernel_size % 2 == 0:
+            raise ValueError(f"architecture: kernel_size must be a positive odd number, got {self.kernel_size}")
+
+    @property
+    def slots(self) -> int:
+        """Number of kernels (= CPPNs per ensemble): 160 for Table I."""
+        return sum(i * o for i, o in self.layers)
+
+    @property
+    def layer_slots(self) -> list[slice]:
+        """The slot range of each layer; within a layer slots run over (out, in) row-major."""
+        out, start = [], 0
+        for i, o in self.layers:
+            out.append(slice(start, start + i * o))
+            start += i * o
+        return out
+
+    def kernel_size_at(self, resolution: int, base_resolution: int = 48) -> int:
+        """Kernel side for another field resolution, scaled with it and kept odd (96 -> 33)."""
+        return int(round((self.kernel_size - 1) * resolution / base_resolution)) // 2 * 2 + 1
+
+    def to_dict(self) -> dict:
+        return {"layers": [list(layer) for layer in self.layers], "kernel_size": self.kernel_size}
+
+
+@dataclasses.dataclass(frozen=True)
+class Ensemble:
+    """One CPPN per kernel slot of `architecture`."""
+
+    cppns: tuple[CPPN, ...]
+    """The genomes, in slot order (see Architecture.layer_slots)."""
+    architecture: Architecture = Architecture()
+    """The CNN they paint."""
+
+    def __post_init__(self):
+        if len(self.cppns) != self.architecture.slots:
+            raise ValueError(f"ensemble has {len(self.cppns)} CPPNs, its architecture needs {self.architecture.slots}")
+
+    @classmethod
+    def random(cls, rng: np.random.Generator, architecture: Architecture = Architecture(),
+               config: CPPNConfig = CPPNConfig()) -> "Ensemble":
+        """A random individual."""
+        return cls(tuple(random_cppn(rng, config) for _ in range(architecture.slots)), architecture)
+
+    def kernels(self, size: int | None = None, cache: PaintCache | None = None) -> list[np.ndarray]:
+        """The CNN's kernels per layer, each (out, in, size, size) float32 in [-1, 1].
+
+        `size` defaults to the architecture's kernel size; any size works (resolution-free).
+        """
+        size = self.architecture.kernel_size if size is None else size
+        flat = cache.kernels(self.cppns, size) if cache is not None else paint(self.cppns, size)
+        return [flat[s].reshape(o, i, size, size) for s, (i, o) in zip(self.architecture.layer_slots, self.architecture.layers)]
+
+    def to_json(self) -> str:
+        """The portable, resolution-free artefact: architecture and genomes as JSON."""
+        return json.dumps({"format": FORMAT, "architecture": self.architecture.to_dict(),
+                           "cppns": [c.to_dict() for c in self.cppns]})
+
+    @classmethod
+    def from_json(cls, text: str) -> "Ensemble":
+        """Inverse of `to_json`; malformed input raises one ValueError saying what is wrong."""
+        try:
+            data = json.loads(text)
+        except (json.JSONDecodeError, TypeError) as exc:
+            raise ValueError(f"ensemble JSON does not parse: {exc}") from None
+        return cls.from_dict(data)
+
+    @classmethod
+    def from_dict(cls, data) -> "Ensemble":
+        """Inverse of json.loads(to_json())."""
+        if not isinstance(data, dict) or data.get("format") != FORMAT:
+            raise ValueError(f"not an ensemble: expected an object with format {FORMAT!r}")
+        arch = data.get("architecture")
+        if not isinstance(arch, dict) or set(arch) != {"layers", "kernel_size"}:
+            raise ValueError("ensemble JSON: architecture must have layers and kernel_size")
+        try:
+            architecture = Architecture(tuple(tuple(layer) for layer in arch["layers"]), int(arch["kernel_size"]))
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"ensemble JSON: {exc}") from None
+        cppns = data.get("cppns")
+        if not isinstance(cppns, list):
+            raise ValueError("ensemble JSON: cppns must be a list")
+        return cls(tuple(CPPN.from_dict(c, f"cppns[{k}]") for k, c in enumerate(cppns)), architecture)
+
+
+def population_kernels(ensembles: Sequence[Ensemble], size: int | None = None,
+                       cache: PaintCache | None = None) -> list[np.ndarray]:
+    """Kernels of a whole population, per layer (P, out, in, size, size) float32.
+
+    All genomes are painted in one batched call (through `cache` when given).
+    """
+    architecture = ensembles[0].architecture
+    if any(e.architecture != architecture for e in ensembles):
+        raise ValueError("population_kernels: all ensembles must share one architecture")
+    size = architecture.kernel_size if size is None else size
+    genomes = [c for e in ensembles for c in e.cppns]
+    flat = (cache.kernels(genomes, size) if cache is not None else paint(genomes, size))
+    flat = flat.reshape(len(ensembles), architecture.slots, size, size)
+    return [flat[:, s].reshape(len(ensembles), o, i, size, size)
+            for s, (i, o) in zip(architecture.layer_slots, architecture.layers)]

@@ -1,0 +1,120 @@
+import numpy as np
+import pytest
+import torch
+
+from evolve import Architecture, Ensemble, cnn_forward, decode, population_kernels, reference_forward
+from mjthread import make_backend, rasterize
+from mjthread.geometry import cell_to_point
+
+
+def random_kernels(rng, P, layers, k):
+    return [rng.uniform(-1, 1, (P, o, i, k, k)).astype(np.float32) for i, o in layers]
+
+
+def binary_obs(rng, shape, density=0.05):
+    return (rng.random(shape) < density).astype(np.uint8)
+
+
+def clear_argmax(maps, margin=1e-4):
+    """Maps whose best cell beats the runner-up by a relative margin (argmax well defined in float32)."""
+    flat = maps.flatten(-2)
+    top = flat.topk(2, dim=-1).values
+    return (top[..., 0] - top[..., 1]) > margin * top[..., 0]
+
+
+@pytest.mark.parametrize("method", ["fft", "direct"])
+@pytest.mark.parametrize("shared", [True, False])
+@pytest.mark.parametrize("R, k", [(16, 5), (20, 9), (48, 17)])
+def test_batched_cnn_matches_per_individual_conv2d(method, shared, R, k):
+    rng = np.random.default_rng(R + k)
+    P, T = (2, 2) if R == 48 else (3, 4)
+    kernels = random_kernels(rng, P, ((2, 4), (4, 3), (3, 2)), k)
+    obs = binary_obs(rng, (T, 2, R, R) if shared else (P, T, 2, R, R))
+    maps = cnn_forward(kernels, obs, method=method)
+    expected = reference_forward(kernels, obs)
+    assert maps.shape == (P, T, 2, R, R) and maps.dtype == torch.float32
+    assert torch.allclose(maps, expected, rtol=1e-4, atol=1e-7)
+    assert torch.allclose(maps.sum(dim=(-2, -1)), torch.ones(P, T, 2), atol=1e-5)
+    clear = clear_argmax(expected)
+    agree = maps.flatten(-2).argmax(-1) == expected.flatten(-2).argmax(-1)
+    assert clear.float().mean() >= 0.5 and agree[clear].all()
+
+
+def test_table_one_network_decodes_like_the_reference():
+    rng = np.random.default_rng(7)
+    population = [Ensemble.random(rng) for _ in range(2)]
+    backend = make_backend("kinematic")
+    states = backend.random_states(3, rng)
+    obs = np.stack([rasterize(states), rasterize(states[::-1])], axis=1)
+    kernels = population_kernels(population)
+    maps, expected = cnn_forward(kernels, obs), reference_forward(kernels, obs)
+    assert torch.allclose(maps, expected, rtol=1e-4, atol=1e-7)
+    for p in range(2):
+        fast, slow = decode(maps[p], states), decode(expected[p], states)
+        clear = clear_argmax(expected[p]).all(dim=-1).numpy()
+        assert np.array_equal(fast[0][clear], slow[0][clear]) and np.array_equal(fast[1][clear], slow[1][clear])
+
+
+def test_same_ensemble_runs_at_twice_the_resolution():
+    rng = np.random.default_rng(0)
+    population = [Ensemble.random(rng, Architecture(((2, 2), (2, 2)))) for _ in range(2)]
+    k = population[0].architecture.kernel_size_at(96)
+    states = make_backend("kinematic").random_states(2, rng)
+    obs = np.stack([rasterize(states, 96), rasterize(states[::-1], 96)], axis=1)
+    maps = cnn_forward(population_kernels(population, size=k), obs)
+    assert maps.shape == (2, 2, 2, 96, 96)
+    node, target = decode(maps[0], states)
+    assert node.shape == (2,) and (np.abs(target) < 1).all()
+
+
+def test_decode_takes_the_first_maximum_and_snaps_to_the_nearest_node():
+    R = 8
+    states = np.array([[[-0.875, 0.875], [-0.625, 0.875]]])  # nodes at the centres of cells (0, 0) and (0, 1)
+    maps = np.zeros((1, 2, R, R))
+    maps[0, 0, 0, 1] = maps[0, 0, 5, 5] = 1.0  # tie: the first in row-major order wins
+    maps[0, 1, 3, 4] = 2.0
+    node, target = decode(maps, states)
+    assert node[0] == 1 and np.allclose(target[0], cell_to_point(3, 4, R))
+
+
+def test_decode_empty_maps_pick_cell_zero():
+    states = np.array([[[-0.95, 0.95], [-0.9, 0.95]], [[0.5, 0.5], [0.6, 0.5]]])
+    node, target = decode(np.zeros((2, 2, 48, 48)), states)
+    assert list(node) == [0, -1]  # cell (0, 0) is near the first thread only
+    assert np.allclose(target, cell_to_point(0, 0, 48))
+
+
+def test_decode_far_pick_means_no_manipulation():
+    maps = np.zeros((1, 2, 48, 48))
+    maps[0, 0, 47, 47] = 1
+    states = np.array([[[0.0, 0.0], [0.04, 0.0]]])
+    assert decode(maps, states)[0][0] == -1
+
+
+@pytest.mark.parametrize("obs, match", [
+    (np.zeros((4, 3, 16, 16), np.uint8), "observations"),
+    (np.zeros((4, 2, 16, 15), np.uint8), "observations"),
+    (np.zeros((4, 2, 16, 16), np.int32), "bool, uint8 or float"),
+    (np.zeros((5, 4, 2, 16, 16), np.uint8), "individuals"),
+    (np.full((4, 2, 16, 16), np.nan), "NaN"),
+])
+def test_bad_observations(obs, match):
+    kernels = random_kernels(np.random.default_rng(0), 3, ((2, 2),), 3)
+    with pytest.raises(ValueError, match=match):
+        cnn_forward(kernels, obs)
+
+
+@pytest.mark.parametrize("layers, match", [(((2, 4), (3, 2)), "gives 4 maps"), (((1, 2),), "first layer")])
+def test_kernels_that_do_not_chain(layers, match):
+    kernels = random_kernels(np.random.default_rng(0), 2, layers, 3)
+    with pytest.raises(ValueError, match=match):
+        cnn_forward(kernels, np.zeros((1, 2, 8, 8), np.uint8))
+
+
+def test_bad_kernel_shapes_and_methods():
+    with pytest.raises(ValueError, match="odd"):
+        cnn_forward([np.zeros((1, 2, 2, 4, 4), np.float32)], np.zeros((1, 2, 8, 8), np.uint8))
+    with pytest.raises(ValueError, match="method"):
+        cnn_forward([np.zeros((1, 2, 2, 3, 3), np.float32)], np.zeros((1, 2, 8, 8), np.uint8), method="winograd")
+    with pytest.raises(ValueError, match="decode|maps"):
+        decode(np.zeros((2, 3, 8, 8)), np.zeros((2, 4, 2)))
