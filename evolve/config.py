@@ -1,0 +1,141 @@
+"""Training configuration: one dataclass, named presets, TOML files, and their validation."""
+
+from __future__ import annotations
+
+import dataclasses
+import tomllib
+from pathlib import Path
+
+from evolve.cppn import CPPNConfig
+from evolve.ensemble import Architecture
+from evolve.ga import GAConfig
+from mjthread import BACKENDS
+
+
+class ConfigError(ValueError):
+    """A configuration value or file is wrong; the message names it."""
+
+
+@dataclasses.dataclass(frozen=True)
+class TrainConfig:
+    """Everything that determines a training run (with its seed, the whole run)."""
+
+    backend: str = "kinematic"
+    """Thread simulator: one of mjthread.BACKENDS."""
+    backend_options: dict = dataclasses.field(default_factory=dict)
+    """Keyword options for the backend (e.g. n_nodes, max_angle)."""
+    moves: int = 1
+    """Moves per task (N): 1 = one-step, 2 = two-step."""
+    generations: int = 200
+    """Generations to evolve."""
+    population: int = 64
+    """Individuals per generation."""
+    tasks: int = 0
+    """Fresh tasks per generation; 0 means the paper's 64 (one-step) or 32 (more moves)."""
+    seed: int = 0
+    """Seed of every random draw of the run."""
+    threshold: float = 0.1
+    """Viability threshold on D(start, goal)."""
+    resolution: int = 48
+    """Cells per side of the CNN's input and output maps."""
+    layers: tuple = Architecture().layers
+    """CNN layers as (in, out) maps per convolution."""
+    kernel_size: int = Architecture().kernel_size
+    """Kernel side at resolution 48."""
+    elite: float = GAConfig().elite
+    """Fraction of the population kept as parents."""
+    mutation_rate: float = GAConfig().mutation_rate
+    """Probability that a child's CPPN mutates."""
+    modify_share: float = GAConfig().modify_share
+    """Share of mutations that modify a CPPN."""
+    replace_share: float = GAConfig().replace_share
+    """Share of mutations that replace a CPPN (the rest copy another slot)."""
+    cppn: dict = dataclasses.field(default_factory=dict)
+    """Overrides of evolve.cppn.CPPNConfig fields (grow, max_depth, ...)."""
+    eval_tasks: int = 512
+    """Fresh tasks of the final evaluation of the best individual."""
+    device: str = "cpu"
+    """Torch device for the CNN ("cpu", "cuda")."""
+
+    def __post_init__(self):
+        if self.backend not in BACKENDS:
+            raise ConfigError(f"backend {self.backend!r} is unknown; valid backends: {', '.join(sorted(BACKENDS))}")
+        for name, low in (("moves", 1), ("generations", 1), ("population", 2), ("tasks", 0), ("resolution", 8), ("eval_tasks", 1)):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < low:
+                raise ConfigError(f"{name} must be an integer >= {low}, got {value!r}")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            raise ConfigError(f"seed must be a non-negative integer, got {self.seed!r}")
+        if not isinstance(self.threshold, (int, float)) or self.threshold < 0:
+            raise ConfigError(f"threshold must be a number >= 0, got {self.threshold!r}")
+        object.__setattr__(self, "layers", tuple(tuple(layer) for layer in self.layers))
+        for name, build in (("architecture", lambda: self.architecture), ("GA", lambda: self.ga), ("cppn", lambda: self.cppn_config)):
+            try:
+                build()
+            except (TypeError, ValueError) as exc:
+                raise ConfigError(f"{name}: {exc}") from None
+
+    @property
+    def tasks_per_generation(self) -> int:
+        """`tasks`, or the paper's default for the number of moves."""
+        return self.tasks or (64 if self.moves == 1 else 32)
+
+    @property
+    def architecture(self) -> Architecture:
+        return Architecture(self.layers, self.kernel_size)
+
+    @property
+    def ga(self) -> GAConfig:
+        return GAConfig(self.population, self.elite, self.mutation_rate, self.modify_share, self.replace_share)
+
+    @property
+    def cppn_config(self) -> CPPNConfig:
+        return CPPNConfig(**self.cppn)
+
+    def to_dict(self) -> dict:
+        data = dataclasses.asdict(self)
+        data["layers"] = [list(layer) for layer in self.layers]
+        return data
+
+    @classmethod
+    def from_dict(cls, data: dict, where: str = "config") -> "TrainConfig":
+        """Build from plain values; unknown keys raise ConfigError naming `where` and the key."""
+        if not isinstance(data, dict):
+            raise ConfigError(f"{where}: expected a table of settings")
+        known = {f.name for f in dataclasses.fields(cls)}
+        unknown = sorted(set(data) - known)
+        if unknown:
+            raise ConfigError(f"{where}: unknown setting {unknown[0]!r}; valid: {', '.join(sorted(known))}")
+        try:
+            return cls(**data)
+        except ConfigError as exc:
+            raise ConfigError(f"{where}: {exc}") from None
+        except TypeError as exc:
+            raise ConfigError(f"{where}: {exc}") from None
+
+
+PRESETS = {
+    "paper-one-step": dict(backend="kinematic", moves=1, generations=200, population=64, tasks=64),
+    "paper-two-step": dict(backend="kinematic", moves=2, generations=200, population=64, tasks=32),
+    "quick": dict(moves=1, generations=12, population=16, tasks=16, eval_tasks=128),
+}
+"""Named starting points; command-line options and config files override them."""
+
+
+def preset(name: str) -> dict:
+    """The settings of a preset; unknown names raise ConfigError listing the valid ones."""
+    if name not in PRESETS:
+        raise ConfigError(f"unknown preset {name!r}; valid presets: {', '.join(PRESETS)}")
+    return dict(PRESETS[name])
+
+
+def load_toml(path: str | Path) -> dict:
+    """Settings from a TOML file (flat keys as in TrainConfig; [backend_options] and [cppn] tables)."""
+    path = Path(path)
+    try:
+        with open(path, "rb") as f:
+            return tomllib.load(f)
+    except OSError as exc:
+        raise ConfigError(f"config file {path}: {exc.strerror or exc}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"config file {path}: not valid TOML: {exc}") from None

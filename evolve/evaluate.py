@@ -1,0 +1,191 @@
+"""Fitness of CNN policies on thread tasks, and the baselines they are compared with.
+
+A policy plays an N-move task by looking at (current, goal) N times; only the final state
+is scored (score = D(final, goal) / D(start, goal), lower is better). Everything here is
+deterministic given its inputs, and each (individual, task) result depends only on that
+individual and that task, so an evaluation can be split into chunks of individuals x tasks
+and recombined without changing a number.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from typing import Sequence
+
+import numpy as np
+
+from evolve.ensemble import Ensemble, population_kernels
+from evolve.paint import PaintCache
+from evolve.policy import SpectrumCache, cnn_forward, decode
+from mjthread import Backend, Tasks, task_score
+from mjthread.geometry import cell_to_point, point_to_cell
+
+
+@dataclasses.dataclass
+class Rollout:
+    """What P policies did on T tasks."""
+
+    scores: np.ndarray
+    """Task scores, (P, T)."""
+    states: list[np.ndarray]
+    """Thread states before each move and after the last, each (P, T, n, 2)."""
+    nodes: np.ndarray
+    """Picked node per move, (P, T, moves); -1 = no manipulation."""
+    targets: np.ndarray
+    """Place target per move, (P, T, moves, 2)."""
+    maps: list[np.ndarray]
+    """CNN output maps per move, each (P, T, 2, R, R) float32 (only when kept)."""
+    simulated: int = 0
+    """Distinct manipulations actually simulated (after removing repeats)."""
+    timings: dict = dataclasses.field(default_factory=dict)
+    """Seconds spent in paint, cnn, observe, decode, simulate."""
+
+    @property
+    def fitness(self) -> np.ndarray:
+        """Mean score per individual, (P,)."""
+        return self.scores.mean(axis=1)
+
+
+class Evaluator:
+    """Runs populations of ensembles on tasks with one backend; caches kernels between calls."""
+
+    def __init__(self, backend: Backend, *, resolution: int = 48, device: str = "cpu"):
+        self.backend = backend
+        self.resolution = resolution
+        self.device = device
+        self.paint_cache = PaintCache()
+        self.spectra = SpectrumCache()
+
+    def kernel_size(self, ensemble: Ensemble) -> int:
+        """Kernel side for this evaluator's resolution."""
+        return ensemble.architecture.kernel_size_at(self.resolution)
+
+    def rollout(self, population: Sequence[Ensemble], tasks: Tasks, *, keep_maps: bool = False) -> Rollout:
+        """Play every task with every individual."""
+        start = time.perf_counter()
+        kernels = population_kernels(population, self.kernel_size(population[0]), self.paint_cache)
+        paint_seconds = time.perf_counter() - start
+        result = self.rollout_kernels(kernels, tasks, keep_maps=keep_maps)
+        result.timings["paint"] = paint_seconds
+        return result
+
+    def rollout_kernels(self, kernels: list[np.ndarray], tasks: Tasks, *, keep_maps: bool = False) -> Rollout:
+        """`rollout` from painted kernels, per layer (P, out, in, k, k)."""
+        backend, R = self.backend, self.resolution
+        P, T, n = kernels[0].shape[0], len(tasks), backend.n_nodes
+        timings = dict.fromkeys(("cnn", "observe", "decode", "simulate"), 0.0)
+        clock = time.perf_counter()
+
+        def lap(name):
+            nonlocal clock
+            now = time.perf_counter()
+            timings[name] += now - clock
+            clock = now
+
+        goal_view = backend.observe(tasks.goal, R)
+        current = np.broadcast_to(tasks.start, (P, T, n, 2))
+        states, maps_kept = [current], []
+        nodes = np.empty((P, T, tasks.moves), np.int64)
+        targets = np.empty((P, T, tasks.moves, 2))
+        simulated = 0
+        for move in range(tasks.moves):
+            if move == 0:
+                observations = np.stack([backend.observe(tasks.start, R), goal_view], axis=1)  # shared (T, 2, R, R)
+            else:
+                views = observe_unique(backend, current.reshape(P * T, n, 2), R).reshape(P, T, R, R)
+                observations = np.stack([views, np.broadcast_to(goal_view, views.shape)], axis=2)
+            lap("observe")
+            maps = cnn_forward(kernels, observations, device=self.device, spectra=self.spectra)
+            lap("cnn")
+            flat_maps = maps.reshape(P * T, 2, R, R)
+            node, target = decode(flat_maps, current.reshape(P * T, n, 2))
+            if keep_maps:
+                maps_kept.append(maps.cpu().numpy())
+            lap("decode")
+            after, count = apply_unique(backend, current.reshape(P * T, n, 2), node, target)
+            simulated += count
+            lap("simulate")
+            nodes[:, :, move] = node.reshape(P, T)
+            targets[:, :, move] = target.reshape(P, T, 2)
+            current = after.reshape(P, T, n, 2)
+            states.append(current)
+        scores = task_score(current, tasks.start[None], tasks.goal[None])
+        return Rollout(scores, states, nodes, targets, maps_kept, simulated, timings)
+
+
+def apply_unique(backend: Backend, states: np.ndarray, node: np.ndarray, target: np.ndarray) -> tuple[np.ndarray, int]:
+    """`backend.apply`, simulating each distinct (state, node, target) once.
+
+    states (B, n, 2), node (B,), target (B, 2). Returns the new states (B, n, 2) and the
+    number of distinct manipulations simulated. No-ops (node -1) are not simulated.
+    """
+    result = np.array(states, dtype=np.float64, copy=True)
+    moving = np.flatnonzero(node >= 0)
+    if moving.size == 0:
+        return result, 0
+    keys = np.concatenate([states[moving].reshape(moving.size, -1), node[moving, None], target[moving]], axis=1)
+    _, first, inverse = np.unique(keys, axis=0, return_index=True, return_inverse=True)
+    rows = moving[first]
+    result[moving] = backend.apply(states[rows], node[rows], target[rows])[inverse.reshape(-1)]
+    return result, rows.size
+
+
+def observe_unique(backend: Backend, states: np.ndarray, resolution: int) -> np.ndarray:
+    """`backend.observe`, looking at each distinct state once: (B, n, 2) -> (B, R, R)."""
+    flat = states.reshape(states.shape[0], -1)
+    _, first, inverse = np.unique(flat, axis=0, return_index=True, return_inverse=True)
+    return backend.observe(states[first], resolution)[inverse.reshape(-1)]
+
+
+def random_policy(backend: Backend, tasks: Tasks, *, seed: int, resolution: int = 48) -> np.ndarray:
+    """Scores (T,) of a policy that picks a random node and places it at a random cell centre.
+
+    Task t draws from its own generator seeded by (seed, t), so any split of the tasks
+    gives the same scores.
+    """
+    T, n = len(tasks), backend.n_nodes
+    draws = [np.random.default_rng([seed, t]) for t in range(T)]
+    state = tasks.start
+    for _ in range(tasks.moves):
+        node = np.array([g.integers(n) for g in draws])
+        cells = np.array([g.integers(resolution, size=2) for g in draws])
+        state = backend.apply(state, node, cell_to_point(cells[:, 0], cells[:, 1], resolution))
+    return task_score(state, tasks.start, tasks.goal)
+
+
+def oracle(backend: Backend, tasks: Tasks) -> np.ndarray:
+    """Scores (T,) of replaying the moves that made each goal.
+
+    For one-move tasks: pick the moved node and place it at its position in the goal.
+    """
+    if tasks.moves == 1:
+        rows = np.arange(len(tasks))
+        node = tasks.nodes[:, 0]
+        return task_score(backend.apply(tasks.start, node, tasks.goal[rows, node]), tasks.start, tasks.goal)
+    state = tasks.start
+    for k in range(tasks.moves):
+        state = backend.apply(state, tasks.nodes[:, k], tasks.targets[:, k])
+    return task_score(state, tasks.start, tasks.goal)
+
+
+def oracle_in_cells(backend: Backend, tasks: Tasks, *, resolution: int = 48) -> np.ndarray:
+    """Scores (T,) of the generating moves pushed through the CNN's action space.
+
+    Each pick is the centre of the cell holding the moved node (snapped to the nearest
+    node, as a CNN's pick is) and each place is the centre of the target's cell: the best
+    a policy can do by imitating how the goal was made.
+    """
+    state = tasks.start
+    rows = np.arange(len(tasks))
+    for k in range(tasks.moves):
+        node = tasks.nodes[:, k]
+        target = tasks.goal[rows, node] if tasks.moves == 1 else tasks.targets[:, k]
+        pick_maps = np.zeros((len(tasks), 2, resolution, resolution))
+        pr, pc = point_to_cell(state[rows, node], resolution)
+        tr, tc = point_to_cell(target, resolution)
+        pick_maps[rows, 0, pr, pc] = 1.0
+        pick_maps[rows, 1, tr, tc] = 1.0
+        picked, placed = decode(pick_maps, state)
+        state = backend.apply(state, picked, placed)
+    return task_score(state, tasks.start, tasks.goal)

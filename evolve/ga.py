@@ -1,0 +1,118 @@
+"""The genetic algorithm over CPPN ensembles (it knows nothing about threads).
+
+One generation: sort the population by fitness (lower is better), keep the elite (the top
+1/8 by default) unchanged, and fill the rest with children. A child takes each CPPN slot
+from one of two distinct random elite parents with probability 1/2 each (crossover), then
+each of its CPPNs mutates with probability 0.05: half of the mutations modify the CPPN
+(`evolve.cppn.modify`), a quarter replace it by a new random CPPN, a quarter copy the CPPN
+of another slot of the same child.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Sequence
+
+import numpy as np
+
+from evolve.cppn import CPPNConfig, modify, random_cppn
+from evolve.ensemble import Ensemble
+
+
+@dataclasses.dataclass(frozen=True)
+class GAConfig:
+    """Sizes and rates of the GA; the defaults are the paper's."""
+
+    population: int = 64
+    """Individuals per generation."""
+    elite: float = 1 / 8
+    """Fraction of the population kept and used as parents."""
+    mutation_rate: float = 0.05
+    """Probability that a child's CPPN mutates."""
+    modify_share: float = 0.5
+    """Share of mutations that modify the CPPN."""
+    replace_share: float = 0.25
+    """Share of mutations that replace it by a new random CPPN (the rest copy another slot)."""
+
+    def __post_init__(self):
+        if isinstance(self.population, bool) or not isinstance(self.population, int) or self.population < 2:
+            raise ValueError(f"population must be an integer >= 2, got {self.population!r}")
+        for name in ("elite", "mutation_rate", "modify_share", "replace_share"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and 0.0 <= value <= 1.0):
+                raise ValueError(f"{name} must be in [0, 1], got {value!r}")
+        if self.modify_share + self.replace_share > 1.0 + 1e-12:
+            raise ValueError("modify_share + replace_share must not exceed 1")
+        if self.elite_count < 1:
+            raise ValueError(f"elite {self.elite} of population {self.population} keeps nobody")
+
+    @property
+    def elite_count(self) -> int:
+        """Number of individuals kept: round(population * elite), at least 1."""
+        return max(1, int(round(self.population * self.elite)))
+
+
+@dataclasses.dataclass
+class Breeding:
+    """What one generation's breeding did (for the log)."""
+
+    parents: np.ndarray
+    """Parent indices (in the sorted elite) of each child, (children, 2)."""
+    modified: int = 0
+    """CPPNs modified."""
+    replaced: int = 0
+    """CPPNs replaced by random ones."""
+    copied: int = 0
+    """CPPNs copied from another slot."""
+    slots: int = 0
+    """CPPN slots of all children together."""
+
+
+def rank(fitness: np.ndarray) -> np.ndarray:
+    """Indices that sort `fitness` ascending (best first); ties keep population order."""
+    fitness = np.asarray(fitness, dtype=np.float64)
+    return np.argsort(np.where(np.isnan(fitness), np.inf, fitness), kind="stable")
+
+
+def next_generation(population: Sequence[Ensemble], fitness: np.ndarray, rng: np.random.Generator,
+                    config: GAConfig = GAConfig(), cppn_config: CPPNConfig = CPPNConfig()) -> tuple[list[Ensemble], Breeding]:
+    """The next population: the elite (best first), then the children. Also returns the `Breeding` record."""
+    if len(population) != config.population or np.shape(fitness) != (config.population,):
+        raise ValueError(f"need {config.population} individuals and fitness values, got {len(population)} and {np.shape(fitness)}")
+    elite = [population[i] for i in rank(fitness)[: config.elite_count]]
+    children = config.population - len(elite)
+    record = Breeding(parents=np.zeros((children, 2), dtype=np.int64))
+    offspring = []
+    for c in range(children):
+        a, b = _two_parents(rng, len(elite))
+        record.parents[c] = (a, b)
+        offspring.append(_child(elite[a], elite[b], rng, config, cppn_config, record))
+    return elite + offspring, record
+
+
+def _two_parents(rng: np.random.Generator, count: int) -> tuple[int, int]:
+    if count == 1:
+        return 0, 0
+    a, b = rng.choice(count, size=2, replace=False)
+    return int(a), int(b)
+
+
+def _child(a: Ensemble, b: Ensemble, rng, config: GAConfig, cppn_config: CPPNConfig, record: Breeding) -> Ensemble:
+    slots = len(a.cppns)
+    from_b = rng.random(slots) < 0.5
+    cppns = [b.cppns[s] if from_b[s] else a.cppns[s] for s in range(slots)]
+    mutate = rng.random(slots) < config.mutation_rate
+    kind = rng.random(slots)
+    for s in np.flatnonzero(mutate):
+        if kind[s] < config.modify_share:
+            cppns[s] = modify(cppns[s], rng, cppn_config)
+            record.modified += 1
+        elif kind[s] < config.modify_share + config.replace_share:
+            cppns[s] = random_cppn(rng, cppn_config)
+            record.replaced += 1
+        elif slots > 1:
+            source = (s + 1 + int(rng.integers(slots - 1))) % slots
+            cppns[s] = cppns[source]
+            record.copied += 1
+    record.slots += slots
+    return Ensemble(tuple(cppns), a.architecture)
