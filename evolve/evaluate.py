@@ -138,14 +138,15 @@ def observe_unique(backend: Backend, states: np.ndarray, resolution: int) -> np.
     return backend.observe(states[first], resolution)[inverse.reshape(-1)]
 
 
-def random_policy(backend: Backend, tasks: Tasks, *, seed: int, resolution: int = 48) -> np.ndarray:
+def random_policy(backend: Backend, tasks: Tasks, *, seed: int, resolution: int = 48, index=None) -> np.ndarray:
     """Scores (T,) of a policy that picks a random node and places it at a random cell centre.
 
-    Task t draws from its own generator seeded by (seed, t), so any split of the tasks
-    gives the same scores.
+    Task t draws from its own generator seeded by (seed, index[t]) (index defaults to
+    0..T-1), so a split of the tasks that passes their indices gives the same scores.
     """
     T, n = len(tasks), backend.n_nodes
-    draws = [np.random.default_rng([seed, t]) for t in range(T)]
+    index = np.arange(T) if index is None else np.asarray(index)
+    draws = [np.random.default_rng([seed, int(t)]) for t in index]
     state = tasks.start
     for _ in range(tasks.moves):
         node = np.array([g.integers(n) for g in draws])

@@ -43,8 +43,8 @@ class GAConfig:
                 raise ValueError(f"{name} must be in [0, 1], got {value!r}")
         if self.modify_share + self.replace_share > 1.0 + 1e-12:
             raise ValueError("modify_share + replace_share must not exceed 1")
-        if self.elite_count < 1:
-            raise ValueError(f"elite {self.elite} of population {self.population} keeps nobody")
+        if self.elite <= 0.0:
+            raise ValueError(f"elite must be > 0 (at least one individual is kept), got {self.elite}")
 
     @property
     def elite_count(self) -> int:

@@ -1,0 +1,62 @@
+import numpy as np
+
+from evolve import Architecture, Ensemble
+from evolve.evaluate import Evaluator, apply_unique, oracle, oracle_in_cells, random_policy
+from mjthread import make_backend, make_tasks, task_score
+
+ARCH = Architecture(((2, 3), (3, 2)), kernel_size=5)
+
+
+def setup(moves, seed=0, P=4, T=6):
+    rng = np.random.default_rng(seed)
+    backend = make_backend("kinematic", n_nodes=12)
+    tasks = make_tasks(backend, T, moves=moves, rng=rng)
+    return backend, tasks, [Ensemble.random(rng, ARCH) for _ in range(P)]
+
+
+def test_rollout_scores_the_final_state_of_each_individual():
+    backend, tasks, pop = setup(moves=2)
+    rollout = Evaluator(backend).rollout(pop, tasks)
+    assert rollout.scores.shape == (4, 6) and len(rollout.states) == 3
+    assert np.allclose(rollout.scores, task_score(rollout.states[-1], tasks.start[None], tasks.goal[None]))
+    for move in range(2):
+        before, after = rollout.states[move], rollout.states[move + 1]
+        for p in range(4):
+            expected = backend.apply(before[p], rollout.nodes[p, :, move], rollout.targets[p, :, move])
+            assert np.array_equal(after[p], expected)
+
+
+def test_chunks_of_individuals_and_tasks_give_the_same_numbers():
+    backend, tasks, pop = setup(moves=2, P=4, T=6)
+    evaluator = Evaluator(backend)
+    whole = evaluator.rollout(pop, tasks).scores
+    parts = np.block([[evaluator.rollout(pop[p], tasks.subset(t)).scores for t in (slice(0, 2), slice(2, 6))]
+                      for p in (slice(0, 3), slice(3, 4))])
+    assert np.array_equal(whole, parts)
+
+
+def test_evaluation_is_deterministic_and_cache_independent():
+    backend, tasks, pop = setup(moves=1)
+    a = Evaluator(backend).rollout(pop, tasks).scores
+    warm = Evaluator(backend)
+    warm.rollout(pop[::-1], tasks)
+    assert np.array_equal(a, warm.rollout(pop, tasks).scores)
+
+
+def test_apply_unique_simulates_repeats_once():
+    backend, tasks, _ = setup(moves=1, T=3)
+    states = np.repeat(tasks.start, 4, axis=0)
+    node = np.tile([0, 5, -1, 5], 3)
+    target = np.zeros((12, 2))
+    result, count = apply_unique(backend, states, node, target)
+    assert count == 6 and np.array_equal(result, backend.apply(states, node, target))
+
+
+def test_oracle_solves_kinematic_tasks_and_beats_the_random_policy():
+    for moves in (1, 2):
+        backend, tasks, _ = setup(moves=moves, T=16)
+        assert np.allclose(oracle(backend, tasks), 0.0)
+        cells = oracle_in_cells(backend, tasks)
+        rand = random_policy(backend, tasks, seed=0)
+        assert cells.mean() < 0.3 < rand.mean()
+        assert np.array_equal(rand[5:], random_policy(backend, tasks.subset(slice(5, None)), seed=0, index=range(5, 16)))

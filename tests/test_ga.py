@@ -1,0 +1,88 @@
+import numpy as np
+import pytest
+
+from evolve import Architecture, Ensemble
+from evolve.ga import GAConfig, next_generation, rank
+
+ARCH = Architecture(((2, 2), (2, 2)), kernel_size=3)
+
+
+def population(rng, size):
+    return [Ensemble.random(rng, ARCH) for _ in range(size)]
+
+
+def test_rank_puts_the_lowest_score_first_and_nan_last():
+    assert list(rank(np.array([0.5, np.nan, 0.1, 0.5]))) == [2, 0, 3, 1]
+
+
+def test_elite_is_kept_unchanged_and_best_first():
+    rng = np.random.default_rng(0)
+    config = GAConfig(population=8, elite=0.25)
+    pop = population(rng, 8)
+    fitness = np.array([0.9, 0.2, 0.5, 0.1, 0.7, 0.3, 0.8, 0.6])
+    new, _ = next_generation(pop, fitness, rng, config)
+    assert len(new) == 8 and new[0] is pop[3] and new[1] is pop[1]
+
+
+def test_children_only_come_from_the_elite():
+    rng = np.random.default_rng(1)
+    config = GAConfig(population=8, elite=0.25, mutation_rate=0.0)
+    pop = population(rng, 8)
+    fitness = rng.random(8)
+    new, record = next_generation(pop, fitness, rng, config)
+    elite = new[:2]
+    for child, (a, b) in zip(new[2:], record.parents):
+        assert a != b
+        for s, cppn in enumerate(child.cppns):
+            assert cppn in (elite[a].cppns[s], elite[b].cppns[s])
+
+
+def test_mutation_rates_and_shares_hold_statistically():
+    rng = np.random.default_rng(2)
+    config = GAConfig(population=64)
+    pop = [Ensemble.random(rng) for _ in range(8)] * 8
+    modified = replaced = copied = slots = 0
+    for _ in range(3):
+        _, record = next_generation(pop, rng.random(64), rng, config)
+        modified += record.modified
+        replaced += record.replaced
+        copied += record.copied
+        slots += record.slots
+    mutations = modified + replaced + copied
+    assert slots == 3 * 56 * 160
+    assert abs(mutations / slots - 0.05) < 0.006  # ~1350 mutations: 5 sigma is about 0.003
+    assert abs(modified / mutations - 0.5) < 0.05
+    assert abs(replaced / mutations - 0.25) < 0.05 and abs(copied / mutations - 0.25) < 0.05
+
+
+def test_crossover_takes_each_parent_half_the_time():
+    rng = np.random.default_rng(3)
+    config = GAConfig(population=16, elite=0.125, mutation_rate=0.0)
+    pop = [Ensemble.random(rng) for _ in range(16)]
+    new, record = next_generation(pop, np.arange(16.0), rng, config)
+    from_first = [np.mean([c is new[a].cppns[s] for s, c in enumerate(child.cppns)]) for child, (a, b) in zip(new[2:], record.parents)]
+    assert abs(np.mean(from_first) - 0.5) < 0.05
+
+
+def test_same_seed_same_generation():
+    pop = population(np.random.default_rng(4), 8)
+    fitness = np.random.default_rng(5).random(8)
+    config = GAConfig(population=8)
+    a, _ = next_generation(pop, fitness, np.random.default_rng(6), config)
+    b, _ = next_generation(pop, fitness, np.random.default_rng(6), config)
+    assert a == b
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"population": 1}, "population"), ({"population": -4}, "population"), ({"mutation_rate": 1.5}, "mutation_rate"),
+    ({"modify_share": 0.8, "replace_share": 0.5}, "exceed"), ({"population": 4, "elite": 0.0}, "elite"),
+])
+def test_bad_ga_config(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        GAConfig(**kwargs)
+
+
+def test_population_size_must_match():
+    rng = np.random.default_rng(0)
+    with pytest.raises(ValueError, match="individuals"):
+        next_generation(population(rng, 3), np.zeros(3), rng, GAConfig(population=4))
