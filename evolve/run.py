@@ -15,6 +15,7 @@ that was never interrupted (same seed, backend and device).
 from __future__ import annotations
 
 import json
+import os
 import sys
 import time
 from pathlib import Path
@@ -61,6 +62,7 @@ class Run:
         except OSError as exc:
             raise RunError(f"cannot create run folder {folder}: {exc.strerror or exc}") from None
         write_json(folder / "config.json", config.to_dict())
+        write_json(folder / "environment.json", environment())
         return cls(folder, config)
 
     @classmethod
@@ -204,11 +206,27 @@ class Run:
             "oracle": oracle(backend, batch),
             "oracle_cells": oracle_in_cells(backend, batch, resolution=cfg.resolution),
         }
+        every = {"policy": scores, **baselines}
         return {
             "backend": backend.name, "moves": cfg.moves, "tasks": tasks, "seed": seed,
-            "policy": _summary(scores), **{name: _summary(s) for name, s in baselines.items()},
+            **{name: _summary(s) for name, s in every.items()},
             "no_manipulation": 1.0, "seconds": round(time.perf_counter() - began, 2),
+            "scores": {name: [float(v) for v in s] for name, s in every.items()},
         }
+
+
+def environment() -> dict:
+    """Versions and machine a run was started with (for whoever has to trust its numbers)."""
+    import platform
+
+    import mujoco
+    import torch
+
+    return {
+        "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "command": sys.argv, "python": platform.python_version(),
+        "platform": platform.platform(), "cpus": os.cpu_count(), "numpy": np.__version__, "torch": torch.__version__,
+        "torch_threads": torch.get_num_threads(), "mujoco": mujoco.__version__,
+    }
 
 
 def format_evaluation(result: dict) -> str:

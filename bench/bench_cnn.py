@@ -1,0 +1,134 @@
+"""CNN forwards per second at P individuals x T tasks, against per-individual conv2d.
+
+    .venv/bin/python bench/bench_cnn.py [--population 64] [--tasks 64] [--baseline-individuals 8]
+
+Prints: our batched FFT CNN (cold and with warm kernel spectra) beside a plain loop of
+`torch.nn.functional.conv2d` per individual (the faster of the default and channels-last
+layouts, measured on a subset of individuals in the same run); where the time goes per
+layer; and painting time per generation with and without the genome cache.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+
+from evolve import Ensemble, PaintCache, cnn_forward, paint, population_kernels
+from evolve.ga import GAConfig, next_generation
+from evolve.policy import SpectrumCache, _fft_product, _fft_size, _softmax_maps
+from mjthread import make_backend, make_tasks, rasterize
+
+
+def best_of(repeats, fn):
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - start)
+    return min(times)
+
+
+def conv2d_loop(kernels, obs, individuals, channels_last):
+    x0 = torch.as_tensor(obs, dtype=torch.float32)
+    fmt = torch.channels_last if channels_last else torch.contiguous_format
+    with torch.no_grad():
+        for p in range(individuals):
+            h = x0.contiguous(memory_format=fmt)
+            for w in kernels:
+                weight = torch.as_tensor(w[p]).contiguous(memory_format=fmt)
+                h = _softmax_maps(F.conv2d(h, weight, padding=weight.shape[-1] // 2)).contiguous(memory_format=fmt)
+
+
+def layer_breakdown(kernels, obs):
+    """Seconds per layer and stage of one FFT forward of the whole population."""
+    weights = [torch.as_tensor(w) for w in kernels]
+    x = torch.as_tensor(obs, dtype=torch.float32)
+    R, k = x.shape[-1], weights[0].shape[-1]
+    n = _fft_size(R, k)
+    rows = []
+    with torch.no_grad():
+        xf = torch.fft.rfft2(x, s=(n, n))
+        h = None
+        for layer, w in enumerate(weights):
+            t0 = time.perf_counter()
+            wf = torch.fft.rfft2(torch.flip(w, dims=(-2, -1)), s=(n, n))
+            t1 = time.perf_counter()
+            parts = []
+            t_in = t_conv = t_soft = 0.0
+            for start in range(0, w.shape[0], 4):
+                a = time.perf_counter()
+                hf = xf if layer == 0 else torch.fft.rfft2(h[start:start + 4], s=(n, n))
+                b = time.perf_counter()
+                y = _fft_product(hf, wf[start:start + 4], R, k)
+                c = time.perf_counter()
+                parts.append(_softmax_maps(y))
+                t_in, t_conv, t_soft = t_in + b - a, t_conv + c - b, t_soft + time.perf_counter() - c
+            h = torch.cat(parts)
+            rows.append((layer, tuple(w.shape[1:3]), t1 - t0, t_in, t_conv, t_soft))
+    return rows
+
+
+def painting(rng, generations=3):
+    """Seconds to paint each generation's population with and without the genome cache."""
+    population = [Ensemble.random(rng) for _ in range(64)]
+    cache = PaintCache()
+    population_kernels(population, cache=cache)
+    with_cache, without, painted = [], [], []
+    for _ in range(generations):
+        population, _ = next_generation(population, rng.random(64), rng, GAConfig())
+        before = cache.painted
+        with_cache.append(best_of(1, lambda: population_kernels(population, cache=cache)))
+        painted.append(cache.painted - before)
+        without.append(best_of(1, lambda: paint([c for e in population for c in e.cppns], 17)))
+    return np.mean(with_cache), np.mean(without), np.mean(painted)
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--population", type=int, default=64)
+    p.add_argument("--tasks", type=int, default=64)
+    p.add_argument("--baseline-individuals", type=int, default=8)
+    p.add_argument("--seed", type=int, default=0)
+    args = p.parse_args()
+    P, T = args.population, args.tasks
+    rng = np.random.default_rng(args.seed)
+    print(f"machine: {os.cpu_count()} cores, torch {torch.__version__}, {torch.get_num_threads()} threads")
+
+    population = [Ensemble.random(rng) for _ in range(P)]
+    kernels = population_kernels(population)
+    backend = make_backend("kinematic")
+    tasks = make_tasks(backend, T, moves=1, rng=rng)
+    obs = np.stack([rasterize(tasks.start), rasterize(tasks.goal)], axis=1)
+    print(f"input density {obs.mean():.3f}; P={P} individuals x T={T} tasks = {P * T} forwards")
+
+    cnn_forward([k[:2] for k in kernels], obs[:2])  # warm-up
+    cold = best_of(2, lambda: cnn_forward(kernels, obs))
+    spectra = SpectrumCache()
+    cnn_forward(kernels, obs, spectra=spectra)
+    warm = best_of(2, lambda: cnn_forward(kernels, obs, spectra=spectra))
+    j = args.baseline_individuals
+    base = {cl: best_of(1, lambda cl=cl: conv2d_loop(kernels, obs, j, cl)) * P / j for cl in (False, True)}
+    baseline = min(base.values())
+    print(f"\nCNN forwards, P={P} x T={T}:")
+    print(f"  batched FFT, cold spectra   {P * T / cold:8.0f} /s  ({cold:.2f} s)   ratio {baseline / cold:5.1f}x")
+    print(f"  batched FFT, warm spectra   {P * T / warm:8.0f} /s  ({warm:.2f} s)   ratio {baseline / warm:5.1f}x")
+    print(f"  conv2d per individual       {P * T / baseline:8.0f} /s  ({baseline:.2f} s; default layout "
+          f"{base[False]:.1f} s, channels-last {base[True]:.1f} s; {j} individuals timed)")
+
+    print("\nwhere the time goes (one cold forward, seconds):")
+    print("  layer  maps    kernel FFT  input FFT  product+inverse  softmax")
+    for layer, maps, t_w, t_in, t_conv, t_soft in layer_breakdown(kernels, obs):
+        print(f"  {layer}      {maps[1]}->{maps[0]:<4d}  {t_w:8.2f}  {t_in:9.2f}  {t_conv:15.2f}  {t_soft:7.2f}")
+
+    cached, uncached, painted = painting(rng)
+    print(f"\npainting per generation (64 x 160 CPPNs, 17x17): with cache {cached * 1e3:.0f} ms "
+          f"({painted:.0f} genomes painted), without {uncached * 1e3:.0f} ms, ratio {uncached / cached:.0f}x")
+
+
+if __name__ == "__main__":
+    main()
