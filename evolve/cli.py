@@ -2,14 +2,19 @@
 
     evolve train [--preset quick] [--backend kinematic] [--moves 1] [--generations 200] ...
     evolve evaluate RUN [--tasks 512] [--backend ...] [--json]
+    evolve video RUN [--tasks 3] [--out policy.mp4|.gif] [--backend ...] [--seed 0]
+    evolve figures RUN [--out RUN/figures]
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from pathlib import Path
+
+import numpy as np
 
 from evolve.config import PRESETS, ConfigError, TrainConfig, load_toml, preset
 from evolve.run import Run, RunError, format_evaluation
@@ -46,6 +51,69 @@ def evaluate(args: argparse.Namespace) -> None:
     backend = run.backend(args.backend)
     result = run.evaluate(run.best(), backend, tasks=args.tasks, seed=run.config.seed if args.seed is None else args.seed)
     print(json.dumps(result, indent=2) if args.json else format_evaluation(result))
+
+
+def video(args: argparse.Namespace) -> None:
+    from evolve.video import VideoLayout, policy_video
+    from mjthread import make_tasks
+    from mjthread.video import FORMATS
+
+    if args.out.suffix.lower() not in FORMATS:
+        raise ConfigError(f"--out {args.out}: the video file must end in {' or '.join(FORMATS)}")
+    _writable(args.out.parent)
+    run = Run.open(args.run)
+    ensemble = run.best()
+    backend = run.backend(args.backend)
+    moves = args.moves or run.config.moves
+    tasks = make_tasks(backend, args.tasks, moves=moves, rng=np.random.default_rng(args.seed), threshold=run.config.threshold)
+    layout = VideoLayout(panel=args.panel, fps=args.fps, frames_per_move=args.frames_per_move, hold=args.hold)
+    count = policy_video(args.out, ensemble, backend, tasks, layout)
+    width, height = layout.size
+    print(f"wrote {args.out}: {count} frames of {width}x{height} at {args.fps:g} fps, {args.tasks} {moves}-move tasks "
+          f"on {backend.name} (seed {args.seed})")
+
+
+def figures(args: argparse.Namespace) -> None:
+    from evolve import figures as fig
+    from mjthread import make_tasks
+    from mjthread.files import write_image
+
+    run = Run.open(args.run)
+    out = args.out or run.folder / "figures"
+    _writable(out)
+    ensemble = run.best()
+    backend = run.backend(args.backend)
+    rng = np.random.default_rng(args.seed)
+    tasks = make_tasks(backend, 8, moves=run.config.moves, rng=rng, threshold=run.config.threshold)
+    written = []
+
+    def save(name, image):
+        write_image(out / name, image)
+        written.append(name)
+
+    save("tasks.png", fig.tasks_figure(tasks))
+    save("outcomes.png", fig.outcomes_figure(ensemble, backend, tasks.subset(slice(0, 6))))
+    save("kernels.png", fig.kernels_figure(ensemble))
+    log = run.log()
+    if log:
+        fig.learning_curve(log, out / "learning.png")
+        written.append("learning.png")
+    final_path = run.folder / "final.json"
+    if final_path.is_file() and "scores" in (final := json.loads(final_path.read_text())):
+        fig.score_distribution(final, out / "scores.png")
+        written.append("scores.png")
+    else:
+        print(f"note: {final_path} has no per-task scores yet (finish training first); skipped scores.png", file=sys.stderr)
+    print(f"wrote {', '.join(written)} to {out}")
+
+
+def _writable(folder: Path) -> None:
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ConfigError(f"cannot create output folder {folder}: {exc.strerror or exc}") from None
+    if not os.access(folder, os.W_OK):
+        raise ConfigError(f"output folder {folder} is not writable")
 
 
 def _replace(config: TrainConfig, **changes) -> TrainConfig:
@@ -104,6 +172,25 @@ def parser() -> argparse.ArgumentParser:
     e.add_argument("--seed", type=non_negative, help="seed of the tasks (default: the run's, as in final.json)")
     e.add_argument("--json", action="store_true", help="print JSON instead of a table")
     e.set_defaults(handler=evaluate)
+    v = sub.add_parser("video", help="MP4 or GIF of a run's best policy solving tasks")
+    v.add_argument("run", type=Path, help="run folder")
+    v.add_argument("--backend", choices=sorted(BACKENDS), help="simulate on this backend (default: the run's)")
+    v.add_argument("--tasks", type=positive, default=3, help="tasks to show (default 3)")
+    v.add_argument("--moves", type=positive, help="moves per task (default: the run's)")
+    v.add_argument("--seed", type=non_negative, default=0, help="seed of the tasks (default 0)")
+    v.add_argument("--out", type=Path, default=Path("policy.mp4"), help="output .mp4 or .gif (default policy.mp4)")
+    v.add_argument("--panel", type=positive, default=240, help="pixels per panel side (default 240)")
+    v.add_argument("--fps", type=float, default=20.0, help="frames per second (default 20)")
+    v.add_argument("--frames-per-move", type=positive, default=30, help="frames per manipulation (default 30)")
+    v.add_argument("--hold", type=positive, default=10, help="frames on each task's start and end (default 10)")
+    v.set_defaults(handler=video)
+
+    f = sub.add_parser("figures", help="PNG figures of a run: tasks, outcomes, kernels, learning curve, scores")
+    f.add_argument("run", type=Path, help="run folder")
+    f.add_argument("--out", type=Path, help="output folder (default RUN/figures)")
+    f.add_argument("--backend", choices=sorted(BACKENDS), help="simulate on this backend (default: the run's)")
+    f.add_argument("--seed", type=non_negative, default=0, help="seed of the example tasks (default 0)")
+    f.set_defaults(handler=figures)
     return p
 
 

@@ -18,6 +18,8 @@ GOAL = (60, 200, 90)
 """Colour of a goal state (green)."""
 ECHO = (200, 60, 60)
 """Colour of an earlier state shown for reference (red, as in the paper's Figure 4)."""
+MARK = (255, 105, 180)
+"""Colour of a map's peak and of a pick or place marker (pink, as in Figure 4)."""
 
 
 def to_pixels(points: np.ndarray, size: int) -> np.ndarray:
@@ -65,6 +67,45 @@ def task_panel(start: np.ndarray, goal: np.ndarray, size: int = 192, current: np
         draw_thread(image, start, ECHO, width * 0.6)
         draw_thread(image, current, START, width)
     return image
+
+
+def heatmap(values: np.ndarray, size: int, *, mark: bool = True) -> np.ndarray:
+    """An output map (R, R) as a panel (size, size, 3): lighter green = higher, ring on the argmax."""
+    values = np.asarray(values, dtype=np.float64)
+    R = values.shape[0]
+    low = values.min()
+    level = np.sqrt(np.clip((values - low) / max(values.max() - low, 1e-30), 0.0, 1.0))
+    index = np.arange(size) * R // size
+    level = level[index][:, index, None]
+    dark, light = np.array(BACKGROUND, float), np.array([200, 255, 200], float)
+    image = (dark + level * (light - dark)).astype(np.uint8)
+    if mark:
+        row, col = np.unravel_index(int(values.argmax()), values.shape)
+        c = 2.0 / R
+        draw_marker(image, (-1.0 + (col + 0.5) * c, 1.0 - (row + 0.5) * c), MARK, radius=max(3.0, size / 40))
+    return image
+
+
+def kernel_image(kernel: np.ndarray, scale: int = 4) -> np.ndarray:
+    """A kernel (k, k) with values in [-1, 1]: red for negative, green for positive, black at 0."""
+    k = np.clip(np.asarray(kernel, dtype=np.float64), -1.0, 1.0)
+    image = np.zeros(k.shape + (3,))
+    image[..., 0] = np.clip(-k, 0, 1) * 255
+    image[..., 1] = np.clip(k, 0, 1) * 255
+    return np.repeat(np.repeat(image.astype(np.uint8), scale, axis=0), scale, axis=1)
+
+
+def caption(image: np.ndarray, text: str, height: int = 22, color=(230, 230, 230)) -> np.ndarray:
+    """The image with a bar of text under it."""
+    from PIL import Image, ImageDraw, ImageFont
+
+    bar = Image.new("RGB", (image.shape[1], height), (0, 0, 0))
+    try:
+        font = ImageFont.load_default(size=max(8, height - 8))
+    except TypeError:  # Pillow without FreeType
+        font = ImageFont.load_default()
+    ImageDraw.Draw(bar).text((4, 2), text, fill=color, font=font)
+    return np.concatenate([image, np.asarray(bar)], axis=0)
 
 
 def grid(panels: list[np.ndarray], columns: int, gap: int = 4, color=(0, 0, 0)) -> np.ndarray:

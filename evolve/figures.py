@@ -1,0 +1,130 @@
+"""The paper's figures for a run: example tasks (Fig. 1), outcomes with the CNN's maps (Fig. 4),
+the best ensemble's kernels (Fig. 5), the learning curve and the final score distribution.
+
+Panels are drawn with numpy (`mjthread.render`); the two plots with matplotlib (Agg).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from evolve.ensemble import Ensemble
+from evolve.evaluate import Evaluator
+from mjthread import Backend, Tasks
+from mjthread.files import atomic_path
+from mjthread.render import ECHO, GOAL, START, blank, caption, draw_thread, grid, heatmap, kernel_image, task_panel
+
+PANEL = 160
+"""Side of one thread or map panel, pixels."""
+GAP = 4
+"""Gap between panels, pixels."""
+CAPTION = 20
+"""Height of a caption under a panel, pixels."""
+PLOT_SIZE = (6.4, 4.0)
+"""Size of the plots in inches at PLOT_DPI."""
+PLOT_DPI = 100
+"""Resolution of the plots."""
+KERNEL_SCALE = 3
+"""Pixels per kernel cell in the kernel figure."""
+
+
+def tasks_figure(tasks: Tasks, columns: int = 4) -> np.ndarray:
+    """Start (white) and goal (green) of each task, `columns` per row."""
+    return grid([task_panel(s, g, PANEL) for s, g in zip(tasks.start, tasks.goal)], columns, GAP)
+
+
+def outcomes_figure(ensemble: Ensemble, backend: Backend, tasks: Tasks) -> np.ndarray:
+    """One column per task: start and goal, then per move the pick map, the place map and the
+    state after it (start echoed in red); the score under each column."""
+    rollout = Evaluator(backend).rollout([ensemble], tasks, keep_maps=True)
+    columns = []
+    for t in range(len(tasks)):
+        cells = [task_panel(tasks.start[t], tasks.goal[t], PANEL)]
+        for move in range(tasks.moves):
+            maps = rollout.maps[move][0, t]
+            cells += [heatmap(maps[0], PANEL), heatmap(maps[1], PANEL)]
+            after = blank(PANEL)
+            width = max(1.5, PANEL / 96)
+            draw_thread(after, tasks.start[t], ECHO, width * 0.6)
+            draw_thread(after, tasks.goal[t], GOAL, width)
+            draw_thread(after, rollout.states[move + 1][0, t], START, width)
+            cells.append(after)
+        column = np.concatenate([np.pad(c, ((0, GAP), (0, 0), (0, 0))) for c in cells], axis=0)
+        columns.append(caption(column, f"score {rollout.scores[0, t]:.3f}", CAPTION))
+    return grid(columns, len(columns), GAP)
+
+
+def outcomes_shape(tasks: int, moves: int) -> tuple[int, int]:
+    """(height, width) of `outcomes_figure` for this many tasks and moves."""
+    rows = 1 + 3 * moves
+    column = rows * (PANEL + GAP) + CAPTION
+    return column + 2 * GAP, tasks * PANEL + (tasks + 1) * GAP
+
+
+def kernels_figure(ensemble: Ensemble, size: int | None = None) -> np.ndarray:
+    """Every kernel of the ensemble: one block per layer (rows = output maps, columns = input
+    maps), red negative, green positive, layers side by side."""
+    blocks = []
+    for k, kernels in enumerate(ensemble.kernels(size)):
+        out_maps, in_maps = kernels.shape[:2]
+        tiles = [kernel_image(kernels[o, i], KERNEL_SCALE) for o in range(out_maps) for i in range(in_maps)]
+        block = grid(tiles, in_maps, 2, color=(40, 40, 40))
+        blocks.append(caption(block, f"layer {k + 1}: {in_maps}->{out_maps}", CAPTION))
+    height = max(b.shape[0] for b in blocks)
+    padded = [np.pad(b, ((0, height - b.shape[0]), (GAP, GAP), (0, 0))) for b in blocks]
+    return np.concatenate(padded, axis=1)
+
+
+def learning_curve(log: list[dict], path: Path) -> None:
+    """Best and median fitness per generation (lower is better), as a PNG."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=PLOT_SIZE, dpi=PLOT_DPI)
+    generations = [e["generation"] + 1 for e in log]
+    ax.plot(generations, [e["best"] for e in log], label="best")
+    ax.plot(generations, [e["median"] for e in log], label="median")
+    ax.set_xlabel("generation")
+    ax.set_ylabel("fitness (mean task score, lower is better)")
+    ax.grid(alpha=0.3)
+    ax.legend()
+    _save(fig, path)
+
+
+def score_distribution(final: dict, path: Path) -> None:
+    """Histogram of the final per-task scores of the policy beside the random and oracle baselines."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=PLOT_SIZE, dpi=PLOT_DPI)
+    scores = final["scores"]
+    bins = np.linspace(0.0, 2.0, 41)
+    for name, label in (("policy", "evolved policy"), ("random", "random policy"), ("oracle_cells", "oracle (cells)")):
+        values = np.clip(scores[name], 0.0, 2.0)
+        ax.hist(values, bins=bins, alpha=0.5, label=f"{label}: mean {np.mean(scores[name]):.3f}")
+    ax.axvline(1.0, color="k", lw=0.8, ls="--")
+    ax.set_xlabel("task score (0 = solved, 1 = unchanged; clipped at 2)")
+    ax.set_ylabel("tasks")
+    ax.set_title(f"{final['tasks']} fresh {final['moves']}-move tasks, {final['backend']} backend")
+    ax.legend()
+    _save(fig, path)
+
+
+def plot_shape() -> tuple[int, int]:
+    """(height, width) of the plots in pixels."""
+    return int(PLOT_SIZE[1] * PLOT_DPI), int(PLOT_SIZE[0] * PLOT_DPI)
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _save(fig, path: Path) -> None:
+    import matplotlib.pyplot as plt
+
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, format="png", dpi=PLOT_DPI)
+    plt.close(fig)

@@ -1,0 +1,104 @@
+"""Videos of a policy solving tasks: the thread moving, the CNN's pick and place maps, the score.
+
+Each frame is three panels side by side above a caption: the field (goal green, start
+echoed in red, the thread now in white, pick and place marked pink), the pick map and the
+place map (lighter = higher, ring on the argmax). Per task: `hold` frames of the start,
+`frames_per_move` frames of each manipulation (the kinematic drag's sub-steps, or the
+physics backend's own camera frames, resampled to that count), `hold` frames of the end.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Sequence
+
+import numpy as np
+
+from evolve.ensemble import Ensemble
+from evolve.evaluate import Evaluator
+from mjthread import Backend, Tasks
+from mjthread.render import ECHO, GOAL, MARK, START, blank, caption, draw_marker, draw_thread, heatmap
+from mjthread.video import write_video
+
+
+@dataclasses.dataclass(frozen=True)
+class VideoLayout:
+    """Sizes and timing of a policy video."""
+
+    panel: int = 240
+    """Side of each of the three panels, pixels."""
+    hold: int = 10
+    """Frames showing the start and the end of each task."""
+    frames_per_move: int = 30
+    """Frames of each manipulation."""
+    fps: float = 20.0
+    """Frames per second."""
+
+    def frames(self, tasks: int, moves: int) -> int:
+        """Frames of a video of `tasks` tasks of `moves` moves."""
+        return tasks * (2 * self.hold + moves * self.frames_per_move)
+
+    @property
+    def size(self) -> tuple[int, int]:
+        """(width, height) of a frame."""
+        return 3 * self.panel, self.panel + CAPTION
+
+
+CAPTION = 24
+"""Height of the caption bar, pixels."""
+
+
+def policy_video(path, ensemble: Ensemble, backend: Backend, tasks: Tasks, layout: VideoLayout = VideoLayout()) -> int:
+    """Write a video of `ensemble` playing `tasks` on `backend`. Returns the frame count."""
+    rollout = Evaluator(backend).rollout([ensemble], tasks, keep_maps=True)
+    frames: list[np.ndarray] = []
+    K = len(tasks)
+    for t in range(K):
+        start, goal = tasks.start[t], tasks.goal[t]
+        for move in range(tasks.moves):
+            maps = rollout.maps[move][0, t]
+            before = rollout.states[move][0, t]
+            node, target = int(rollout.nodes[0, t, move]), rollout.targets[0, t, move]
+            pick_at = before[node] if node >= 0 else None
+            side = [heatmap(maps[0], layout.panel), heatmap(maps[1], layout.panel)]
+            label = f"task {t + 1}/{K}  move {move + 1}/{tasks.moves}  " + (f"pick node {node}" if node >= 0 else "no node near the pick")
+            if move == 0:
+                still = _field(backend, start, start, goal, layout.panel, pick_at, target)
+                frames += [_frame(still, side, f"task {t + 1}/{K}  start (white) and goal (green)")] * layout.hold
+            for state in manipulation(backend, before, node, target, layout.frames_per_move):
+                frames.append(_frame(_field(backend, state, start, goal, layout.panel, pick_at, target), side, label))
+        final = rollout.states[-1][0, t]
+        end = _field(backend, final, start, goal, layout.panel, None, None)
+        score = f"task {t + 1}/{K}  score {rollout.scores[0, t]:.3f}  (0 = solved, 1 = unchanged)"
+        frames += [_frame(end, side, score)] * layout.hold
+    return write_video(path, frames, fps=layout.fps)
+
+
+def manipulation(backend: Backend, state: np.ndarray, node: int, target: np.ndarray, count: int) -> list[np.ndarray]:
+    """`count` states (n, 2) of one manipulation, from just after the pick to the result."""
+    if node < 0:
+        return [state] * count
+    if hasattr(backend, "drag_frames"):
+        path = [f[0] for f in backend.drag_frames(state[None], np.array([node]), np.asarray(target)[None])]
+    else:
+        path = list(backend.manipulation_frames(state, node, target))
+    picks = np.round(np.linspace(0, len(path) - 1, count)).astype(int)
+    return [path[i] for i in picks]
+
+
+def _field(backend, state, start, goal, size, pick, place) -> np.ndarray:
+    image = backend.render_rgb(state[None], size)[0] if hasattr(backend, "render_rgb") else blank(size)
+    width = max(1.5, size / 120)
+    draw_thread(image, start, ECHO, width * 0.6)
+    draw_thread(image, goal, GOAL, width)
+    if not hasattr(backend, "render_rgb"):
+        draw_thread(image, state, START, width)
+    if pick is not None:
+        draw_marker(image, pick, MARK, radius=size / 40)
+    if place is not None:
+        draw_marker(image, place, MARK, radius=size / 30)
+    return image
+
+
+def _frame(field: np.ndarray, side: Sequence[np.ndarray], text: str) -> np.ndarray:
+    return caption(np.concatenate([field, *side], axis=1), text, CAPTION)

@@ -1,0 +1,65 @@
+import numpy as np
+import pytest
+
+from evolve import figures
+from evolve.cli import main
+from evolve.config import TrainConfig
+from evolve.run import Run
+from evolve.video import VideoLayout
+from mjthread.video import video_info
+
+TINY = dict(population=4, generations=2, tasks=3, eval_tasks=8, layers=[[2, 2], [2, 2]], kernel_size=5,
+            backend_options={"n_nodes": 10})
+
+
+@pytest.fixture(scope="module")
+def run_folder(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("runs") / "tiny"
+    Run.create(folder, TrainConfig.from_dict({**TINY, "moves": 2})).train(out=None)
+    return folder
+
+
+@pytest.mark.parametrize("suffix", [".mp4", ".gif"])
+def test_video_has_the_frames_and_size_asked_for(run_folder, tmp_path, suffix):
+    out = tmp_path / f"policy{suffix}"
+    assert main(["video", str(run_folder), "--tasks", "2", "--out", str(out), "--panel", "64",
+                 "--frames-per-move", "5", "--hold", "3"]) == 0
+    layout = VideoLayout(panel=64, frames_per_move=5, hold=3)
+    frames, width, height = video_info(out)
+    assert frames == layout.frames(tasks=2, moves=2) == 2 * (2 * 3 + 2 * 5)
+    assert (width, height) == layout.size == (192, 64 + 24)
+
+
+def test_figures_are_non_blank_pngs_of_the_expected_size(run_folder, tmp_path):
+    import mediapy
+
+    out = tmp_path / "figs"
+    assert main(["figures", str(run_folder), "--out", str(out)]) == 0
+    expected = {
+        "outcomes.png": figures.outcomes_shape(6, 2),
+        "learning.png": figures.plot_shape(),
+        "scores.png": figures.plot_shape(),
+        "tasks.png": (2 * figures.PANEL + 3 * figures.GAP, 4 * figures.PANEL + 5 * figures.GAP),
+    }
+    for name in ("tasks.png", "outcomes.png", "kernels.png", "learning.png", "scores.png"):
+        image = mediapy.read_image(out / name)
+        assert image.ndim == 3 and image.std() > 5, name
+        if name in expected:
+            assert image.shape[:2] == expected[name], name
+
+
+def test_unwritable_output_gives_one_error_line(run_folder, tmp_path, capsys):
+    blocker = tmp_path / "file"
+    blocker.write_text("not a folder")
+    assert main(["video", str(run_folder), "--out", str(blocker / "x.mp4")]) == 2
+    assert main(["figures", str(run_folder), "--out", str(blocker / "figs")]) == 2
+    assert main(["video", str(run_folder), "--out", str(tmp_path / "x.avi")]) == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 3 and all("error" in line for line in lines)
+
+
+def test_run_without_checkpoint_gives_one_error_line(tmp_path, capsys):
+    Run.create(tmp_path / "empty", TrainConfig.from_dict(TINY))
+    assert main(["video", str(tmp_path / "empty"), "--out", str(tmp_path / "v.mp4")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "no checkpoint" in err[0]
