@@ -2,7 +2,9 @@
 
     .venv/bin/python bench/bench_kinematic.py [--batch 4096] [--seed 0]
 
-Prints absolute rates and the ratio to two baselines measured in the same run:
+Prints absolute rates (per CPU second of this process, so other load on the machine does
+not skew them; everything here is single-threaded) and the ratio to two baselines measured
+in the same run:
 the scalar pure-Python reference (`mjthread.backends.kinematic_loop`, the fastest plain
 per-state loop we have) and the vectorised backend called once per state.
 """
@@ -22,9 +24,10 @@ from mjthread.geometry import point_to_cell
 
 
 def timed(fn, *args):
-    start = time.perf_counter()
+    """Result and CPU seconds of this process (robust to other load on the machine)."""
+    start = time.process_time()
     result = fn(*args)
-    return result, time.perf_counter() - start
+    return result, time.process_time() - start
 
 
 def raster_loop(states: np.ndarray, resolution: int) -> np.ndarray:

@@ -108,42 +108,76 @@ class KinematicBackend(Backend):
         order = np.argsort(-steps, kind="stable")
         states, node, start, delta, target, steps = (a[order] for a in (states, node, start, delta, target, steps))
 
-        # Column j of X, Y walks state j (in sub-step order) outward from its grasped node g:
+        # Column c of X, Y walks state c (in sub-step order) outward from its grasped node g:
         # entries 0..n-g-1 are nodes g..n-1, entries n-g..n are nodes g, g-1, ..., 0. The two
         # entries that hold g are the gripper; each starts a chain with its own direction.
+        # U holds the direction each entry passes on to the next one.
         sequence = _walk_order(node, n)  # (m, n + 1) node indices
         X = np.ascontiguousarray(states[rows[:, None], sequence, 0].T)  # (n + 1, m)
         Y = np.ascontiguousarray(states[rows[:, None], sequence, 1].T)
         tx, ty = _gripper_tangent(states, node)
         restart = n - node  # entry where the second chain (side g-1 .. 0) starts
-        restarts_at = [np.flatnonzero(restart == k) for k in range(n + 1)]
+        UX, UY = np.empty_like(X), np.empty_like(Y)
+        result_x, result_y = X.copy(), Y.copy()
+        UX[0], UY[0] = tx, ty
+        UX[restart, rows], UY[restart, rows] = -tx, -ty
         entry = np.arange(n + 1)[:, None]
         near_grip = (entry == 1) | (entry == restart + 1)  # (n + 1, m): segment touching the gripper
         half = 0.5 * cfg.max_angle_rad
         cos_lim = np.where(near_grip, math.cos(half), math.cos(cfg.max_angle_rad))
         sin_lim = np.where(near_grip, math.sin(half), math.sin(cfg.max_angle_rad))
 
-        for s in range(1, int(steps[0]) + 1):
-            cols = int(np.searchsorted(-steps, -s, side="right"))
-            frac = s / steps[:cols]
+        def grip(s, cols):
+            """Gripper positions at sub-step s (cols,), exactly the target at the last one."""
+            frac = s / steps[cols]
             last = frac == 1.0
-            gx = np.where(last, target[:cols, 0], start[:cols, 0] + delta[:cols, 0] * frac)
-            gy = np.where(last, target[:cols, 1], start[:cols, 1] + delta[:cols, 1] * frac)
-            X[0, :cols], Y[0, :cols] = gx, gy
-            ux, uy = tx[:cols], ty[:cols]
-            for k in range(1, n + 1):
-                X[k, :cols], Y[k, :cols], ux, uy = _follow(
-                    X[k - 1, :cols], Y[k - 1, :cols], X[k, :cols], Y[k, :cols], ux, uy,
-                    cos_lim[k, :cols], sin_lim[k, :cols], cfg.spacing,
-                )
-                here = restarts_at[k]
-                here = here[here < cols]
-                if here.size:
-                    X[k, here], Y[k, here] = gx[here], gy[here]
-                    ux[here], uy[here] = -tx[here], -ty[here]
-            if frames is not None:
-                frames.append(_unwalk(X, Y, sequence, order))
-        return _unwalk(X, Y, sequence, order)
+            return (np.where(last, target[cols, 0], start[cols, 0] + delta[cols, 0] * frac),
+                    np.where(last, target[cols, 1], start[cols, 1] + delta[cols, 1] * frac))
+
+        # Sub-step s of entry k needs sub-step s of entry k - 1 and sub-step s - 1 of entry k,
+        # so all (s, k) with s + k = j are independent: sweep these diagonals j.
+        s_max = int(steps[0])
+        snapshots = [] if frames is not None else None
+        for j in range(1, s_max + n + 1):
+            lo, hi = max(1, j - s_max), min(n, j - 1)
+            if lo <= hi:
+                cols = int(np.searchsorted(-steps, -(j - hi), side="right"))
+                band = slice(lo, hi + 1)
+                below = slice(lo - 1, hi)
+                px, py, ux, uy = _follow(X[below, :cols], Y[below, :cols], X[band, :cols], Y[band, :cols],
+                                         UX[below, :cols], UY[below, :cols], cos_lim[band, :cols], sin_lim[band, :cols],
+                                         cfg.spacing)
+                # Entries past their last sub-step are recomputed too (their values are never read
+                # by an entry still moving); each entry's result is kept when it finishes.
+                for array, fresh in ((X, px), (Y, py), (UX, ux), (UY, uy)):
+                    array[band, :cols] = fresh
+                # columns whose last sub-step is this diagonal's for some band row: S in [j - hi, j - lo]
+                finishing = np.arange(np.searchsorted(-steps, -(j - lo), side="left"),
+                                      np.searchsorted(-steps, -(j - hi), side="right"))
+                rows_done = j - steps[finishing]
+                result_x[rows_done, finishing] = X[rows_done, finishing]
+                result_y[rows_done, finishing] = Y[rows_done, finishing]
+                first = np.flatnonzero((restart[:cols] >= lo) & (restart[:cols] <= hi))
+                first = first[restart[first] >= j - steps[first]]
+                if first.size:
+                    X[restart[first], first], Y[restart[first], first] = grip(j - restart[first], first)
+                    result_x[restart[first], first] = X[restart[first], first]
+                    result_y[restart[first], first] = Y[restart[first], first]
+                    UX[restart[first], first], UY[restart[first], first] = -tx[first], -ty[first]
+            if j <= s_max:
+                cols = np.arange(int(np.searchsorted(-steps, -j, side="right")))
+                X[0, cols], Y[0, cols] = grip(j, cols)
+                result_x[0, cols], result_y[0, cols] = X[0, cols], Y[0, cols]
+            if snapshots is not None:
+                snapshots.append((X.copy(), Y.copy()))
+        if snapshots is not None:
+            for s in range(1, s_max + 1):
+                # entry k finished sub-step min(s, S) at diagonal min(s, S) + k
+                done = np.minimum(s, steps)[None, :] + entry  # (n + 1, m)
+                fx = np.stack([x for x, _ in snapshots])[done - 1, entry, rows[None, :]]
+                fy = np.stack([y for _, y in snapshots])[done - 1, entry, rows[None, :]]
+                frames.append(_unwalk(fx, fy, sequence, order))
+        return _unwalk(result_x, result_y, sequence, order)
 
 
 def _walk_order(node: np.ndarray, n: int) -> np.ndarray:
@@ -188,29 +222,43 @@ def _unit(v: np.ndarray) -> np.ndarray:
 def _follow(ax, ay, qx, qy, ux, uy, cos_lim, sin_lim, spacing):
     """Move each node q to the nearest point allowed by anchor a and reference direction u.
 
-    All arrays (C,), the limits (cosine and sine of the largest angle) too. Returns the new
+    All arrays of one shape, the limits (cosine and sine of the largest angle) too. Returns the new
     node (x, y) and the next reference direction (x, y).
     """
     vx = qx - ax
     vy = qy - ay
     norm = np.sqrt(vx * vx + vy * vy)
-    in_cone = vx * ux + vy * uy >= norm * cos_lim
-    sign = np.copysign(sin_lim, ux * vy - uy * vx)
     inverse = 1.0 / np.maximum(norm, DEGENERATE)
-    dx = np.where(in_cone, vx * inverse, ux * cos_lim - sign * uy)
-    dy = np.where(in_cone, vy * inverse, uy * cos_lim + sign * ux)
-    if norm.min() <= DEGENERATE:
-        on_anchor = norm <= DEGENERATE
+    along = (vx * ux + vy * uy) * inverse  # cosine and sine of the turn from u to v
+    across = (ux * vy - uy * vx) * inverse
+    # clamp the turn to the cone: keep it if inside, else the cone's edge on v's side
+    across = np.where(along >= cos_lim, across, np.copysign(sin_lim, across))
+    along = np.maximum(along, cos_lim)
+    dx = along * ux - across * uy
+    dy = along * uy + across * ux
+    on_anchor = np.nonzero(norm <= DEGENERATE)
+    if on_anchor[0].size:
         dx[on_anchor], dy[on_anchor] = ux[on_anchor], uy[on_anchor]
     px = ax + spacing * dx
     py = ay + spacing * dy
-    if np.abs(px).max() > FIELD_HALF or np.abs(py).max() > FIELD_HALF:
-        # Few nodes cross the edge in any one step: scalar code beats numpy's per-call cost.
-        out = np.flatnonzero((np.abs(px) > FIELD_HALF) | (np.abs(py) > FIELD_HALF))
-        columns = (ax[out], ay[out], dx[out], dy[out], ux[out], uy[out])
-        fixed = [stop_at_edge(*args, spacing) for args in zip(*(c.tolist() for c in columns))]
-        px[out], py[out], dx[out], dy[out] = np.array(fixed).T
+    out = np.nonzero((np.abs(px) > FIELD_HALF) | (np.abs(py) > FIELD_HALF))
+    if out[0].size:
+        px[out], py[out], dx[out], dy[out] = _stop_at_edge(ax[out], ay[out], dx[out], dy[out], ux[out], uy[out], spacing)
     return px, py, dx, dy
+
+
+def _stop_at_edge(ax, ay, dx, dy, ux, uy, spacing):
+    """`stop_at_edge` over arrays (C,), operation for operation."""
+    room = np.ones_like(ax)
+    for a, d in ((ax, dx), (ay, dy)):
+        step = spacing * d
+        beyond = np.abs(a + step) > FIELD_HALF
+        room = np.where(beyond, np.minimum(room, (np.copysign(FIELD_HALF, d) - a) / np.where(beyond, step, 1.0)), room)
+    length = spacing * room
+    short = length <= DEGENERATE
+    px = np.minimum(np.maximum(ax + length * dx, -FIELD_HALF), FIELD_HALF)
+    py = np.minimum(np.maximum(ay + length * dy, -FIELD_HALF), FIELD_HALF)
+    return np.where(short, ax, px), np.where(short, ay, py), np.where(short, ux, dx), np.where(short, uy, dy)
 
 
 def stop_at_edge(ax: float, ay: float, dx: float, dy: float, ux: float, uy: float, spacing: float):

@@ -71,12 +71,13 @@ def _follow(anchor, point, u, limit, spacing):
     norm = math.sqrt(vx * vx + vy * vy)
     if norm <= DEGENERATE:
         dx, dy = ux, uy
-    elif vx * ux + vy * uy >= norm * cos_lim:
-        inverse = 1.0 / norm
-        dx, dy = vx * inverse, vy * inverse
     else:
-        sign = math.copysign(sin_lim, ux * vy - uy * vx)
-        dx, dy = ux * cos_lim - sign * uy, uy * cos_lim + sign * ux
+        inverse = 1.0 / norm
+        along = (vx * ux + vy * uy) * inverse  # cos and sin of the turn from u to v
+        across = (ux * vy - uy * vx) * inverse
+        if along < cos_lim:  # outside the cone: its edge on v's side
+            along, across = cos_lim, math.copysign(sin_lim, across)
+        dx, dy = along * ux - across * uy, along * uy + across * ux
     px, py = ax + spacing * dx, ay + spacing * dy
     if abs(px) > FIELD_HALF or abs(py) > FIELD_HALF:
         px, py, dx, dy = stop_at_edge(ax, ay, dx, dy, ux, uy, spacing)
