@@ -35,6 +35,18 @@ def test_chunks_of_individuals_and_tasks_give_the_same_numbers():
     assert np.array_equal(whole, parts)
 
 
+def test_fft_evaluation_splits_exactly_over_individuals():
+    # with FFT kernels the per-frequency products are exact per individual; splitting the
+    # tasks changes matrix shapes and so the float32 rounding (not the draws)
+    rng = np.random.default_rng(3)
+    backend = make_backend("kinematic", n_nodes=12)
+    tasks = make_tasks(backend, 5, moves=1, rng=rng)
+    pop = [Ensemble.random(rng, Architecture(((2, 2), (2, 2)), kernel_size=9)) for _ in range(5)]
+    evaluator = Evaluator(backend)
+    whole = evaluator.rollout(pop, tasks).scores
+    assert np.array_equal(whole, np.concatenate([evaluator.rollout(pop[s], tasks).scores for s in (slice(0, 2), slice(2, 5))]))
+
+
 def test_evaluation_is_deterministic_and_cache_independent():
     backend, tasks, pop = setup(moves=1)
     a = Evaluator(backend).rollout(pop, tasks).scores
