@@ -8,6 +8,7 @@ from mjthread.backends.base import Backend
 
 BACKENDS = {
     "kinematic": "mjthread.backends.kinematic:KinematicBackend",
+    "mujoco": "mjthread.backends.mujoco:MujocoBackend",
 }
 """Registry: backend name -> "module:class". Modules are imported on first use."""
 

@@ -1,0 +1,205 @@
+"""The MuJoCo scene of the thread: its options, the compiled model, and where things live in it.
+
+`MujocoConfig` holds every option of the physics backend with its default. `Scene` loads
+`assets/thread.xml` with dm_control's PyMJCF, writes the options into it, compiles it, and
+records the addresses the backend needs (vertex joints, the weld, the camera), so that the
+hot path indexes flat arrays instead of looking names up.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from mjthread.geometry import FIELD_HALF, cell_size
+
+SCENE_PATH = Path(__file__).resolve().parents[2] / "assets" / "thread.xml"
+"""The scene file; `MJTHREAD_SCENE` in the environment overrides it."""
+OBSERVATIONS = ("render", "raster")
+"""Values of `MujocoConfig.observation`."""
+CAMERA_VIEWS = ("beads", "thread")
+"""Values of `MujocoConfig.camera` (see `mjthread.backends.mujoco_camera`)."""
+
+
+@dataclasses.dataclass(frozen=True)
+class MujocoConfig:
+    """Options of the MuJoCo thread: the physics, the pick-and-place program, the guard, the camera."""
+
+    n_nodes: int = 32
+    """Vertices of the cable (as the kinematic backend's nodes, so states are interchangeable)."""
+    spacing: float = cell_size(48)
+    """Rest length of each edge, field units (one 48x48 grid cell)."""
+    radius: float = 0.01
+    """Radius of the cable (collision and rendering), field units; below spacing / 2."""
+    mass: float = 0.05
+    """Total mass of the cable, kg (spread evenly over the vertices)."""
+    young: float = 0.0
+    """Young's modulus of the rod (bending and twist stiffness), Pa; 0: a limp thread, no bending."""
+    poisson: float = 0.3
+    """Poisson's ratio of the rod (sets the twist stiffness relative to bending)."""
+    damping: float = 0.05
+    """Rayleigh damping of the rod's elasticity, s (only with young > 0)."""
+    drag: float = 0.005
+    """Air drag on each vertex, N s per field unit (damping of its slide joints)."""
+    friction: float = 1.0
+    """Sliding friction coefficient between the cable and the table."""
+    rolling_friction: float = 0.01
+    """Rolling friction of the cable on the table, field units (stops an elastic rod rolling on)."""
+    timestep: float = 0.005
+    """Physics time step, s."""
+    contact_timeconst: float = 0.01
+    """Time constant of the cable's contacts with the table, s (at least 2 time steps)."""
+    edge_timeconst: float = 0.002
+    """Time constant of the inextensibility constraint on the edges, s (smaller: stiffer)."""
+    weld_timeconst: float = 0.01
+    """Time constant of the gripper's weld, s."""
+    lift: float = 0.1
+    """Height the gripper lifts the grasped vertex before moving, field units."""
+    glide: float = 0.2
+    """Horizontal distance over which the gripper comes down onto the target, field units (0: straight down)."""
+    drop: float = 0.0
+    """Height above the table at which the gripper lets go, field units (0: it lays the vertex down)."""
+    speed: float = 1.0
+    """Speed of the gripper while lifting, moving and lowering, field units per second."""
+    hold: float = 0.2
+    """Time the gripper holds the vertex at the target on the table before releasing, s."""
+    rest_speed: float = 5e-3
+    """The thread is at rest when no vertex moves faster than this, field units per second."""
+    settle: float = 2.0
+    """Longest time the thread may take to come to rest after release, s (then it is taken as it is)."""
+    check_every: int = 20
+    """Steps between rest and divergence checks (one batched rollout call each)."""
+    stretch_limit: float = 1.5
+    """An edge longer than this many spacings marks the manipulation as diverged."""
+    threads: int = 0
+    """Threads stepping the simulations (0: one per CPU). Results do not depend on it."""
+    observation: str = "render"
+    """What `observe` returns: "render" (the top camera's mask of the thread) or "raster"."""
+    camera: str = "beads"
+    """What the camera mask shows: "beads" (the cable's vertices) or "thread" (the continuous cable)."""
+    render_scale: int = 8
+    """The camera mask is rendered at this many pixels per grid cell, then any-pooled."""
+    shape_angle: float = 30.0
+    """Turning-angle limit of the random initial shapes, degrees (the kinematic backend's max_angle)."""
+
+    def __post_init__(self):
+        def positive(name, value):
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
+                raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
+
+        def integer(name, value, minimum):
+            if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
+                raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
+
+        integer("n_nodes", self.n_nodes, 3)
+        for name in ("spacing", "radius", "mass", "timestep", "contact_timeconst", "edge_timeconst", "weld_timeconst",
+                     "lift", "speed", "rest_speed", "settle"):
+            positive(name, getattr(self, name))
+        for name in ("young", "damping", "drag", "friction", "rolling_friction", "hold", "glide", "drop"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
+                raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
+        if not (isinstance(self.poisson, (int, float)) and 0.0 <= self.poisson < 0.5):
+            raise ValueError(f"poisson must be in [0, 0.5), got {self.poisson!r}")
+        if self.radius >= self.spacing / 2:
+            raise ValueError(f"radius must be below spacing / 2 = {self.spacing / 2:g}, got {self.radius!r}")
+        if (self.n_nodes - 1) * self.spacing >= 2.0 * FIELD_HALF:
+            raise ValueError(f"a thread of {self.n_nodes} nodes at spacing {self.spacing} does not fit the field")
+        if self.lift >= 0.3:
+            raise ValueError(f"lift must stay below the table's rim (0.3), got {self.lift!r}")
+        integer("check_every", self.check_every, 1)
+        if not (isinstance(self.stretch_limit, (int, float)) and self.stretch_limit > 1.0):
+            raise ValueError(f"stretch_limit must be a number > 1, got {self.stretch_limit!r}")
+        integer("threads", self.threads, 0)
+        if self.observation not in OBSERVATIONS:
+            raise ValueError(f"observation must be one of {', '.join(OBSERVATIONS)}, got {self.observation!r}")
+        if self.camera not in CAMERA_VIEWS:
+            raise ValueError(f"camera must be one of {', '.join(CAMERA_VIEWS)}, got {self.camera!r}")
+        integer("render_scale", self.render_scale, 1)
+        if not (isinstance(self.shape_angle, (int, float)) and 0.0 < self.shape_angle < 180.0):
+            raise ValueError(f"shape_angle must be in (0, 180) degrees, got {self.shape_angle!r}")
+
+    def steps(self, seconds) -> np.ndarray:
+        """Whole physics steps covering a duration: seconds (...,) -> (...,) int64 >= 1."""
+        return np.maximum(1, np.ceil(np.asarray(seconds) / self.timestep - 1e-9)).astype(np.int64)
+
+
+class Scene:
+    """The compiled model of a `MujocoConfig`, and the addresses the backend uses.
+
+    Attributes (n = config.n_nodes):
+      model: the MjModel.
+      vertex_body: (n,) body id of each vertex.
+      vertex_qpos: (n, 3) qpos address of each vertex's x, y, z slide joint.
+      vertex_dof: (n, 3) dof address of the same joints.
+      vertex_origin: (n, 3) position of each vertex at qpos = 0.
+      weld: equality id of the gripper's weld; the other equalities stay active.
+      rest_height: height of a vertex resting on the table.
+    """
+
+    def __init__(self, config: MujocoConfig):
+        self.config = config
+        self.xml = build_xml(config)
+        self.model = mujoco.MjModel.from_xml_string(self.xml)
+        model = self.model
+        flex = 0
+        start, count = model.flex_vertadr[flex], model.flex_vertnum[flex]
+        self.vertex_body = model.flex_vertbodyid[start:start + count].copy()
+        joints = model.body_jntadr[self.vertex_body][:, None] + np.arange(3)
+        if not (model.body_jntnum[self.vertex_body] == 3).all() or not (model.jnt_type[joints] == mujoco.mjtJoint.mjJNT_SLIDE).all():
+            raise RuntimeError("the scene's flex vertices must each have three slide joints")
+        self.vertex_qpos = model.jnt_qposadr[joints]
+        self.vertex_dof = model.jnt_dofadr[joints]
+        self.vertex_origin = model.body_pos[self.vertex_body].copy()
+        model.dof_damping[self.vertex_dof.ravel()] = config.drag  # flexcomp joints take no attributes
+        self.weld = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_EQUALITY, "grab")
+        self.gripper = model.body_mocapid[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "gripper")]
+        self.camera = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, "top")
+        self.rest_height = config.radius  # refined by the backend once it has settled a thread
+
+    @property
+    def n_nodes(self) -> int:
+        return len(self.vertex_body)
+
+    def qpos(self, positions: np.ndarray) -> np.ndarray:
+        """Joint positions that put the vertices at `positions` (..., n, 3): -> (..., n, 3) slide values.
+
+        Index a qpos vector with `vertex_qpos` to write them.
+        """
+        return positions - self.vertex_origin
+
+    def positions(self, qpos: np.ndarray) -> np.ndarray:
+        """Vertex positions (..., n, 3) from full qpos vectors (..., nq)."""
+        return qpos[..., self.vertex_qpos] + self.vertex_origin
+
+
+def build_xml(config: MujocoConfig) -> str:
+    """The scene's MJCF text with the options of `config` written in (PyMJCF)."""
+    from dm_control import mjcf
+
+    path = Path(os.environ.get("MJTHREAD_SCENE", SCENE_PATH))
+    if not path.is_file():
+        raise FileNotFoundError(f"MuJoCo scene not found: {path} (set MJTHREAD_SCENE to its path)")
+    root = mjcf.from_path(str(path))
+    root.option.timestep = config.timestep
+    thread = root.find("flexcomp", "thread")
+    thread.count = [config.n_nodes, 1, 1]
+    thread.spacing = [config.spacing, 1, 1]
+    thread.radius = config.radius
+    thread.mass = config.mass
+    thread.pos = [0.0, 0.0, config.radius]
+    friction = [config.friction, thread.contact.friction[1], config.rolling_friction]
+    thread.contact.friction = friction
+    thread.contact.solref = [config.contact_timeconst, 1.0]
+    root.find("geom", "table").friction = friction
+    thread.edge.solref = [config.edge_timeconst, 1.0]
+    thread.elasticity.young = config.young
+    thread.elasticity.poisson = config.poisson
+    thread.elasticity.damping = config.damping
+    root.find("equality", "grab").solref = [config.weld_timeconst, 1.0]
+    return root.to_xml_string()
