@@ -1,7 +1,7 @@
 """mjthread: a thread on a table, simulated by MuJoCo physics or the paper's kinematic model.
 
 Public API (stable names): `make_backend`, `rasterize`, `distance`, `task_score`,
-`make_tasks`, `Tasks`, `Backend`.
+`make_tasks`, `Tasks`, `Backend`, `ThreadEnv`.
 """
 
 import os
@@ -9,6 +9,7 @@ import os
 os.environ.setdefault("MUJOCO_GL", "egl")  # must precede any import of mujoco
 
 from mjthread.backends import BACKENDS, Backend, make_backend  # noqa: E402
+from mjthread.env import ThreadEnv  # noqa: E402
 from mjthread.geometry import RESOLUTION, cell_size, distance, task_score  # noqa: E402
 from mjthread.raster import rasterize  # noqa: E402
 from mjthread.tasks import Tasks, make_tasks  # noqa: E402
@@ -18,6 +19,7 @@ __all__ = [
     "Backend",
     "RESOLUTION",
     "Tasks",
+    "ThreadEnv",
     "cell_size",
     "distance",
     "make_backend",

@@ -70,6 +70,8 @@ class MujocoBackend(Backend):
         """Which rows of the last `apply` diverged, (B,) bool."""
         self.last_steps = np.zeros(0, dtype=np.int64)
         """Physics steps each row of the last `apply` took, (B,) (0 for node = -1)."""
+        self.last_at_rest = np.zeros(0, dtype=bool)
+        """Which rows of the last `apply` came to rest before the settle cap, (B,) bool (True for node = -1)."""
         self._camera: Camera | None = None
         self._last: mujoco_rollout.Outcome | None = None
         self.scene.rest_height = self._rest_height()
@@ -85,16 +87,18 @@ class MujocoBackend(Backend):
     def apply(self, states: np.ndarray, node: np.ndarray, target: np.ndarray) -> np.ndarray:
         """Pick up `node` of each state and put it down at `target` (see `Backend.apply`).
 
-        Also sets `last_failed` and `last_steps` for the rows of this call.
+        Also sets `last_failed`, `last_steps` and `last_at_rest` for the rows of this call.
         """
         self._last = None
         result = super().apply(states, node, target)
         moving = np.flatnonzero(np.asarray(node) >= 0)
         self.last_failed = np.zeros(len(result), dtype=bool)
         self.last_steps = np.zeros(len(result), dtype=np.int64)
+        self.last_at_rest = np.ones(len(result), dtype=bool)
         if self._last is not None:
             self.last_failed[moving] = self._last.failed
             self.last_steps[moving] = self._last.steps
+            self.last_at_rest[moving] = self._last.at_rest
         return result
 
     def _manipulate(self, states, node, target):

@@ -93,9 +93,9 @@ class Camera:
     def _mask_option(self) -> mujoco.MjvOption:
         option = mujoco.MjvOption()
         option.geomgroup[:] = 0  # the thread only: no table, rim or gripper
+        flags = mujoco.mjtVisFlag
+        option.flags[flags.mjVIS_FLEXVERT] = True  # with the skin: a chain of capsules, ends included
         if self.view == "beads":
-            flags = mujoco.mjtVisFlag
-            option.flags[flags.mjVIS_FLEXVERT] = True
             option.flags[flags.mjVIS_FLEXEDGE] = False
             option.flags[flags.mjVIS_FLEXSKIN] = False
         return option
