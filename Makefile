@@ -25,6 +25,7 @@ test: $(STAMP)
 
 bench: $(STAMP)
 	$(PY) bench/bench_kinematic.py
+	$(PY) bench/bench_mujoco.py
 
 clean:
 	rm -rf $(VENV) out

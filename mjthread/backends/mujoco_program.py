@@ -84,7 +84,7 @@ def pick_and_place(config: MujocoConfig, positions: np.ndarray, node: np.ndarray
     """
     m = len(node)
     start = positions[np.arange(m), node]
-    down = np.concatenate([target, np.full((m, 1), rest_height + config.drop)], axis=1)
+    down = np.concatenate([target, np.full((m, 1), rest_height)], axis=1)
     up = np.array([0.0, 0.0, config.lift])
     way = target - start[:, :2]
     length = np.sqrt((way ** 2).sum(axis=1, keepdims=True))

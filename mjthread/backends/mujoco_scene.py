@@ -62,8 +62,6 @@ class MujocoConfig:
     """Height the gripper lifts the grasped vertex before moving, field units."""
     glide: float = 0.2
     """Horizontal distance over which the gripper comes down onto the target, field units (0: straight down)."""
-    drop: float = 0.0
-    """Height above the table at which the gripper lets go, field units (0: it lays the vertex down)."""
     speed: float = 1.0
     """Speed of the gripper while lifting, moving and lowering, field units per second."""
     hold: float = 0.2
@@ -100,7 +98,7 @@ class MujocoConfig:
         for name in ("spacing", "radius", "mass", "timestep", "contact_timeconst", "edge_timeconst", "weld_timeconst",
                      "lift", "speed", "rest_speed", "settle"):
             positive(name, getattr(self, name))
-        for name in ("young", "damping", "drag", "friction", "rolling_friction", "hold", "glide", "drop"):
+        for name in ("young", "damping", "drag", "friction", "rolling_friction", "hold", "glide"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
                 raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
