@@ -1,6 +1,6 @@
 """MuJoCo backend throughput against a bare `Batch.rollout` of the same work, render rate, and agreement figures.
 
-    .venv/bin/python bench/bench_mujoco.py [--batches 256 1024] [--threads 1 2] [--seed 0]
+    .venv/bin/python bench/bench_mujoco.py [--batches 256 1024] [--threads 1 2] [--repeat 2] [--seed 0]
 
 For each batch size and thread count: manipulations per second of `MujocoBackend.apply`
 (random nodes, targets uniform in the field, from settled random states), beside one bare
@@ -68,6 +68,7 @@ def main() -> None:
     p.add_argument("--threads", type=int, nargs="+", default=[1, 2])
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--frames", type=int, default=256, help="observations timed per camera view")
+    p.add_argument("--repeat", type=int, default=2, help="timings per figure; the fastest counts (the machine may be shared)")
     args = p.parse_args()
 
     backend = make_backend("mujoco", observation="raster")
@@ -86,20 +87,23 @@ def main() -> None:
     node = rng.integers(0, cfg.n_nodes, biggest)
     target = rng.uniform(-1.0, 1.0, (biggest, 2))
 
-    print("\nmanipulations/s            ours      bare rollout   ours/bare   steps/manipulation")
+    print(f"\nmanipulations/s (best of {args.repeat}, ours and bare interleaved)"
+          "\n                            ours      bare rollout   ours/bare   steps/manipulation")
     results = {}
     for batch in args.batches:
         for threads in args.threads:
             ours = make_backend("mujoco", observation="raster", threads=threads)
             s, g, t = states[:batch], node[:batch], target[:batch]
-            begin = time.perf_counter()
-            result = ours.apply(s, g, t)
-            elapsed = time.perf_counter() - begin
-            steps = ours.last_steps.sum()
-            bare = bare_rollout(ours, s, g, t, int(np.ceil(steps / batch)), threads)
+            best, best_bare = np.inf, np.inf
+            for _ in range(args.repeat):
+                begin = time.perf_counter()
+                result = ours.apply(s, g, t)
+                best = min(best, time.perf_counter() - begin)
+                steps = ours.last_steps.sum()
+                best_bare = min(best_bare, bare_rollout(ours, s, g, t, int(np.ceil(steps / batch)), threads))
             results[batch] = (result, ours.last_failed.copy())
-            print(f"  batch {batch:5d}, {threads} thread{'s' if threads > 1 else ' '}  {batch / elapsed:8.1f}  {batch / bare:12.1f}"
-                  f"   {bare / elapsed:9.3f}   {steps / batch:8.0f}   (failed {ours.last_failed.sum()}, "
+            print(f"  batch {batch:5d}, {threads} thread{'s' if threads > 1 else ' '}  {batch / best:8.1f}  {batch / best_bare:12.1f}"
+                  f"   {best_bare / best:9.3f}   {steps / batch:8.0f}   (failed {ours.last_failed.sum()}, "
                   f"not at rest {(~ours.last_at_rest).sum()})")
 
     result, failed = results[biggest]

@@ -80,15 +80,17 @@ def pick_and_place(config: MujocoConfig, positions: np.ndarray, node: np.ndarray
     it is), rises by `config.lift`, travels towards the target and comes down onto it along
     the last `config.glide` of the way (so the thread hanging behind it is laid down on the
     table rather than pressed into it), all at `config.speed`, then holds for `config.hold`
-    before it lets go.
+    before it lets go. A move shorter than `config.glide` rises proportionally less.
     """
     m = len(node)
     start = positions[np.arange(m), node]
     down = np.concatenate([target, np.full((m, 1), rest_height)], axis=1)
-    up = np.array([0.0, 0.0, config.lift])
     way = target - start[:, :2]
     length = np.sqrt((way ** 2).sum(axis=1, keepdims=True))
     run = np.minimum(length, config.glide) * np.divide(way, length, out=np.zeros_like(way), where=length > 0)
+    # A move shorter than the glide lifts less, so that no descent is steeper than lift / glide.
+    height = config.lift * (np.minimum(length / config.glide, 1.0) if config.glide > 0 else np.ones_like(length))
+    up = np.concatenate([np.zeros((m, 2)), height], axis=1)
     approach = np.concatenate([target - run, start[:, 2:]], axis=1) + up
     waypoints = np.stack([start, start + up, approach, down, down], axis=1)
     moves = np.sqrt((np.diff(waypoints[:, :4], axis=1) ** 2).sum(axis=-1))  # (M, 3)

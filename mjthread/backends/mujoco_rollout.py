@@ -79,20 +79,19 @@ def run(scene: Scene, positions: np.ndarray, program: Program, *, threads: int =
     active = np.arange(m)
     first = 0
     while active.size:
-        record = ("qpos",) if recorder else ()
+        records = {"qpos": np.empty((len(active), chunk, model.nq))} if recorder else {}
         try:
-            out = batch.rollout(chunk, control=program.control(scene, active, first, chunk),
-                                control_spec=CONTROL_SPEC, record=record, ids=active)
-        except mujoco.batch.SimulationError as error:
+            batch.rollout(chunk, control=program.control(scene, active, first, chunk), control_spec=CONTROL_SPEC,
+                          record=tuple(records), ids=active, out=records)
+        except mujoco.batch.SimulationError as error:  # the other simulations of the call ran on
             errored = np.isin(active, error.ids)
             for sim in active[errored]:
                 failed[sim], reasons[sim] = True, f"MuJoCo error: {batch.error(int(sim))}"
             steps[active[errored]] = first
-            out = None
-            active = active[~errored]
+            active, records = active[~errored], {k: r[~errored] for k, r in records.items()}
         first += chunk
-        if recorder and out is not None and active.size:
-            recorder.add(active, first - chunk, out["qpos"])
+        if recorder and active.size:
+            recorder.add(active, first - chunk, records["qpos"])
         if not active.size:
             break
         q, v = qpos[active], qvel[active]

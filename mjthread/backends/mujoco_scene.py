@@ -22,6 +22,8 @@ SCENE_PATH = Path(__file__).resolve().parents[2] / "assets" / "thread.xml"
 """The scene file; `MJTHREAD_SCENE` in the environment overrides it."""
 OBSERVATIONS = ("render", "raster")
 """Values of `MujocoConfig.observation`."""
+RIM_HEIGHT = 0.3
+"""Height of the table's rim in assets/thread.xml; the gripper must lift below it."""
 CAMERA_VIEWS = ("beads", "thread")
 """Values of `MujocoConfig.camera` (see `mjthread.backends.mujoco_camera`)."""
 
@@ -108,8 +110,8 @@ class MujocoConfig:
             raise ValueError(f"radius must be below spacing / 2 = {self.spacing / 2:g}, got {self.radius!r}")
         if (self.n_nodes - 1) * self.spacing >= 2.0 * FIELD_HALF:
             raise ValueError(f"a thread of {self.n_nodes} nodes at spacing {self.spacing} does not fit the field")
-        if self.lift >= 0.3:
-            raise ValueError(f"lift must stay below the table's rim (0.3), got {self.lift!r}")
+        if self.lift >= RIM_HEIGHT:
+            raise ValueError(f"lift must stay below the table's rim ({RIM_HEIGHT}), got {self.lift!r}")
         integer("check_every", self.check_every, 1)
         if not (isinstance(self.stretch_limit, (int, float)) and self.stretch_limit > 1.0):
             raise ValueError(f"stretch_limit must be a number > 1, got {self.stretch_limit!r}")
