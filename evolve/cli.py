@@ -1,6 +1,6 @@
 """The `evolve` command line (also `python -m evolve`).
 
-    evolve train [--preset quick] [--backend kinematic] [--moves 1] [--generations 200] ...
+    evolve train [--preset quick] [--backend mujoco|kinematic] [--moves 1] [--generations 200] ...
     evolve evaluate RUN [--tasks 512] [--backend ...] [--json]
     evolve video RUN [--tasks 3] [--out policy.mp4|.gif] [--backend ...] [--seed 0]
     evolve figures RUN [--out RUN/figures]
@@ -154,7 +154,7 @@ def parser() -> argparse.ArgumentParser:
     t = sub.add_parser("train", help="evolve a policy; writes a run folder")
     t.add_argument("--preset", help=f"starting settings: {', '.join(PRESETS)}")
     t.add_argument("--config", type=Path, help="TOML file of settings (keys as in evolve.config.TrainConfig)")
-    t.add_argument("--backend", choices=sorted(BACKENDS), help="thread simulator (default kinematic)")
+    t.add_argument("--backend", choices=sorted(BACKENDS), help="thread simulator (default mujoco; the paper-* presets use kinematic)")
     t.add_argument("--moves", type=positive, help="moves per task: 1 (one-step) or 2 (two-step)")
     t.add_argument("--generations", type=positive, help="generations to evolve (default 200)")
     t.add_argument("--population", type=positive, help="individuals per generation (default 64)")

@@ -20,8 +20,8 @@ class ConfigError(ValueError):
 class TrainConfig:
     """Everything that determines a training run (with its seed, the whole run)."""
 
-    backend: str = "kinematic"
-    """Thread simulator: one of mjthread.BACKENDS."""
+    backend: str = "mujoco"
+    """Thread simulator: one of mjthread.BACKENDS (the physics-grounded variant by default)."""
     backend_options: dict = dataclasses.field(default_factory=dict)
     """Keyword options for the backend (e.g. n_nodes, max_angle)."""
     moves: int = 1
@@ -117,7 +117,7 @@ class TrainConfig:
 PRESETS = {
     "paper-one-step": dict(backend="kinematic", moves=1, generations=200, population=64, tasks=64),
     "paper-two-step": dict(backend="kinematic", moves=2, generations=200, population=64, tasks=32),
-    "quick": dict(moves=1, generations=12, population=16, tasks=16, eval_tasks=128),
+    "quick": dict(backend="mujoco", moves=1, generations=12, population=16, tasks=16, eval_tasks=128),
 }
 """Named starting points; command-line options and config files override them."""
 

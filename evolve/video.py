@@ -52,47 +52,66 @@ def policy_video(path, ensemble: Ensemble, backend: Backend, tasks: Tasks, layou
     """Write a video of `ensemble` playing `tasks` on `backend`. Returns the frame count."""
     rollout = Evaluator(backend).rollout([ensemble], tasks, keep_maps=True)
     frames: list[np.ndarray] = []
-    K = len(tasks)
+    K, size = len(tasks), layout.panel
     for t in range(K):
         start, goal = tasks.start[t], tasks.goal[t]
         for move in range(tasks.moves):
             maps = rollout.maps[move][0, t]
             before = rollout.states[move][0, t]
             node, target = int(rollout.nodes[0, t, move]), rollout.targets[0, t, move]
-            pick_at = before[node] if node >= 0 else None
-            side = [heatmap(maps[0], layout.panel), heatmap(maps[1], layout.panel)]
+            marks = (before[node] if node >= 0 else None, target)
+            side = [heatmap(maps[0], size), heatmap(maps[1], size)]
             label = f"task {t + 1}/{K}  move {move + 1}/{tasks.moves}  " + (f"pick node {node}" if node >= 0 else "no node near the pick")
             if move == 0:
-                still = _field(backend, start, start, goal, layout.panel, pick_at, target)
+                still = _overlay(field_images(backend, start[None], size)[0], start, goal, *marks)
                 frames += [_frame(still, side, f"task {t + 1}/{K}  start (white) and goal (green)")] * layout.hold
-            for state in manipulation(backend, before, node, target, layout.frames_per_move):
-                frames.append(_frame(_field(backend, state, start, goal, layout.panel, pick_at, target), side, label))
-        final = rollout.states[-1][0, t]
-        end = _field(backend, final, start, goal, layout.panel, None, None)
+            for image in manipulation_images(backend, before, node, target, layout.frames_per_move, size):
+                frames.append(_frame(_overlay(image, start, goal, *marks), side, label))
+        end = _overlay(field_images(backend, rollout.states[-1][0, t][None], size)[0], start, goal, None, None)
         score = f"task {t + 1}/{K}  score {rollout.scores[0, t]:.3f}  (0 = solved, 1 = unchanged)"
         frames += [_frame(end, side, score)] * layout.hold
     return write_video(path, frames, fps=layout.fps)
 
 
-def manipulation(backend: Backend, state: np.ndarray, node: int, target: np.ndarray, count: int) -> list[np.ndarray]:
-    """`count` states (n, 2) of one manipulation, from just after the pick to the result."""
+def manipulation_images(backend: Backend, state: np.ndarray, node: int, target: np.ndarray, count: int, size: int) -> list[np.ndarray]:
+    """`count` pictures (size, size, 3) of one manipulation, from the pick to the settled result.
+
+    The physics backend's own camera frames (with the gripper), or the kinematic drag's
+    sub-steps drawn with numpy; either is resampled evenly to `count` frames.
+    """
     if node < 0:
-        return [state] * count
-    if hasattr(backend, "drag_frames"):
-        path = [f[0] for f in backend.drag_frames(state[None], np.array([node]), np.asarray(target)[None])]
-    else:
-        path = list(backend.manipulation_frames(state, node, target))
+        return [field_images(backend, state[None], size)[0]] * count
+    node_a, target_a = np.array([node]), np.asarray(target, dtype=np.float64)[None]
+    if hasattr(backend, "manipulation_frames"):
+        frames = backend.manipulation_frames(state[None], node_a, target_a, stride=PHYSICS_STRIDE)
+        picks = np.round(np.linspace(0, len(frames.vertices) - 1, count)).astype(int)
+        return list(backend.render(frames.vertices[picks, 0], size=size, gripper=frames.gripper[picks, 0]))
+    path = [f[0] for f in backend.drag_frames(state[None], node_a, target_a)]
     picks = np.round(np.linspace(0, len(path) - 1, count)).astype(int)
-    return [path[i] for i in picks]
+    return list(field_images(backend, np.stack([path[i] for i in picks]), size))
 
 
-def _field(backend, state, start, goal, size, pick, place) -> np.ndarray:
-    image = backend.render_rgb(state[None], size)[0] if hasattr(backend, "render_rgb") else blank(size)
+def field_images(backend: Backend, states: np.ndarray, size: int) -> np.ndarray:
+    """Pictures of thread states (F, n, 2): the backend's camera if it has one, else numpy lines."""
+    if hasattr(backend, "render"):
+        return backend.render(states, size=size)
+    images = np.stack([blank(size) for _ in states])
+    for image, state in zip(images, states):
+        draw_thread(image, state, START, max(1.5, size / 120))
+    return images
+
+
+PHYSICS_STRIDE = 5
+"""Physics steps between the frames taken of a manipulation (resampled afterwards)."""
+
+
+def _overlay(image, start, goal, pick, place) -> np.ndarray:
+    """Draw the start's echo (red), the goal (green) and the pick and place markers onto a field picture."""
+    image = image.copy()
+    size = image.shape[0]
     width = max(1.5, size / 120)
     draw_thread(image, start, ECHO, width * 0.6)
     draw_thread(image, goal, GOAL, width)
-    if not hasattr(backend, "render_rgb"):
-        draw_thread(image, state, START, width)
     if pick is not None:
         draw_marker(image, pick, MARK, radius=size / 40)
     if place is not None:

@@ -8,7 +8,7 @@ from evolve.run import Run
 from evolve.video import VideoLayout
 from mjthread.video import video_info
 
-TINY = dict(population=4, generations=2, tasks=3, eval_tasks=8, layers=[[2, 2], [2, 2]], kernel_size=5,
+TINY = dict(backend="kinematic", population=4, generations=2, tasks=3, eval_tasks=8, layers=[[2, 2], [2, 2]], kernel_size=5,
             backend_options={"n_nodes": 10})
 
 
@@ -63,3 +63,16 @@ def test_run_without_checkpoint_gives_one_error_line(tmp_path, capsys):
     assert main(["video", str(tmp_path / "empty"), "--out", str(tmp_path / "v.mp4")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "no checkpoint" in err[0]
+
+
+def test_physics_video_comes_from_the_camera(tmp_path):
+    from mjthread.backends.mujoco_camera import rendering_problem
+
+    problem = rendering_problem()
+    if problem:
+        pytest.skip(problem)
+    folder = tmp_path / "physics"
+    Run.create(folder, TrainConfig.from_dict({**TINY, "backend": "mujoco", "backend_options": {"n_nodes": 10}})).train(out=None)
+    out = tmp_path / "physics.gif"
+    assert main(["video", str(folder), "--tasks", "1", "--out", str(out), "--panel", "64", "--frames-per-move", "4", "--hold", "2"]) == 0
+    assert video_info(out) == (VideoLayout(hold=2, frames_per_move=4).frames(1, 1), 192, 88)

@@ -9,7 +9,7 @@ from evolve.config import ConfigError, TrainConfig
 from evolve.evaluate import Evaluator
 from evolve.run import Run, RunError
 
-TINY = dict(population=4, generations=2, tasks=3, eval_tasks=8, layers=[[2, 2], [2, 2]], kernel_size=5,
+TINY = dict(backend="kinematic", population=4, generations=2, tasks=3, eval_tasks=8, layers=[[2, 2], [2, 2]], kernel_size=5,
             backend_options={"n_nodes": 10})
 
 
@@ -78,7 +78,8 @@ def test_run_folder_holds_no_pickles(tmp_path):
 
 def test_quick_preset_end_to_end_through_the_cli(tmp_path, capsys):
     out = tmp_path / "quick"
-    assert main(["train", "--preset", "quick", "--generations", "2", "--population", "4", "--tasks", "4", "--out", str(out)]) == 0
+    assert main(["train", "--preset", "quick", "--backend", "kinematic", "--generations", "2", "--population", "4",
+                 "--tasks", "4", "--out", str(out)]) == 0
     err = capsys.readouterr().err
     assert "gen    2/2" in err and "policy" in err
     assert main(["evaluate", str(out), "--tasks", "8", "--json"]) == 0
@@ -139,3 +140,20 @@ def test_existing_run_is_not_overwritten(tmp_path):
 def test_bad_config_values(changes, match):
     with pytest.raises(ConfigError, match=match):
         tiny(**changes)
+
+
+def test_training_and_evaluating_on_the_physics_backend_end_to_end(tmp_path, capsys):
+    path = tmp_path / "physics.toml"
+    path.write_text('population = 4\ngenerations = 2\ntasks = 2\neval_tasks = 3\nlayers = [[2, 2], [2, 2]]\n'
+                    'kernel_size = 5\n[backend_options]\nn_nodes = 10\nobservation = "raster"\n')
+    out = tmp_path / "physics"
+    assert main(["train", "--config", str(path), "--out", str(out), "--quiet"]) == 0  # mujoco is the default
+    final = json.loads((out / "final.json").read_text())
+    assert final["backend"] == "mujoco" and final["tasks"] == 3 and len(final["scores"]["policy"]) == 3
+    log = Run.open(out).log()
+    assert len(log) == 2 and all(entry["failed"] == 0 for entry in log)
+    capsys.readouterr()
+    assert main(["evaluate", str(out), "--tasks", "2", "--backend", "mujoco", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["backend"] == "mujoco"
+    assert main(["evaluate", str(out), "--tasks", "2", "--backend", "kinematic", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["backend"] == "kinematic"
