@@ -11,6 +11,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import os
+import sys
 from pathlib import Path
 
 import mujoco
@@ -18,8 +19,11 @@ import numpy as np
 
 from mjthread.geometry import FIELD_HALF, cell_size
 
-SCENE_PATH = Path(__file__).resolve().parents[2] / "assets" / "thread.xml"
-"""The scene file; `MJTHREAD_SCENE` in the environment overrides it."""
+SCENE_PATHS = (
+    Path(__file__).resolve().parents[2] / "assets" / "thread.xml",  # a checkout (editable install)
+    Path(sys.prefix) / "share" / "mjthread" / "assets" / "thread.xml",  # a wheel's data files
+)
+"""Where the scene file is looked for, in order; `MJTHREAD_SCENE` in the environment overrides them."""
 OBSERVATIONS = ("render", "raster")
 """Values of `MujocoConfig.observation`."""
 RIM_HEIGHT = 0.3
@@ -182,7 +186,8 @@ def build_xml(config: MujocoConfig) -> str:
     """The scene's MJCF text with the options of `config` written in (PyMJCF)."""
     from dm_control import mjcf
 
-    path = Path(os.environ.get("MJTHREAD_SCENE", SCENE_PATH))
+    found = [p for p in SCENE_PATHS if p.is_file()]
+    path = Path(os.environ["MJTHREAD_SCENE"]) if "MJTHREAD_SCENE" in os.environ else (found or SCENE_PATHS)[0]
     if not path.is_file():
         raise FileNotFoundError(f"MuJoCo scene not found: {path} (set MJTHREAD_SCENE to its path)")
     root = mjcf.from_path(str(path))
