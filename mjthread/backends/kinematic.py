@@ -42,7 +42,8 @@ class KinematicConfig:
     n_nodes: int = 32
     """Nodes per thread (length (n_nodes - 1) * spacing)."""
     spacing: float = cell_size(48)
-    """Maximum distance between neighbouring nodes, field units (one 48x48 grid cell)."""
+    """Distance between neighbouring nodes, field units (one 48x48 grid cell): the paper's
+    maximum, kept exactly by this inextensible thread except against the field's edge."""
     max_angle: float = 30.0
     """Maximum turning angle between adjacent segments, degrees."""
     substep: float = 0.5
@@ -171,11 +172,11 @@ class KinematicBackend(Backend):
             if snapshots is not None:
                 snapshots.append((X.copy(), Y.copy()))
         if snapshots is not None:
+            history_x, history_y = np.stack([x for x, _ in snapshots]), np.stack([y for _, y in snapshots])
             for s in range(1, s_max + 1):
                 # entry k finished sub-step min(s, S) at diagonal min(s, S) + k
                 done = np.minimum(s, steps)[None, :] + entry  # (n + 1, m)
-                fx = np.stack([x for x, _ in snapshots])[done - 1, entry, rows[None, :]]
-                fy = np.stack([y for _, y in snapshots])[done - 1, entry, rows[None, :]]
+                fx, fy = history_x[done - 1, entry, rows[None, :]], history_y[done - 1, entry, rows[None, :]]
                 frames.append(_unwalk(fx, fy, sequence, order))
         return _unwalk(result_x, result_y, sequence, order)
 
@@ -222,8 +223,8 @@ def _unit(v: np.ndarray) -> np.ndarray:
 def _follow(ax, ay, qx, qy, ux, uy, cos_lim, sin_lim, spacing):
     """Move each node q to the nearest point allowed by anchor a and reference direction u.
 
-    All arrays of one shape, the limits (cosine and sine of the largest angle) too. Returns the new
-    node (x, y) and the next reference direction (x, y).
+    All arrays of one shape, the limits (cosine and sine of the largest turn) too. Returns
+    the new node (x, y) and the next reference direction (x, y).
     """
     vx = qx - ax
     vy = qy - ay
@@ -248,7 +249,12 @@ def _follow(ax, ay, qx, qy, ux, uy, cos_lim, sin_lim, spacing):
 
 
 def _stop_at_edge(ax, ay, dx, dy, ux, uy, spacing):
-    """`stop_at_edge` over arrays (C,), operation for operation."""
+    """Shorten segments that would leave the field so that they end on the field's edge.
+
+    Anchors a (inside the field), unit segment directions d, reference directions u: all
+    (C,). Returns the new points and the next reference directions (d, or u where the
+    segment shrank to nothing), each as (x, y).
+    """
     room = np.ones_like(ax)
     for a, d in ((ax, dx), (ay, dy)):
         step = spacing * d
@@ -259,22 +265,3 @@ def _stop_at_edge(ax, ay, dx, dy, ux, uy, spacing):
     px = np.minimum(np.maximum(ax + length * dx, -FIELD_HALF), FIELD_HALF)
     py = np.minimum(np.maximum(ay + length * dy, -FIELD_HALF), FIELD_HALF)
     return np.where(short, ax, px), np.where(short, ay, py), np.where(short, ux, dx), np.where(short, uy, dy)
-
-
-def stop_at_edge(ax: float, ay: float, dx: float, dy: float, ux: float, uy: float, spacing: float):
-    """Shorten a segment that would leave the field so that it ends on the field's edge.
-
-    Anchor a (inside the field), unit segment direction d, reference direction u. Returns
-    the new point and the next reference direction (d, or u if the segment shrank to
-    nothing) as (px, py, next_x, next_y).
-    """
-    room = 1.0
-    for a, d in ((ax, dx), (ay, dy)):
-        if abs(a + spacing * d) > FIELD_HALF:
-            room = min(room, (math.copysign(FIELD_HALF, d) - a) / (spacing * d))
-    length = spacing * room
-    if length <= DEGENERATE:
-        return ax, ay, ux, uy
-    px = min(max(ax + length * dx, -FIELD_HALF), FIELD_HALF)
-    py = min(max(ay + length * dy, -FIELD_HALF), FIELD_HALF)
-    return px, py, dx, dy

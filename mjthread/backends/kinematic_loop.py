@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-from mjthread.backends.kinematic import DEGENERATE, KinematicConfig, stop_at_edge
+from mjthread.backends.kinematic import DEGENERATE, KinematicConfig
 from mjthread.geometry import FIELD_HALF
 
 
@@ -82,3 +82,22 @@ def _follow(anchor, point, u, limit, spacing):
     if abs(px) > FIELD_HALF or abs(py) > FIELD_HALF:
         px, py, dx, dy = stop_at_edge(ax, ay, dx, dy, ux, uy, spacing)
     return [px, py], (dx, dy)
+
+
+def stop_at_edge(ax: float, ay: float, dx: float, dy: float, ux: float, uy: float, spacing: float):
+    """Shorten a segment that would leave the field so that it ends on the field's edge.
+
+    Anchor a (inside the field), unit segment direction d, reference direction u. Returns
+    the new point and the next reference direction (d, or u if the segment shrank to
+    nothing) as (px, py, next_x, next_y).
+    """
+    room = 1.0
+    for a, d in ((ax, dx), (ay, dy)):
+        if abs(a + spacing * d) > FIELD_HALF:
+            room = min(room, (math.copysign(FIELD_HALF, d) - a) / (spacing * d))
+    length = spacing * room
+    if length <= DEGENERATE:
+        return ax, ay, ux, uy
+    px = min(max(ax + length * dx, -FIELD_HALF), FIELD_HALF)
+    py = min(max(ay + length * dy, -FIELD_HALF), FIELD_HALF)
+    return px, py, dx, dy
