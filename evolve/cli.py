@@ -28,9 +28,11 @@ def train(args: argparse.Namespace) -> None:
         if args.out is None:
             raise ConfigError("--resume needs --out RUN, the folder of the run to continue")
         given = [f"--{name}" for name in TRAIN_FLAGS if getattr(args, name) is not None and name != "generations"]
-        if given or args.preset or args.config:
-            raise ConfigError(f"--resume continues a run with its own config; drop {', '.join(given + ['--preset/--config'][:1])}")
+        given += [flag for flag, value in (("--preset", args.preset), ("--config", args.config)) if value]
+        if given:
+            raise ConfigError(f"--resume continues a run with its own config (only --generations may change); drop {', '.join(given)}")
         run = Run.open(args.out)
+        run.checkpoint()  # a corrupt or foreign checkpoint stops here, before anything is rewritten
         if args.generations is not None:
             run = Run(run.folder, _replace(run.config, generations=args.generations))
             _rewrite_config(run)

@@ -1,6 +1,7 @@
 """A training run and its folder: config, log, checkpoints, the best policy, the final evaluation.
 
     RUN/config.json        the resolved TrainConfig
+    RUN/environment.json   versions, machine and command the run was started with
     RUN/log.jsonl          one line per generation: fitness statistics, seconds, breeding
     RUN/checkpoint.json    population, RNG states and the next generation (every generation)
     RUN/best.json          the best ensemble so far (genomes: resolution-free)
@@ -23,10 +24,10 @@ from pathlib import Path
 import numpy as np
 
 from evolve.config import TrainConfig
+from evolve.cppn import CPPN
 from evolve.ensemble import Ensemble
 from evolve.evaluate import Evaluator, oracle, oracle_in_cells, random_policy
 from evolve.ga import next_generation
-from evolve.cppn import CPPN
 from mjthread import Backend, make_backend, make_tasks
 from mjthread.files import write_json, write_npz, write_text
 
