@@ -149,9 +149,16 @@ def non_negative(text: str) -> int:
     return value
 
 
+class OneLineParser(argparse.ArgumentParser):
+    """An ArgumentParser whose errors are one line ("evolve train: error: ..."), exit 2."""
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: error: {message} (see --help)\n")
+
+
 def parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="evolve", description="Evolve CPPN-CNN policies for thread manipulation.")
-    sub = p.add_subparsers(dest="command", required=True)
+    p = OneLineParser(prog="evolve", description="Evolve CPPN-CNN policies for thread manipulation.")
+    sub = p.add_subparsers(dest="command", required=True, parser_class=OneLineParser)
 
     t = sub.add_parser("train", help="evolve a policy; writes a run folder")
     t.add_argument("--preset", help=f"starting settings: {', '.join(PRESETS)}")

@@ -27,9 +27,16 @@ def tasks_command(args: argparse.Namespace) -> None:
           f"D(start, goal) mean {d.mean():.3f}, min {d.min():.3f}")
 
 
+class OneLineParser(argparse.ArgumentParser):
+    """An ArgumentParser whose errors are one line, exit 2."""
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: error: {message} (see --help)\n")
+
+
 def parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="python -m mjthread", description=__doc__.splitlines()[0])
-    sub = p.add_subparsers(dest="command", required=True)
+    p = OneLineParser(prog="python -m mjthread", description=__doc__.splitlines()[0])
+    sub = p.add_subparsers(dest="command", required=True, parser_class=OneLineParser)
     t = sub.add_parser("tasks", help="write a PNG of example tasks (start white, goal green)")
     t.add_argument("--backend", default="kinematic", help="thread backend (default kinematic)")
     t.add_argument("--moves", type=int, default=1, help="random moves from start to goal (default 1)")
