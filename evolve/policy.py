@@ -18,10 +18,7 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
-from mjthread.geometry import cell_to_point
-
-SNAP_RADIUS = 0.1
-"""A pick snaps to the nearest node within this distance (1/20 of the field's side)."""
+from mjthread.geometry import SNAP_RADIUS, cell_to_point
 DIRECT_BELOW = 7
 """Kernels smaller than this use direct convolution under method='auto'."""
 CHUNK_BYTES = 28 * 2**20

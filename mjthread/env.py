@@ -17,11 +17,8 @@ from dm_env import specs
 
 from mjthread import validate
 from mjthread.backends import Backend, make_backend
-from mjthread.geometry import RESOLUTION, cell_to_point, task_score
+from mjthread.geometry import RESOLUTION, SNAP_RADIUS, cell_to_point, task_score
 from mjthread.tasks import Tasks, make_tasks
-
-SNAP_RADIUS = 0.1
-"""A pick cell farther than this from every node picks nothing (1/20 of the field's size)."""
 
 
 def decode_action(action, state: np.ndarray, resolution: int = RESOLUTION) -> tuple[int, np.ndarray]:
