@@ -207,7 +207,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
     try:
         args.handler(args)
-    except (ConfigError, RunError, ValueError, OSError) as exc:
+    except (ConfigError, RunError, ValueError, OSError, RuntimeError) as exc:  # RuntimeError: no offscreen GL
         print(f"evolve {args.command}: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

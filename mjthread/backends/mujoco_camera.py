@@ -37,7 +37,8 @@ def rendering_problem() -> str | None:
         with mujoco.Renderer(model, 8, 8) as renderer:
             renderer.render()
     except Exception as exc:  # any failure of the GL stack means the same thing to the caller
-        return f"offscreen rendering failed ({type(exc).__name__}: {exc})"
+        return (f"offscreen rendering failed ({type(exc).__name__}: {exc}); install EGL "
+                "(Debian/Ubuntu: apt-get install libegl1 libgl1-mesa-dri) and set MUJOCO_GL=egl")
     return None
 
 
