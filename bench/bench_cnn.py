@@ -2,7 +2,7 @@
 
     .venv/bin/python bench/bench_cnn.py [--population 64] [--tasks 64] [--baseline-individuals 8]
 
-Prints: our batched FFT CNN (cold and with warm kernel spectra) beside a plain loop of
+Prints: our batched FFT CNN beside a plain loop of
 `torch.nn.functional.conv2d` per individual (the faster of the default and channels-last
 layouts, measured on a subset of individuals in the same run); where the time goes per
 layer; and painting time per generation with and without the genome cache.
@@ -20,7 +20,7 @@ import torch.nn.functional as F
 
 from evolve import Ensemble, PaintCache, cnn_forward, paint, population_kernels
 from evolve.ga import GAConfig, next_generation
-from evolve.policy import SpectrumCache, _fft_product, _fft_size, _softmax_maps
+from evolve.policy import _fft_product, _fft_size, _softmax_maps
 from mjthread import make_backend, make_tasks, rasterize
 
 
@@ -107,20 +107,16 @@ def main() -> None:
     print(f"input density {obs.mean():.3f}; P={P} individuals x T={T} tasks = {P * T} forwards")
 
     cnn_forward([k[:2] for k in kernels], obs[:2])  # warm-up
-    cold = best_of(2, lambda: cnn_forward(kernels, obs))
-    spectra = SpectrumCache()
-    cnn_forward(kernels, obs, spectra=spectra)
-    warm = best_of(2, lambda: cnn_forward(kernels, obs, spectra=spectra))
+    ours = best_of(2, lambda: cnn_forward(kernels, obs))
     j = args.baseline_individuals
     base = {cl: best_of(1, lambda cl=cl: conv2d_loop(kernels, obs, j, cl)) * P / j for cl in (False, True)}
     baseline = min(base.values())
     print(f"\nCNN forwards, P={P} x T={T}:")
-    print(f"  batched FFT, cold spectra   {P * T / cold:8.0f} /s  ({cold:.2f} s)   ratio {baseline / cold:5.1f}x")
-    print(f"  batched FFT, warm spectra   {P * T / warm:8.0f} /s  ({warm:.2f} s)   ratio {baseline / warm:5.1f}x")
+    print(f"  batched FFT (cnn_forward)   {P * T / ours:8.0f} /s  ({ours:.2f} s)   ratio {baseline / ours:5.1f}x")
     print(f"  conv2d per individual       {P * T / baseline:8.0f} /s  ({baseline:.2f} s; default layout "
           f"{base[False]:.1f} s, channels-last {base[True]:.1f} s; {j} individuals timed)")
 
-    print("\nwhere the time goes (one cold forward, seconds):")
+    print("\nwhere the time goes (one forward, seconds):")
     print("  layer  maps    kernel FFT  input FFT  product+inverse  softmax")
     for layer, maps, t_w, t_in, t_conv, t_soft in layer_breakdown(kernels, obs):
         print(f"  {layer}      {maps[1]}->{maps[0]:<4d}  {t_w:8.2f}  {t_in:9.2f}  {t_conv:15.2f}  {t_soft:7.2f}")

@@ -18,7 +18,7 @@ import numpy as np
 
 from evolve.ensemble import Ensemble, population_kernels
 from evolve.paint import PaintCache
-from evolve.policy import SpectrumCache, cnn_forward, decode
+from evolve.policy import cnn_forward, decode
 from mjthread import Backend, Tasks, task_score
 from mjthread.geometry import cell_to_point, point_to_cell
 
@@ -56,7 +56,6 @@ class Evaluator:
         self.resolution = resolution
         self.device = device
         self.paint_cache = PaintCache()
-        self.spectra = SpectrumCache()
 
     def kernel_size(self, ensemble: Ensemble) -> int:
         """Kernel side for this evaluator's resolution."""
@@ -97,7 +96,7 @@ class Evaluator:
                 views = observe_unique(backend, current.reshape(P * T, n, 2), R).reshape(P, T, R, R)
                 observations = np.stack([views, np.broadcast_to(goal_view, views.shape)], axis=2)
             lap("observe")
-            maps = cnn_forward(kernels, observations, device=self.device, spectra=self.spectra)
+            maps = cnn_forward(kernels, observations, device=self.device)
             lap("cnn")
             flat_maps = maps.reshape(P * T, 2, R, R)
             node, target = decode(flat_maps, current.reshape(P * T, n, 2))

@@ -11,7 +11,6 @@ version the tests compare against.
 
 from __future__ import annotations
 
-import collections
 from typing import Sequence
 
 import numpy as np
@@ -25,16 +24,13 @@ CHUNK_BYTES = 28 * 2**20
 """Approximate size of the largest spectrum held at once; individuals are processed in chunks."""
 
 
-def cnn_forward(kernels: Sequence, observations, *, device: str | torch.device = "cpu", method: str = "auto",
-                spectra: "SpectrumCache | None" = None) -> torch.Tensor:
+def cnn_forward(kernels: Sequence, observations, *, device: str | torch.device = "cpu", method: str = "auto") -> torch.Tensor:
     """Run P CNNs on T tasks each.
 
     kernels: per layer (P, out, in, k, k), first in = 2, last out = 2, layers chained.
     observations: (T, 2, R, R) shared by all individuals, or (P, T, 2, R, R); binary or
     float. Returns float32 maps (P, T, 2, R, R) on `device`, each map softmaxed over its
     R * R cells (channel 0 = pick, 1 = place). method: "auto", "fft" or "direct".
-    `spectra` caches kernel spectra between calls (kernels that did not change are not
-    transformed again).
     """
     device = torch.device(device)
     weights = _check_kernels(kernels, device)
@@ -47,55 +43,20 @@ def cnn_forward(kernels: Sequence, observations, *, device: str | torch.device =
     step = max(1, int(CHUNK_BYTES // (T * max(w.shape[1] for w in weights) * n * (n // 2 + 1) * 8)))
     out = torch.empty((P, T, 2, R, R), dtype=torch.float32, device=device)
     with torch.no_grad():
-        if use_fft:
-            kernel_spectra = [(spectra or SpectrumCache(0)).transform(w, n) for w in weights]
-            shared_spectrum = torch.fft.rfft2(x, s=(n, n)) if shared else None
+        shared_spectrum = torch.fft.rfft2(x, s=(n, n)) if use_fft and shared else None
         for start in range(0, P, step):
             stop = min(P, start + step)
             h = x if shared else x[start:stop]
             for layer, w in enumerate(weights):
                 if use_fft:
                     hf = shared_spectrum if layer == 0 and shared else torch.fft.rfft2(h, s=(n, n))
-                    h = _fft_product(hf, kernel_spectra[layer][start:stop], R, k)
+                    wf = torch.fft.rfft2(torch.flip(w[start:stop], dims=(-2, -1)), s=(n, n))
+                    h = _fft_product(hf, wf, R, k)
                 else:
                     h = _direct_layer(h, w[start:stop])
                 h = _softmax_maps(h)
             out[start:stop] = h
     return out
-
-
-class SpectrumCache:
-    """FFT spectra of kernels by content, least recently used dropped beyond `capacity` kernels."""
-
-    def __init__(self, capacity: int = 16384):
-        self.capacity = capacity
-        self._store: collections.OrderedDict = collections.OrderedDict()
-        self.transformed = 0
-        """Kernels transformed so far (misses)."""
-
-    def transform(self, w: torch.Tensor, n: int) -> torch.Tensor:
-        """Spectra of the flipped kernels (P, out, in, k, k) on an n x n grid: (P, out, in, n, n//2 + 1)."""
-        flat = w.reshape(-1, *w.shape[-2:])
-        if self.capacity <= 0:
-            self.transformed += flat.shape[0]
-            return torch.fft.rfft2(torch.flip(w, dims=(-2, -1)), s=(n, n))
-        keys = [(kernel.numpy().tobytes(), n) for kernel in flat.cpu()]
-        first: dict = {}
-        for j, key in enumerate(keys):
-            if key not in self._store:
-                first.setdefault(key, j)
-        missing = list(first.values())
-        if missing:
-            fresh = torch.fft.rfft2(torch.flip(flat[missing], dims=(-2, -1)), s=(n, n))
-            for j, spectrum in zip(missing, fresh):
-                self._store[keys[j]] = spectrum
-            self.transformed += len(missing)
-        for key in keys:
-            self._store.move_to_end(key)
-        out = torch.stack([self._store[key] for key in keys]).reshape(*w.shape[:3], n, n // 2 + 1)
-        while len(self._store) > self.capacity:
-            self._store.popitem(last=False)
-        return out
 
 
 def decode(maps, states: np.ndarray, *, snap: float = SNAP_RADIUS) -> tuple[np.ndarray, np.ndarray]:
