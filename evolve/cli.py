@@ -19,6 +19,7 @@ import numpy as np
 from evolve.config import PRESETS, ConfigError, TrainConfig, load_toml, preset
 from evolve.run import Run, RunError, format_evaluation
 from mjthread import BACKENDS
+from mjthread.cli import OneLineParser
 
 TRAIN_FLAGS = ("backend", "moves", "generations", "population", "tasks", "seed")
 
@@ -147,13 +148,6 @@ def non_negative(text: str) -> int:
     if value < 0:
         raise argparse.ArgumentTypeError(f"must be >= 0, got {value}")
     return value
-
-
-class OneLineParser(argparse.ArgumentParser):
-    """An ArgumentParser whose errors are one line ("evolve train: error: ..."), exit 2."""
-
-    def error(self, message):
-        self.exit(2, f"{self.prog}: error: {message} (see --help)\n")
 
 
 def parser() -> argparse.ArgumentParser:

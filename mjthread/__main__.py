@@ -1,64 +1,7 @@
-"""`python -m mjthread`: thread-world utilities that need no trained policy.
+"""`python -m mjthread` runs `mjthread.cli`."""
 
-    python -m mjthread tasks --moves 2 --count 8 --seed 0 --out tasks.png
-"""
-
-from __future__ import annotations
-
-import argparse
 import sys
-from pathlib import Path
 
-import numpy as np
+from mjthread.cli import main
 
-from mjthread import make_backend, make_tasks
-from mjthread.files import write_image
-from mjthread.render import grid, task_panel
-
-
-def tasks_command(args: argparse.Namespace) -> None:
-    backend = make_backend(args.backend)
-    tasks = make_tasks(backend, args.count, moves=args.moves, rng=np.random.default_rng(args.seed), threshold=args.threshold)
-    panels = [task_panel(s, g, size=args.size) for s, g in zip(tasks.start, tasks.goal)]
-    image = grid(panels, columns=min(args.columns, len(panels)))
-    write_image(args.out, image)
-    d = tasks.initial_distance
-    print(f"wrote {args.out}: {len(tasks)} {args.moves}-move tasks on {args.backend} (seed {args.seed}); "
-          f"D(start, goal) mean {d.mean():.3f}, min {d.min():.3f}")
-
-
-class OneLineParser(argparse.ArgumentParser):
-    """An ArgumentParser whose errors are one line, exit 2."""
-
-    def error(self, message):
-        self.exit(2, f"{self.prog}: error: {message} (see --help)\n")
-
-
-def parser() -> argparse.ArgumentParser:
-    p = OneLineParser(prog="python -m mjthread", description=__doc__.splitlines()[0])
-    sub = p.add_subparsers(dest="command", required=True, parser_class=OneLineParser)
-    t = sub.add_parser("tasks", help="write a PNG of example tasks (start white, goal green)")
-    t.add_argument("--backend", default="kinematic", help="thread backend (default kinematic)")
-    t.add_argument("--moves", type=int, default=1, help="random moves from start to goal (default 1)")
-    t.add_argument("--count", type=int, default=8, help="tasks to draw (default 8)")
-    t.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
-    t.add_argument("--threshold", type=float, default=0.1, help="viability threshold on D(start, goal) (default 0.1)")
-    t.add_argument("--size", type=int, default=192, help="pixels per panel side (default 192)")
-    t.add_argument("--columns", type=int, default=4, help="panels per row (default 4)")
-    t.add_argument("--out", type=Path, default=Path("tasks.png"), help="output PNG (default tasks.png)")
-    t.set_defaults(run=tasks_command)
-    return p
-
-
-def main(argv: list[str] | None = None) -> int:
-    args = parser().parse_args(argv)
-    try:
-        args.run(args)
-    except (ValueError, OSError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())
+sys.exit(main())

@@ -78,8 +78,3 @@ def turning_angles(states: np.ndarray) -> np.ndarray:
     cross = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
     dot = (a * b).sum(axis=-1)
     return np.arctan2(np.abs(cross), dot)
-
-
-def inside_field(points: np.ndarray, tol: float = 0.0) -> np.ndarray:
-    """Whether each point lies in the field (within tol): (..., 2) -> (...,) bool."""
-    return (np.abs(np.asarray(points)) <= FIELD_HALF + tol).all(axis=-1)

@@ -1,7 +1,7 @@
 import numpy as np
 
 from mjthread import make_backend, rasterize
-from mjthread.__main__ import main
+from mjthread.cli import main
 from mjthread.render import GOAL, START, draw_thread, blank, task_panel
 
 
