@@ -101,19 +101,20 @@ def main() -> None:
                 best = min(best, time.perf_counter() - begin)
                 steps = ours.last_steps.sum()
                 best_bare = min(best_bare, bare_rollout(ours, s, g, t, int(np.ceil(steps / batch)), threads))
-            results[batch] = (result, ours.last_failed.copy())
+            results[batch] = (result, ours.last_failed.copy(), ours.last_off_table.copy())
             print(f"  batch {batch:5d}, {threads} thread{'s' if threads > 1 else ' '}  {batch / best:8.1f}  {batch / best_bare:12.1f}"
                   f"   {best_bare / best:9.3f}   {steps / batch:8.0f}   (failed {ours.last_failed.sum()}, "
                   f"not at rest {(~ours.last_at_rest).sum()})")
 
-    result, failed = results[biggest]
+    result, failed, off_table = results[biggest]
     ok = ~failed
     error = np.sqrt(((result[np.arange(biggest), node] - target) ** 2).sum(axis=1))[ok]
     inside = (np.abs(target) <= 1.0 - 2 * cfg.radius).all(axis=1)[ok]
     stretch = np.abs(segment_lengths(result[ok]) / cfg.spacing - 1.0).max()
     print(f"\nedges after manipulation: largest deviation from the spacing {100 * stretch:.3f}%")
     print(f"placement error (batch {biggest}): mean {error.mean():.4f}, p99 {np.percentile(error, 99):.4f}, max {error.max():.4f};"
-          f" max for targets 0.02 or more inside the rim {error[inside].max():.4f}")
+          f" max for targets 0.02 or more inside the rim {error[inside].max():.4f}; above 0.03: {(error > 0.03).sum()}")
+    print(f"threads left with a vertex off the table: {off_table.sum()} of {biggest}")
     kinematic = make_backend("kinematic").apply(states, node, target)
     between = distance(kinematic, result)[ok]
     moved = distance(states, result)[ok]

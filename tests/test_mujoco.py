@@ -44,7 +44,7 @@ def test_manipulated_node_ends_within_003_of_its_target(backend, seed):
 
 def test_settled_threads_keep_their_length_rest_and_lie_on_the_table(backend, moved):
     states, node, target, result = moved
-    assert not backend.last_failed.any() and backend.last_at_rest.all()
+    assert not backend.last_failed.any() and backend.last_at_rest.all() and not backend.last_off_table.any()
     assert np.allclose(segment_lengths(result), backend.spacing, rtol=0.05)
     frames = backend.manipulation_frames(states[:4], node[:4], target[:4], stride=10)
     end = frames.vertices[-1]

@@ -35,6 +35,9 @@ from mjthread.shapes import random_walks
 
 log = logging.getLogger(__name__)
 
+OFF_TABLE = 0.2
+"""A settled vertex higher than this many cable radii above its rest height is off the table."""
+
 
 @dataclasses.dataclass(frozen=True)
 class ManipulationFrames:
@@ -72,6 +75,9 @@ class MujocoBackend(Backend):
         """Physics steps each row of the last `apply` took, (B,) (0 for node = -1)."""
         self.last_at_rest = np.zeros(0, dtype=bool)
         """Which rows of the last `apply` came to rest before the settle cap, (B,) bool (True for node = -1)."""
+        self.last_off_table = np.zeros(0, dtype=bool)
+        """Which rows of the last `apply` ended with a vertex more than `OFF_TABLE` radii above its
+        rest height (propped up by its rigid edges, or against the rim), (B,) bool."""
         self._camera: Camera | None = None
         self._last: mujoco_rollout.Outcome | None = None
         self.scene.rest_height = self._rest_height()
@@ -87,7 +93,8 @@ class MujocoBackend(Backend):
     def apply(self, states: np.ndarray, node: np.ndarray, target: np.ndarray) -> np.ndarray:
         """Pick up `node` of each state and put it down at `target` (see `Backend.apply`).
 
-        Also sets `last_failed`, `last_steps` and `last_at_rest` for the rows of this call.
+        Also sets `last_failed`, `last_steps`, `last_at_rest` and `last_off_table` for the rows
+        of this call.
         """
         self._last = None
         result = super().apply(states, node, target)
@@ -95,10 +102,13 @@ class MujocoBackend(Backend):
         self.last_failed = np.zeros(len(result), dtype=bool)
         self.last_steps = np.zeros(len(result), dtype=np.int64)
         self.last_at_rest = np.ones(len(result), dtype=bool)
+        self.last_off_table = np.zeros(len(result), dtype=bool)
         if self._last is not None:
             self.last_failed[moving] = self._last.failed
             self.last_steps[moving] = self._last.steps
             self.last_at_rest[moving] = self._last.at_rest
+            lifted = self._last.positions[..., 2].max(axis=1) - self.scene.rest_height
+            self.last_off_table[moving] = ~self._last.failed & (lifted > OFF_TABLE * self.config.radius)
         return result
 
     def _manipulate(self, states, node, target):

@@ -52,7 +52,7 @@ class MujocoConfig:
     """Rayleigh damping of the rod's elasticity, s (only with young > 0)."""
     drag: float = 0.005
     """Air drag on each vertex, N s per field unit (damping of its slide joints)."""
-    friction: float = 1.0
+    friction: float = 0.5
     """Sliding friction coefficient between the cable and the table."""
     rolling_friction: float = 0.01
     """Rolling friction of the cable on the table, field units (stops an elastic rod rolling on)."""
@@ -64,7 +64,7 @@ class MujocoConfig:
     """Time constant of the inextensibility constraint on the edges, s (smaller: stiffer)."""
     weld_timeconst: float = 0.01
     """Time constant of the gripper's weld, s."""
-    lift: float = 0.1
+    lift: float = 0.05
     """Height the gripper lifts the grasped vertex before moving, field units."""
     glide: float = 0.2
     """Horizontal distance over which the gripper comes down onto the target, field units (0: straight down)."""
