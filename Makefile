@@ -30,6 +30,7 @@ bench: $(STAMP)
 	$(PY) bench/bench_cnn.py
 	$(PY) bench/bench_generation.py
 	$(PY) bench/bench_mujoco.py
+	$(PY) bench/bench_placement.py
 
 # Table II of the paper on the kinematic backend: 3 seeds x (one-step, two-step), then the table.
 # An interrupted `make paper` picks up where it stopped (finished runs are kept as they are).
