@@ -53,16 +53,16 @@ def test_settled_threads_keep_their_length_rest_and_lie_on_the_table(backend, mo
 
 
 def test_off_table_flags_exactly_the_threads_left_propped_up():
-    # High friction lets the rigid edges prop a vertex up now and then (1% of these moves).
-    sticky = make_backend("mujoco", n_nodes=N, observation="raster", friction=3.0, lift=0.15)
+    # High friction and a straight descent let the rigid edges prop a vertex up (3% of these moves).
+    sticky = make_backend("mujoco", n_nodes=N, observation="raster", friction=5.0, lift=0.2, glide=0.0)
     rng = np.random.default_rng(0)
-    states = sticky.random_states(200, rng)
-    node = rng.integers(0, N, 200)
-    target = rng.uniform(-1.0, 1.0, (200, 2))
+    states = sticky.random_states(400, rng)
+    node = rng.integers(0, N, 400)
+    target = rng.uniform(-1.0, 1.0, (400, 2))
     sticky.apply(states, node, target)
     flagged = np.flatnonzero(sticky.last_off_table)
     assert flagged.size
-    rows = np.concatenate([flagged, np.flatnonzero(~sticky.last_off_table)[:3]])
+    rows = np.concatenate([flagged[:4], np.flatnonzero(~sticky.last_off_table)[:4]])
     end = sticky.manipulation_frames(states[rows], node[rows], target[rows], stride=50).vertices[-1]
     lifted = end[..., 2].max(axis=1) - sticky.scene.rest_height > 0.2 * sticky.config.radius
     assert np.array_equal(lifted, sticky.last_off_table[rows])
