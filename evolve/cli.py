@@ -12,12 +12,14 @@ import argparse
 import json
 import os
 import sys
+import tomllib
 from pathlib import Path
 
 import numpy as np
 
 from evolve.config import PRESETS, ConfigError, TrainConfig, load_toml, preset
-from evolve.run import Run, RunError, format_evaluation
+from evolve.run import Run, RunError, check_runnable, format_evaluation
+from mjthread.files import write_json
 from mjthread import BACKENDS
 from mjthread.cli import OneLineParser
 
@@ -29,19 +31,29 @@ def train(args: argparse.Namespace) -> None:
         if args.out is None:
             raise ConfigError("--resume needs --out RUN, the folder of the run to continue")
         given = [f"--{name}" for name in TRAIN_FLAGS if getattr(args, name) is not None and name != "generations"]
-        given += [flag for flag, value in (("--preset", args.preset), ("--config", args.config)) if value]
+        given += [flag for flag, value in (("--preset", args.preset), ("--config", args.config), ("--set", args.set)) if value]
         if given:
             raise ConfigError(f"--resume continues a run with its own config (only --generations may change); drop {', '.join(given)}")
         run = Run.open(args.out)
-        run.checkpoint()  # a corrupt or foreign checkpoint stops here, before anything is rewritten
-        if args.generations is not None:
-            run = Run(run.folder, _replace(run.config, generations=args.generations))
-            _rewrite_config(run)
+        state = run.checkpoint()  # a corrupt or foreign checkpoint stops here, before anything is rewritten
+        done = 0 if state is None else state["generation"]
+        generations = run.config.generations if args.generations is None else args.generations
+        if done > generations:
+            raise ConfigError(f"--generations {generations}: {run.folder} has already run {done} generations")
+        if done == generations and (run.folder / "final.json").is_file():
+            raise ConfigError(f"{run.folder} has finished its {done} generations (final.json); "
+                              f"pass --generations N > {done} to extend it")
+        check_runnable(run.config)
+        if generations != run.config.generations:
+            run = Run(run.folder, _replace(run.config, generations=generations))
+            write_json(run.folder / "config.json", run.config.to_dict())
     else:
         settings = preset(args.preset) if args.preset else {}
         if args.config:
             settings.update(load_toml(args.config))
         settings.update({name: getattr(args, name) for name in TRAIN_FLAGS if getattr(args, name) is not None})
+        for assignment in args.set or ():
+            _assign(settings, assignment)
         config = TrainConfig.from_dict(settings, where=str(args.config) if args.config else "options")
         out = args.out or Path("runs") / f"{args.preset or 'train'}-{config.backend}-{config.moves}move-seed{config.seed}"
         run = Run.create(out, config)
@@ -63,14 +75,16 @@ def video(args: argparse.Namespace) -> None:
 
     if args.out.suffix.lower() not in FORMATS:
         raise ConfigError(f"--out {args.out}: the video file must end in {' or '.join(FORMATS)}")
-    _writable(args.out.parent)
+    if not (0 < args.fps < 1000):
+        raise ConfigError(f"--fps must be in (0, 1000), got {args.fps:g}")
     run = Run.open(args.run)
     ensemble = run.best()
     backend = run.backend(args.backend)
     moves = args.moves or run.config.moves
     tasks = make_tasks(backend, args.tasks, moves=moves, rng=np.random.default_rng(args.seed), threshold=run.config.threshold)
     layout = VideoLayout(panel=args.panel, fps=args.fps, frames_per_move=args.frames_per_move, hold=args.hold)
-    count = policy_video(args.out, ensemble, backend, tasks, layout)
+    _writable(args.out.parent)
+    count = policy_video(args.out, ensemble, run.evaluator(backend), tasks, layout)
     width, height = layout.size
     print(f"wrote {args.out}: {count} frames of {width}x{height} at {args.fps:g} fps, {args.tasks} {moves}-move tasks "
           f"on {backend.name} (seed {args.seed})")
@@ -83,11 +97,13 @@ def figures(args: argparse.Namespace) -> None:
 
     run = Run.open(args.run)
     out = args.out or run.folder / "figures"
-    _writable(out)
     ensemble = run.best()
+    log = run.log()
+    final = run.final()
     backend = run.backend(args.backend)
     rng = np.random.default_rng(args.seed)
     tasks = make_tasks(backend, 8, moves=run.config.moves, rng=rng, threshold=run.config.threshold)
+    _writable(out)
     written = []
 
     def save(name, image):
@@ -95,19 +111,34 @@ def figures(args: argparse.Namespace) -> None:
         written.append(name)
 
     save("tasks.png", fig.tasks_figure(tasks))
-    save("outcomes.png", fig.outcomes_figure(ensemble, backend, tasks.subset(slice(0, 6))))
-    save("kernels.png", fig.kernels_figure(ensemble))
-    log = run.log()
+    save("outcomes.png", fig.outcomes_figure(ensemble, run.evaluator(backend), tasks.subset(slice(0, 6))))
+    save("kernels.png", fig.kernels_figure(ensemble, ensemble.architecture.kernel_size_at(run.config.resolution)))
     if log:
         fig.learning_curve(log, out / "learning.png")
         written.append("learning.png")
-    final_path = run.folder / "final.json"
-    if final_path.is_file() and "scores" in (final := json.loads(final_path.read_text())):
+    if final is not None:
         fig.score_distribution(final, out / "scores.png")
         written.append("scores.png")
     else:
-        print(f"note: {final_path} has no per-task scores yet (finish training first); skipped scores.png", file=sys.stderr)
+        print(f"note: {run.folder / 'final.json'} does not exist yet (finish training first); skipped scores.png", file=sys.stderr)
     print(f"wrote {', '.join(written)} to {out}")
+
+
+def _assign(settings: dict, assignment: str) -> None:
+    """Apply one `--set key=value`: a TOML value (a bare word is a string), dotted keys into tables."""
+    key, sep, text = assignment.partition("=")
+    if not sep or not key.strip():
+        raise ConfigError(f"--set {assignment!r}: expected KEY=VALUE, e.g. --set mutation_rate=0.1")
+    try:
+        value = tomllib.loads(f"value = {text.strip()}")["value"]
+    except tomllib.TOMLDecodeError:
+        value = text.strip()
+    *tables, last = key.strip().split(".")
+    target = settings
+    for name in tables:
+        target[name] = dict(target.get(name) or {}) if isinstance(target.get(name, {}), dict) else {}
+        target = target[name]
+    target[last] = value
 
 
 def _writable(folder: Path) -> None:
@@ -123,17 +154,6 @@ def _replace(config: TrainConfig, **changes) -> TrainConfig:
     data = config.to_dict()
     data.update(changes)
     return TrainConfig.from_dict(data)
-
-
-def _rewrite_config(run: Run) -> None:
-    from mjthread.files import write_json
-
-    state_path = run.folder / "checkpoint.json"
-    if state_path.exists():
-        data = json.loads(state_path.read_text())
-        data["config"] = run.config.to_dict()
-        write_json(state_path, data)
-    write_json(run.folder / "config.json", run.config.to_dict())
 
 
 def positive(text: str) -> int:
@@ -163,6 +183,9 @@ def parser() -> argparse.ArgumentParser:
     t.add_argument("--population", type=positive, help="individuals per generation (default 64)")
     t.add_argument("--tasks", type=positive, help="tasks per generation (default 64 one-step, 32 two-step)")
     t.add_argument("--seed", type=non_negative, help="random seed (default 0)")
+    t.add_argument("--set", action="append", metavar="KEY=VALUE",
+                   help="override any config field, e.g. --set mutation_rate=0.1 --set policy.pick_on_thread=true "
+                        "--set backend_options.n_nodes=16 (TOML values; applied after the preset, file and flags)")
     t.add_argument("--out", type=Path, help="run folder (default runs/PRESET-BACKEND-NmoveS-seedS)")
     t.add_argument("--resume", action="store_true", help="continue the run in --out from its checkpoint")
     t.add_argument("--quiet", action="store_true", help="no progress output")

@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 import tomllib
 from pathlib import Path
 
 from evolve.cppn import CPPNConfig
 from evolve.ensemble import Architecture
 from evolve.ga import GAConfig
+from evolve.policy import PolicyConfig
 from mjthread import BACKENDS
 
 
@@ -52,6 +54,8 @@ class TrainConfig:
     """Share of mutations that replace a CPPN (the rest copy another slot)."""
     cppn: dict = dataclasses.field(default_factory=dict)
     """Overrides of evolve.cppn.CPPNConfig fields (grow, max_depth, ...)."""
+    policy: dict = dataclasses.field(default_factory=dict)
+    """Overrides of evolve.policy.PolicyConfig fields (inputs, activation, pick_on_thread, place_on_goal)."""
     eval_tasks: int = 512
     """Fresh tasks of the final evaluation of the best individual."""
     device: str = "cpu"
@@ -66,14 +70,23 @@ class TrainConfig:
                 raise ConfigError(f"{name} must be an integer >= {low}, got {value!r}")
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             raise ConfigError(f"seed must be a non-negative integer, got {self.seed!r}")
-        if not isinstance(self.threshold, (int, float)) or self.threshold < 0:
-            raise ConfigError(f"threshold must be a number >= 0, got {self.threshold!r}")
+        if isinstance(self.threshold, bool) or not isinstance(self.threshold, (int, float)) or not 0 <= self.threshold < math.inf:
+            raise ConfigError(f"threshold must be a finite number >= 0, got {self.threshold!r}")
+        for name in ("backend_options", "cppn", "policy"):
+            if not isinstance(getattr(self, name), dict):
+                raise ConfigError(f"{name} must be a table of settings, got {getattr(self, name)!r}")
+        if not isinstance(self.device, str) or not self.device:
+            raise ConfigError(f"device must be a torch device name such as 'cpu' or 'cuda', got {self.device!r}")
         object.__setattr__(self, "layers", tuple(tuple(layer) for layer in self.layers))
-        for name, build in (("architecture", lambda: self.architecture), ("GA", lambda: self.ga), ("cppn", lambda: self.cppn_config)):
+        for name, build in (("architecture", lambda: self.architecture), ("GA", lambda: self.ga),
+                            ("cppn", lambda: self.cppn_config), ("policy", lambda: self.policy_config)):
             try:
                 build()
             except (TypeError, ValueError) as exc:
                 raise ConfigError(f"{name}: {exc}") from None
+        if self.layers[0][0] != len(self.policy_config.inputs):
+            raise ConfigError(f"layers: the first layer takes {self.layers[0][0]} maps but the policy has "
+                              f"{len(self.policy_config.inputs)} inputs ({', '.join(self.policy_config.inputs)})")
 
     @property
     def tasks_per_generation(self) -> int:
@@ -91,6 +104,10 @@ class TrainConfig:
     @property
     def cppn_config(self) -> CPPNConfig:
         return CPPNConfig(**self.cppn)
+
+    @property
+    def policy_config(self) -> PolicyConfig:
+        return PolicyConfig(**self.policy)
 
     def to_dict(self) -> dict:
         data = dataclasses.asdict(self)

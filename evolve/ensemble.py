@@ -20,7 +20,8 @@ class Architecture:
     """The CNN's layers: (input maps, output maps) per convolution, and the kernel size."""
 
     layers: tuple[tuple[int, int], ...] = ((2, 8), (8, 8), (8, 8), (8, 2))
-    """(in, out) maps of each convolution layer; Table I of the paper by default."""
+    """(in, out) maps of each convolution layer; Table I of the paper by default (the first
+    layer takes the policy's input maps, the last gives the pick and place maps)."""
     kernel_size: int = 17
     """Kernel side at the 48x48 field resolution (odd)."""
 
@@ -29,8 +30,6 @@ class Architecture:
         object.__setattr__(self, "layers", layers)
         if not layers or any(len(layer) != 2 or min(layer) < 1 for layer in layers):
             raise ValueError(f"architecture layers must be (in, out) pairs of positive ints, got {self.layers}")
-        if layers[0][0] != 2:
-            raise ValueError(f"architecture: the first layer must take 2 maps (current, goal), got {layers[0][0]}")
         if layers[-1][1] != 2:
             raise ValueError(f"architecture: the last layer must give 2 maps (pick, place), got {layers[-1][1]}")
         for k, (a, b) in enumerate(zip(layers, layers[1:])):

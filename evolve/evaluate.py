@@ -1,4 +1,4 @@
-"""Fitness of CNN policies on thread tasks, and the baselines they are compared with.
+"""Fitness of CNN policies on thread tasks.
 
 A policy plays an N-move task by looking at (current, goal) N times; only the final state
 is scored (score = D(final, goal) / D(start, goal), lower is better). Everything here is
@@ -18,9 +18,8 @@ import numpy as np
 
 from evolve.ensemble import Ensemble, population_kernels
 from evolve.paint import PaintCache
-from evolve.policy import cnn_forward, decode
+from evolve.policy import PolicyConfig, cnn_forward, decode, input_maps
 from mjthread import Backend, Tasks, task_score
-from mjthread.geometry import cell_to_point, point_to_cell
 
 
 @dataclasses.dataclass
@@ -51,10 +50,12 @@ class Rollout:
 class Evaluator:
     """Runs populations of ensembles on tasks with one backend; caches kernels between calls."""
 
-    def __init__(self, backend: Backend, *, resolution: int = 48, device: str = "cpu"):
+    def __init__(self, backend: Backend, *, resolution: int = 48, device: str = "cpu",
+                 policy: PolicyConfig = PolicyConfig()):
         self.backend = backend
         self.resolution = resolution
         self.device = device
+        self.policy = policy
         self.paint_cache = PaintCache()
 
     def kernel_size(self, ensemble: Ensemble) -> int:
@@ -83,6 +84,7 @@ class Evaluator:
             timings[name] += now - clock
             clock = now
 
+        policy = self.policy
         goal_view = backend.observe(tasks.goal, R)
         current = np.broadcast_to(tasks.start, (P, T, n, 2))
         states, maps_kept = [current], []
@@ -91,15 +93,20 @@ class Evaluator:
         simulated = 0
         for move in range(tasks.moves):
             if move == 0:
-                observations = np.stack([backend.observe(tasks.start, R), goal_view], axis=1)  # shared (T, 2, R, R)
+                views = backend.observe(tasks.start, R)
+                observations = input_maps(views, goal_view, policy.inputs)  # shared (T, C, R, R)
+                views = np.broadcast_to(views, (P, T, R, R))
             else:
                 views = observe_unique(backend, current.reshape(P * T, n, 2), R).reshape(P, T, R, R)
-                observations = np.stack([views, np.broadcast_to(goal_view, views.shape)], axis=2)
+                observations = input_maps(views, goal_view, policy.inputs)
             lap("observe")
-            maps = cnn_forward(kernels, observations, device=self.device)
+            maps = cnn_forward(kernels, observations, device=self.device, activation=policy.activation)
             lap("cnn")
             flat_maps = maps.reshape(P * T, 2, R, R)
-            node, target = decode(flat_maps, current.reshape(P * T, n, 2))
+            node, target = decode(flat_maps, current.reshape(P * T, n, 2),
+                                  pick_mask=views.reshape(P * T, R, R) if policy.pick_on_thread else None,
+                                  place_mask=np.broadcast_to(goal_view, (P, T, R, R)).reshape(P * T, R, R)
+                                  if policy.place_on_goal else None)
             if keep_maps:
                 maps_kept.append(maps.cpu().numpy())
             lap("decode")
@@ -136,57 +143,3 @@ def observe_unique(backend: Backend, states: np.ndarray, resolution: int) -> np.
     flat = states.reshape(states.shape[0], -1)
     _, first, inverse = np.unique(flat, axis=0, return_index=True, return_inverse=True)
     return backend.observe(states[first], resolution)[inverse.reshape(-1)]
-
-
-def random_policy(backend: Backend, tasks: Tasks, *, seed: int, resolution: int = 48, index=None) -> np.ndarray:
-    """Scores (T,) of a policy that picks a random node and places it at a random cell centre.
-
-    Task t draws from its own generator seeded by (seed, index[t]) (index defaults to
-    0..T-1), so a split of the tasks that passes their indices gives the same scores.
-    """
-    T, n = len(tasks), backend.n_nodes
-    index = np.arange(T) if index is None else np.asarray(index)
-    draws = [np.random.default_rng([seed, int(t)]) for t in index]
-    state = tasks.start
-    for _ in range(tasks.moves):
-        node = np.array([g.integers(n) for g in draws])
-        cells = np.array([g.integers(resolution, size=2) for g in draws])
-        state = backend.apply(state, node, cell_to_point(cells[:, 0], cells[:, 1], resolution))
-    return task_score(state, tasks.start, tasks.goal)
-
-
-def oracle(backend: Backend, tasks: Tasks) -> np.ndarray:
-    """Scores (T,) of replaying the moves that made each goal.
-
-    For one-move tasks: pick the moved node and place it at its position in the goal.
-    """
-    if tasks.moves == 1:
-        rows = np.arange(len(tasks))
-        node = tasks.nodes[:, 0]
-        return task_score(backend.apply(tasks.start, node, tasks.goal[rows, node]), tasks.start, tasks.goal)
-    state = tasks.start
-    for k in range(tasks.moves):
-        state = backend.apply(state, tasks.nodes[:, k], tasks.targets[:, k])
-    return task_score(state, tasks.start, tasks.goal)
-
-
-def oracle_in_cells(backend: Backend, tasks: Tasks, *, resolution: int = 48) -> np.ndarray:
-    """Scores (T,) of the generating moves pushed through the CNN's action space.
-
-    Each pick is the centre of the cell holding the moved node (snapped to the nearest
-    node, as a CNN's pick is) and each place is the centre of the target's cell: the best
-    a policy can do by imitating how the goal was made.
-    """
-    state = tasks.start
-    rows = np.arange(len(tasks))
-    for k in range(tasks.moves):
-        node = tasks.nodes[:, k]
-        target = tasks.goal[rows, node] if tasks.moves == 1 else tasks.targets[:, k]
-        pick_maps = np.zeros((len(tasks), 2, resolution, resolution))
-        pr, pc = point_to_cell(state[rows, node], resolution)
-        tr, tc = point_to_cell(target, resolution)
-        pick_maps[rows, 0, pr, pc] = 1.0
-        pick_maps[rows, 1, tr, tc] = 1.0
-        picked, placed = decode(pick_maps, state)
-        state = backend.apply(state, picked, placed)
-    return task_score(state, tasks.start, tasks.goal)

@@ -35,10 +35,12 @@ def tasks_figure(tasks: Tasks, columns: int = 4) -> np.ndarray:
     return grid([task_panel(s, g, PANEL) for s, g in zip(tasks.start, tasks.goal)], columns, GAP)
 
 
-def outcomes_figure(ensemble: Ensemble, backend: Backend, tasks: Tasks) -> np.ndarray:
+def outcomes_figure(ensemble: Ensemble, evaluator: Evaluator | Backend, tasks: Tasks) -> np.ndarray:
     """One column per task: start and goal, then per move the pick map, the place map and the
-    state after it (start echoed in red); the score under each column."""
-    rollout = Evaluator(backend).rollout([ensemble], tasks, keep_maps=True)
+    state after it (start echoed in red); the score under each column. `evaluator` sets the
+    resolution, device and policy options (a bare backend means the paper's at 48)."""
+    evaluator = evaluator if isinstance(evaluator, Evaluator) else Evaluator(evaluator)
+    rollout = evaluator.rollout([ensemble], tasks, keep_maps=True)
     columns = []
     for t in range(len(tasks)):
         cells = [task_panel(tasks.start[t], tasks.goal[t], PANEL)]
@@ -92,12 +94,15 @@ def learning_curve(log: list[dict], path: Path) -> None:
 
 
 def score_distribution(final: dict, path: Path) -> None:
-    """Histogram of the final per-task scores of the policy beside the random and oracle baselines."""
+    """Histogram of the final per-task scores of the policy beside the baselines it was evaluated with."""
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=PLOT_SIZE, dpi=PLOT_DPI)
     scores = final["scores"]
     bins = np.linspace(0.0, 2.0, 41)
-    for name, label in (("policy", "evolved policy"), ("random", "random policy"), ("oracle_cells", "oracle (cells)")):
+    if not isinstance(scores, dict) or not isinstance(scores.get("policy"), list):
+        raise ValueError("final.json has no per-task scores of the policy")
+    names = (("policy", "evolved policy"), ("heuristic", "heuristic"), ("random", "random policy"), ("oracle_cells", "oracle (cells)"))
+    for name, label in ((n, l) for n, l in names if isinstance(scores.get(n), list)):
         values = np.clip(scores[name], 0.0, 2.0)
         ax.hist(values, bins=bins, alpha=0.5, label=f"{label}: mean {np.mean(scores[name]):.3f}")
     ax.axvline(1.0, color="k", lw=0.8, ls="--")

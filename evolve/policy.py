@@ -1,7 +1,8 @@
 """The fixed-architecture, fully convolutional CNN policy, batched over individuals x tasks.
 
 Every layer is a 'same' convolution (zero padding, no bias) followed by a softmax over each
-map's R x R cells. Convolutions run as FFT products (float32): the maps and kernels are
+map's R x R cells (the paper's; `activation="relu"` puts a ReLU after the hidden layers
+instead, the last layer keeps its softmax). Convolutions run as FFT products (float32): the maps and kernels are
 zero-padded to an N x N grid with N >= R + k // 2 (enough for the central R x R outputs to
 be free of wrap-around), multiplied per frequency and summed over input maps, and
 transformed back. For small kernels a grouped direct convolution is faster and is used
@@ -11,32 +12,86 @@ version the tests compare against.
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Sequence
 
 import numpy as np
 import torch
 import torch.nn.functional as F
 
-from mjthread.geometry import SNAP_RADIUS, cell_to_point
+from mjthread.geometry import SNAP_RADIUS, cell_to_point, snap_pick
+
+INPUT_MAPS = ("current", "goal", "current_only", "goal_only", "x", "y")
+"""Input maps a CNN can be given: the two rasters, each without the other (current and not
+goal, goal and not current), and the cell centres' x and y coordinates."""
+ACTIVATIONS = ("softmax", "relu")
+"""What follows each hidden convolution layer."""
 DIRECT_BELOW = 7
 """Kernels smaller than this use direct convolution under method='auto'."""
 CHUNK_BYTES = 28 * 2**20
 """Approximate size of the largest spectrum held at once; individuals are processed in chunks."""
 
 
-def cnn_forward(kernels: Sequence, observations, *, device: str | torch.device = "cpu", method: str = "auto") -> torch.Tensor:
+@dataclasses.dataclass(frozen=True)
+class PolicyConfig:
+    """How the CNN sees a task and how its maps become an action; the defaults are the paper's."""
+
+    inputs: tuple = ("current", "goal")
+    """Input maps of the first layer, names from INPUT_MAPS (the first layer takes this many)."""
+    activation: str = "softmax"
+    """After each hidden layer: "softmax" over each map's cells (the paper's) or "relu"."""
+    pick_on_thread: bool = False
+    """Restrict the pick argmax to cells the thread occupies (the paper's argmax is free)."""
+    place_on_goal: bool = False
+    """Restrict the place argmax to cells the goal occupies."""
+
+    def __post_init__(self):
+        inputs = tuple(self.inputs) if isinstance(self.inputs, (list, tuple)) else self.inputs
+        object.__setattr__(self, "inputs", inputs)
+        if not isinstance(inputs, tuple) or not inputs or any(name not in INPUT_MAPS for name in inputs):
+            raise ValueError(f"inputs must be a non-empty list of names from {', '.join(INPUT_MAPS)}, got {self.inputs!r}")
+        if len(set(inputs)) != len(inputs):
+            raise ValueError(f"inputs must not repeat a map, got {self.inputs!r}")
+        if self.activation not in ACTIVATIONS:
+            raise ValueError(f"activation must be one of {', '.join(ACTIVATIONS)}, got {self.activation!r}")
+        for name in ("pick_on_thread", "place_on_goal"):
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(f"{name} must be true or false, got {getattr(self, name)!r}")
+
+
+def input_maps(current: np.ndarray, goal: np.ndarray, names: Sequence[str] = ("current", "goal")) -> np.ndarray:
+    """The CNN's input maps: current, goal (..., R, R) {0, 1} -> (..., len(names), R, R) float32."""
+    current = np.asarray(current, dtype=np.float32)
+    goal = np.asarray(goal, dtype=np.float32)
+    R = current.shape[-1]
+    shape = np.broadcast_shapes(current.shape, goal.shape)
+    centres = cell_to_point(*np.meshgrid(np.arange(R), np.arange(R), indexing="ij"), R).astype(np.float32)
+    make = {
+        "current": lambda: current, "goal": lambda: goal,
+        "current_only": lambda: current * (1 - goal), "goal_only": lambda: goal * (1 - current),
+        "x": lambda: centres[..., 0], "y": lambda: centres[..., 1],
+    }
+    return np.stack([np.broadcast_to(make[name](), shape) for name in names], axis=-3)
+
+
+def cnn_forward(kernels: Sequence, observations, *, device: str | torch.device = "cpu", method: str = "auto",
+                activation: str = "softmax") -> torch.Tensor:
     """Run P CNNs on T tasks each.
 
-    kernels: per layer (P, out, in, k, k), first in = 2, last out = 2, layers chained.
-    observations: (T, 2, R, R) shared by all individuals, or (P, T, 2, R, R); binary or
-    float. Returns float32 maps (P, T, 2, R, R) on `device`, each map softmaxed over its
-    R * R cells (channel 0 = pick, 1 = place). method: "auto", "fft" or "direct".
+    kernels: per layer (P, out, in, k, k), last out = 2, layers chained. observations:
+    (T, C, R, R) shared by all individuals, or (P, T, C, R, R), C = the first layer's in
+    (2 for the paper: current, goal); binary or float. Returns float32 maps (P, T, 2, R, R)
+    on `device`, each map softmaxed over its R * R cells (channel 0 = pick, 1 = place).
+    method: "auto", "fft" or "direct". activation: after the hidden layers, "softmax"
+    (per map) or "relu".
     """
-    device = torch.device(device)
+    device = _device(device)
     weights = _check_kernels(kernels, device)
-    x, shared = _check_observations(observations, weights[0].shape[0], device)
+    x, shared = _check_observations(observations, weights[0].shape[0], weights[0].shape[2], device)
     if method not in ("auto", "fft", "direct"):
         raise ValueError(f"method must be 'auto', 'fft' or 'direct', got {method!r}")
+    if activation not in ACTIVATIONS:
+        raise ValueError(f"activation must be one of {', '.join(ACTIVATIONS)}, got {activation!r}")
     P, T, R, k = weights[0].shape[0], x.shape[-4], x.shape[-1], weights[0].shape[-1]
     use_fft = method == "fft" or (method == "auto" and k >= DIRECT_BELOW)
     n = _fft_size(R, k)
@@ -54,17 +109,19 @@ def cnn_forward(kernels: Sequence, observations, *, device: str | torch.device =
                     h = _fft_product(hf, wf, R, k)
                 else:
                     h = _direct_layer(h, w[start:stop])
-                h = _softmax_maps(h)
+                h = _softmax_maps(h) if activation == "softmax" or layer == len(weights) - 1 else torch.relu(h)
             out[start:stop] = h
     return out
 
 
-def decode(maps, states: np.ndarray, *, snap: float = SNAP_RADIUS) -> tuple[np.ndarray, np.ndarray]:
+def decode(maps, states: np.ndarray, *, snap: float = SNAP_RADIUS, pick_mask=None,
+           place_mask=None) -> tuple[np.ndarray, np.ndarray]:
     """Actions from output maps: maps (B, 2, R, R), states (B, n, 2) -> node (B,), target (B, 2).
 
     The argmax cell of map 0 (first index on ties) is the pick: the node nearest its
     centre, or -1 (no manipulation) if that node is farther than `snap`. The centre of the
-    argmax cell of map 1 is the place target.
+    argmax cell of map 1 is the place target. `pick_mask` and `place_mask` (B, R, R), when
+    given, restrict each argmax to their nonzero cells (a row with none is unrestricted).
     """
     maps = maps.detach().cpu().numpy() if isinstance(maps, torch.Tensor) else np.asarray(maps)
     states = np.asarray(states, dtype=np.float64)
@@ -73,25 +130,33 @@ def decode(maps, states: np.ndarray, *, snap: float = SNAP_RADIUS) -> tuple[np.n
     if states.ndim != 3 or states.shape[0] != maps.shape[0] or states.shape[2] != 2:
         raise ValueError(f"states must have shape ({maps.shape[0]}, n, 2), got {states.shape}")
     B, R = maps.shape[0], maps.shape[-1]
-    best = maps.reshape(B, 2, R * R).argmax(axis=-1)
-    pick = cell_to_point(best[:, 0] // R, best[:, 0] % R, R)
-    target = cell_to_point(best[:, 1] // R, best[:, 1] % R, R)
-    gap = np.sqrt(((states - pick[:, None, :]) ** 2).sum(axis=-1))
-    node = gap.argmin(axis=1)
-    node = np.where(gap[np.arange(B), node] <= snap, node, -1)
-    return node.astype(np.int64), target
+    flat = maps.reshape(B, 2, R * R)
+    best = [_masked_argmax(flat[:, k], mask, B, R) for k, mask in ((0, pick_mask), (1, place_mask))]
+    pick = cell_to_point(best[0] // R, best[0] % R, R)
+    target = cell_to_point(best[1] // R, best[1] % R, R)
+    return snap_pick(states, pick, snap), target
 
 
-def reference_forward(kernels: Sequence, observations) -> torch.Tensor:
+def _masked_argmax(values: np.ndarray, mask, B: int, R: int) -> np.ndarray:
+    """First argmax of values (B, R*R) over the nonzero cells of mask (B, R, R), or over all."""
+    if mask is None:
+        return values.argmax(axis=-1)
+    mask = np.asarray(mask).reshape(B, R * R) != 0
+    mask |= ~mask.any(axis=-1, keepdims=True)
+    return np.where(mask, values, -np.inf).argmax(axis=-1)
+
+
+def reference_forward(kernels: Sequence, observations, *, activation: str = "softmax") -> torch.Tensor:
     """`cnn_forward` computed one individual at a time with `torch.nn.functional.conv2d`."""
     weights = _check_kernels(kernels, torch.device("cpu"))
-    x, shared = _check_observations(observations, weights[0].shape[0], torch.device("cpu"))
+    x, shared = _check_observations(observations, weights[0].shape[0], weights[0].shape[2], torch.device("cpu"))
     maps = []
     with torch.no_grad():
         for p in range(weights[0].shape[0]):
             h = x if shared else x[p]
-            for w in weights:
-                h = _softmax_maps(F.conv2d(h, w[p], padding=w.shape[-1] // 2))
+            for layer, w in enumerate(weights):
+                h = F.conv2d(h, w[p], padding=w.shape[-1] // 2)
+                h = _softmax_maps(h) if activation == "softmax" or layer == len(weights) - 1 else torch.relu(h)
             maps.append(h)
     return torch.stack(maps)
 
@@ -154,17 +219,34 @@ def _check_kernels(kernels: Sequence, device: torch.device) -> list[torch.Tensor
                              f"kernels[0] has {first.shape[0]} of size {first.shape[-1]}")
         if a.shape[1] != b.shape[2]:
             raise ValueError(f"kernels[{n}] gives {a.shape[1]} maps but kernels[{n + 1}] takes {b.shape[2]}")
-    if first.shape[2] != 2 or weights[-1].shape[1] != 2:
-        raise ValueError("kernels: the first layer must take 2 maps and the last must give 2")
+    if weights[-1].shape[1] != 2:
+        raise ValueError("kernels: the last layer must give 2 maps (pick, place)")
     return weights
 
 
-def _check_observations(observations, individuals: int, device: torch.device) -> tuple[torch.Tensor, bool]:
-    x = torch.as_tensor(observations)
+def _device(device) -> torch.device:
+    try:
+        device = torch.device(device)
+    except (RuntimeError, TypeError) as exc:
+        raise ValueError(f"device {device!r} is not a torch device: {exc}") from None
+    if device.type == "cuda" and not torch.cuda.is_available():
+        raise ValueError(f"device {str(device)!r}: CUDA is not available on this machine (use device='cpu')")
+    if device.type not in ("cpu", "cuda"):
+        raise ValueError(f"device must be 'cpu' or 'cuda', got {str(device)!r}")
+    return device
+
+
+def _check_observations(observations, individuals: int, channels: int, device: torch.device) -> tuple[torch.Tensor, bool]:
+    try:
+        x = torch.as_tensor(np.asarray(observations) if not isinstance(observations, torch.Tensor) else observations)
+    except (TypeError, ValueError, RuntimeError) as exc:
+        raise ValueError(f"observations must be a numeric array: {exc}") from None
     if x.dtype not in (torch.bool, torch.uint8, torch.float32, torch.float64):
         raise ValueError(f"observations must be bool, uint8 or float, got {x.dtype}")
-    if x.dim() not in (4, 5) or x.shape[-3] != 2 or x.shape[-1] != x.shape[-2]:
-        raise ValueError(f"observations must be (T, 2, R, R) or (P, T, 2, R, R), got {tuple(x.shape)}")
+    if x.dim() not in (4, 5) or x.shape[-3] != channels or x.shape[-1] != x.shape[-2]:
+        raise ValueError(f"observations must be (T, {channels}, R, R) or (P, T, {channels}, R, R), got {tuple(x.shape)}")
+    if x.shape[-4] == 0 or x.shape[-1] == 0:
+        raise ValueError(f"observations hold no tasks or no cells: shape {tuple(x.shape)}")
     if x.dim() == 5 and x.shape[0] != individuals:
         raise ValueError(f"observations hold {x.shape[0]} individuals, kernels {individuals}")
     x = x.to(device=device, dtype=torch.float32)

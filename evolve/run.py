@@ -26,11 +26,14 @@ import numpy as np
 from evolve.config import TrainConfig
 from evolve.cppn import CPPN
 from evolve.ensemble import Ensemble
-from evolve.evaluate import Evaluator, oracle, oracle_in_cells, random_policy
+from evolve.baselines import DESCRIPTIONS, baselines
+from evolve.evaluate import Evaluator
 from evolve.ga import next_generation
 from mjthread import Backend, make_backend, make_tasks
 from mjthread.files import write_json, write_npz, write_text
 
+LOG_KEYS = ("generation", "best", "mean", "median", "worst", "seconds")
+"""Numeric fields every log.jsonl line holds."""
 CHECKPOINT_FORMAT = "evolve.checkpoint/1"
 """Tag of checkpoint.json."""
 STREAMS = {"init": 0, "tasks": 1, "ga": 2, "final": 3}
@@ -55,15 +58,20 @@ class Run:
 
     @classmethod
     def create(cls, folder: str | Path, config: TrainConfig) -> "Run":
+        """A new run folder for `config`; everything is checked before the first file is written."""
         folder = Path(folder)
         if (folder / "config.json").exists() or (folder / "checkpoint.json").exists():
             raise RunError(f"{folder} already holds a run: pass --resume to continue it, or choose another --out")
+        if folder.exists() and not folder.is_dir():
+            raise RunError(f"--out {folder} is a file, not a folder")
+        check_runnable(config)
+        environment_record = environment()
         try:
             folder.mkdir(parents=True, exist_ok=True)
         except OSError as exc:
             raise RunError(f"cannot create run folder {folder}: {exc.strerror or exc}") from None
         write_json(folder / "config.json", config.to_dict())
-        write_json(folder / "environment.json", environment())
+        write_json(folder / "environment.json", environment_record)
         return cls(folder, config)
 
     @classmethod
@@ -84,15 +92,21 @@ class Run:
         data = _read_json(path)
         if not isinstance(data, dict) or data.get("format") != CHECKPOINT_FORMAT:
             raise RunError(f"{path} is not an evolve checkpoint")
-        if data.get("config") != self.config.to_dict():
+        if not isinstance(data.get("config"), dict) or _fixed(data["config"]) != _fixed(self.config.to_dict()):
             raise RunError(f"{path} belongs to another run: its config differs from {self.folder / 'config.json'}")
         try:
             cppns = [CPPN.from_dict(c, f"{path}: cppns[{k}]") for k, c in enumerate(data["cppns"])]
-            population = [Ensemble(tuple(cppns[i] for i in slots), self.config.architecture) for slots in data["population"]]
+            population = []
+            for slots in data["population"]:
+                if not isinstance(slots, list) or any(isinstance(i, bool) or not isinstance(i, int) or not 0 <= i < len(cppns) for i in slots):
+                    raise ValueError(f"a population row must list CPPN indices in 0..{len(cppns) - 1}")
+                population.append(Ensemble(tuple(cppns[i] for i in slots), self.config.architecture))
             generators = {name: _generator(state) for name, state in data["rng"].items()}
-            generation = int(data["generation"])
-        except (KeyError, TypeError, IndexError, ValueError) as exc:
+            generation = data["generation"]
+        except (KeyError, TypeError, IndexError, ValueError, AttributeError) as exc:
             raise RunError(f"{path} is corrupt: {exc}") from None
+        if isinstance(generation, bool) or not isinstance(generation, int) or generation < 0:
+            raise RunError(f"{path} is corrupt: generation must be an integer >= 0, got {generation!r}")
         if len(population) != self.config.population or set(generators) != {"tasks", "ga"}:
             raise RunError(f"{path} is corrupt: wrong population size or random streams")
         return {"generation": generation, "population": population, "rng": generators}
@@ -115,10 +129,36 @@ class Run:
         path = self.folder / "log.jsonl"
         if not path.exists():
             return []
+        entries = []
         try:
-            return [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
-        except json.JSONDecodeError as exc:
-            raise RunError(f"{path} is corrupt: {exc}") from None
+            lines = path.read_text().splitlines()
+        except (OSError, UnicodeDecodeError) as exc:
+            raise RunError(f"cannot read {path}: {exc}") from None
+        for number, line in enumerate(lines, 1):
+            if not line.strip():
+                continue
+            try:
+                entry = json.loads(line)
+            except json.JSONDecodeError as exc:
+                raise RunError(f"{path} line {number} is corrupt: {exc}") from None
+            if not isinstance(entry, dict) or not all(isinstance(entry.get(k), (int, float)) and not isinstance(entry.get(k), bool)
+                                                       for k in LOG_KEYS):
+                raise RunError(f"{path} line {number} is not a generation entry (needs {', '.join(LOG_KEYS)})")
+            entries.append(entry)
+        return entries
+
+    def final(self) -> dict | None:
+        """The final evaluation (final.json), checked to hold per-task scores; None before it exists."""
+        path = self.folder / "final.json"
+        if not path.exists():
+            return None
+        data = _read_json(path)
+        scores = data.get("scores") if isinstance(data, dict) else None
+        if not isinstance(scores, dict) or not all(isinstance(v, list) and all(isinstance(x, (int, float)) for x in v)
+                                                   for v in scores.values()) or "policy" not in scores \
+                or not all(k in data for k in ("tasks", "moves", "backend")):
+            raise RunError(f"{path} is not a final evaluation (needs tasks, moves, backend and per-task scores)")
+        return data
 
     def backend(self, name: str | None = None) -> Backend:
         """The run's backend, or another one by name (then with default options)."""
@@ -126,13 +166,18 @@ class Run:
             return make_backend(self.config.backend, **self.config.backend_options)
         return make_backend(name)
 
+    def evaluator(self, backend: Backend) -> Evaluator:
+        """An evaluator with the run's resolution, device and policy options."""
+        cfg = self.config
+        return Evaluator(backend, resolution=cfg.resolution, device=cfg.device, policy=cfg.policy_config)
+
     # ---- training ----------------------------------------------------------------------
 
     def train(self, *, out=sys.stderr) -> dict:
         """Evolve until config.generations, checkpointing every generation, then evaluate."""
         cfg = self.config
         backend = self.backend()
-        evaluator = Evaluator(backend, resolution=cfg.resolution, device=cfg.device)
+        evaluator = self.evaluator(backend)
         state = self.checkpoint()
         if state is None:
             init = stream(cfg.seed, "init")
@@ -147,7 +192,7 @@ class Run:
         for generation in range(start, cfg.generations):
             began = time.perf_counter()
             tasks = make_tasks(backend, cfg.tasks_per_generation, moves=cfg.moves, rng=generators["tasks"], threshold=cfg.threshold)
-            failures = getattr(backend, "failures", 0)
+            failures = backend.failures
             rollout = evaluator.rollout(population, tasks)
             fitness = rollout.fitness
             population, breeding = next_generation(population, fitness, generators["ga"], cfg.ga, cfg.cppn_config)
@@ -156,7 +201,7 @@ class Run:
                 "generation": generation, "best": float(fitness.min()), "mean": float(fitness.mean()),
                 "median": float(np.median(fitness)), "worst": float(fitness.max()), "seconds": round(seconds, 3),
                 "timings": {k: round(v, 3) for k, v in rollout.timings.items()},
-                "simulated": rollout.simulated, "failed": getattr(backend, "failures", 0) - failures,
+                "simulated": rollout.simulated, "failed": backend.failures - failures,
                 "no_manipulation": float((rollout.nodes < 0).mean()),
                 "mutations": {"modified": breeding.modified, "replaced": breeding.replaced, "copied": breeding.copied},
             }
@@ -172,6 +217,9 @@ class Run:
         return final
 
     def _save(self, generation: int, population: list[Ensemble], generators: dict, log: list[dict]) -> None:
+        """Write the state after `generation` generations. checkpoint.json goes last: it is the
+        commit point. A kill before it leaves the previous checkpoint, and resuming from it
+        redoes the generation, rewriting the log's last line and the best files identically."""
         cppns, index = [], {}
         slots = []
         for ensemble in population:
@@ -182,16 +230,16 @@ class Run:
                     cppns.append(cppn.to_dict())
                 row.append(index[cppn])
             slots.append(row)
-        write_json(self.folder / "checkpoint.json", {
-            "format": CHECKPOINT_FORMAT, "generation": generation, "config": self.config.to_dict(),
-            "rng": {name: g.bit_generator.state for name, g in generators.items()},
-            "cppns": cppns, "population": slots,
-        })
         write_text(self.folder / "log.jsonl", "".join(json.dumps(entry) + "\n" for entry in log))
         best = population[0]
         write_text(self.folder / "best.json", best.to_json())
         kernels = best.kernels(best.architecture.kernel_size_at(self.config.resolution))
         write_npz(self.folder / "best_kernels.npz", **{f"layer{k}": w for k, w in enumerate(kernels)})
+        write_json(self.folder / "checkpoint.json", {
+            "format": CHECKPOINT_FORMAT, "generation": generation, "config": self.config.to_dict(),
+            "rng": {name: g.bit_generator.state for name, g in generators.items()},
+            "cppns": cppns, "population": slots,
+        })
 
     # ---- evaluation --------------------------------------------------------------------
 
@@ -200,20 +248,38 @@ class Run:
         cfg = self.config
         began = time.perf_counter()
         batch = make_tasks(backend, tasks, moves=cfg.moves, rng=stream(seed, "final"), threshold=cfg.threshold)
-        evaluator = Evaluator(backend, resolution=cfg.resolution, device=cfg.device)
-        scores = evaluator.rollout([ensemble], batch).scores[0]
-        baselines = {
-            "random": random_policy(backend, batch, seed=seed, resolution=cfg.resolution),
-            "oracle": oracle(backend, batch),
-            "oracle_cells": oracle_in_cells(backend, batch, resolution=cfg.resolution),
-        }
-        every = {"policy": scores, **baselines}
+        rollout = self.evaluator(backend).rollout([ensemble], batch)
+        every = {"policy": rollout.scores[0], **baselines(backend, batch, seed=seed, resolution=cfg.resolution)}
         return {
             "backend": backend.name, "moves": cfg.moves, "tasks": tasks, "seed": seed,
             **{name: _summary(s) for name, s in every.items()},
-            "no_manipulation": 1.0, "seconds": round(time.perf_counter() - began, 2),
+            "no_manipulation": float((rollout.nodes[0] < 0).mean()),
+            "seconds": round(time.perf_counter() - began, 2),
+            "baselines": DESCRIPTIONS,
             "scores": {name: [float(v) for v in s] for name, s in every.items()},
         }
+
+
+def check_runnable(config: TrainConfig) -> None:
+    """Everything a run needs that the config alone cannot check: backend options, device.
+
+    Raises RunError naming the option; writes nothing.
+    """
+    from evolve.policy import _device
+
+    try:
+        make_backend(config.backend, **config.backend_options).close()
+    except (ValueError, TypeError) as exc:
+        raise RunError(f"backend_options: {exc}") from None
+    try:
+        _device(config.device)
+    except ValueError as exc:
+        raise RunError(f"device: {exc}") from None
+
+
+def _fixed(config: dict) -> dict:
+    """A config without the one field a resume may change (generations)."""
+    return {k: v for k, v in config.items() if k != "generations"}
 
 
 def environment() -> dict:
@@ -234,9 +300,13 @@ def format_evaluation(result: dict) -> str:
     """A short table of an evaluation dict."""
     lines = [f"evaluation on {result['tasks']} fresh {result['moves']}-move tasks ({result['backend']} backend, "
              f"seed {result['seed']}); score 0 = solved, 1 = unchanged:"]
-    for name in ("policy", "random", "oracle", "oracle_cells"):
-        s = result[name]
-        lines.append(f"  {name:13s} {s['mean']:.3f} +- {s['std']:.3f}  (median {s['median']:.3f})")
+    for name in ("policy", "heuristic", "random", "oracle", "oracle_cells"):
+        if name in result:
+            s = result[name]
+            rule = f"  {DESCRIPTIONS[name]}" if name in DESCRIPTIONS else ""
+            lines.append(f"  {name:13s} {s['mean']:.3f} +- {s['std']:.3f}  (median {s['median']:.3f}){rule}")
+    if "no_manipulation" in result:
+        lines.append(f"  the policy's picks that grasped no node: {100 * result['no_manipulation']:.1f}% of moves")
     return "\n".join(lines)
 
 

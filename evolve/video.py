@@ -17,7 +17,7 @@ import numpy as np
 from evolve.ensemble import Ensemble
 from evolve.evaluate import Evaluator
 from mjthread import Backend, Tasks
-from mjthread.render import ECHO, GOAL, MARK, START, blank, caption, draw_marker, draw_thread, heatmap
+from mjthread.render import ECHO, GOAL, MARK, caption, draw_marker, draw_thread, heatmap
 from mjthread.video import write_video
 
 
@@ -48,9 +48,12 @@ CAPTION = 24
 """Height of the caption bar, pixels."""
 
 
-def policy_video(path, ensemble: Ensemble, backend: Backend, tasks: Tasks, layout: VideoLayout = VideoLayout()) -> int:
-    """Write a video of `ensemble` playing `tasks` on `backend`. Returns the frame count."""
-    rollout = Evaluator(backend).rollout([ensemble], tasks, keep_maps=True)
+def policy_video(path, ensemble: Ensemble, evaluator: Evaluator | Backend, tasks: Tasks, layout: VideoLayout = VideoLayout()) -> int:
+    """Write a video of `ensemble` playing `tasks` with `evaluator` (its backend, resolution,
+    device and policy options; a bare backend means the paper's at 48). Returns the frame count."""
+    evaluator = evaluator if isinstance(evaluator, Evaluator) else Evaluator(evaluator)
+    backend = evaluator.backend
+    rollout = evaluator.rollout([ensemble], tasks, keep_maps=True)
     frames: list[np.ndarray] = []
     K, size = len(tasks), layout.panel
     for t in range(K):
@@ -74,35 +77,13 @@ def policy_video(path, ensemble: Ensemble, backend: Backend, tasks: Tasks, layou
 
 
 def manipulation_images(backend: Backend, state: np.ndarray, node: int, target: np.ndarray, count: int, size: int) -> list[np.ndarray]:
-    """`count` pictures (size, size, 3) of one manipulation, from the pick to the settled result.
-
-    The physics backend's own camera frames (with the gripper), or the kinematic drag's
-    sub-steps drawn with numpy; either is resampled evenly to `count` frames.
-    """
-    if node < 0:
-        return [field_images(backend, state[None], size)[0]] * count
-    node_a, target_a = np.array([node]), np.asarray(target, dtype=np.float64)[None]
-    if hasattr(backend, "manipulation_frames"):
-        frames = backend.manipulation_frames(state[None], node_a, target_a, stride=PHYSICS_STRIDE)
-        picks = np.round(np.linspace(0, len(frames.vertices) - 1, count)).astype(int)
-        return list(backend.render(frames.vertices[picks, 0], size=size, gripper=frames.gripper[picks, 0]))
-    path = [f[0] for f in backend.drag_frames(state[None], node_a, target_a)]
-    picks = np.round(np.linspace(0, len(path) - 1, count)).astype(int)
-    return list(field_images(backend, np.stack([path[i] for i in picks]), size))
+    """`count` pictures (size, size, 3) of one manipulation, from the pick to the settled result."""
+    return list(backend.manipulation_images(state, node, target, count=count, size=size))
 
 
 def field_images(backend: Backend, states: np.ndarray, size: int) -> np.ndarray:
-    """Pictures of thread states (F, n, 2): the backend's camera if it has one, else numpy lines."""
-    if hasattr(backend, "render"):
-        return backend.render(states, size=size)
-    images = np.stack([blank(size) for _ in states])
-    for image, state in zip(images, states):
-        draw_thread(image, state, START, max(1.5, size / 120))
-    return images
-
-
-PHYSICS_STRIDE = 5
-"""Physics steps between the frames taken of a manipulation (resampled afterwards)."""
+    """Pictures of thread states (F, n, 2) as the backend shows them (its camera, or numpy lines)."""
+    return backend.render(states, size=size)
 
 
 def _overlay(image, start, goal, pick, place) -> np.ndarray:

@@ -17,7 +17,7 @@ from dm_env import specs
 
 from mjthread import validate
 from mjthread.backends import Backend, make_backend
-from mjthread.geometry import RESOLUTION, SNAP_RADIUS, cell_to_point, task_score
+from mjthread.geometry import RESOLUTION, cell_to_point, snap_pick, task_score
 from mjthread.tasks import Tasks, make_tasks
 
 
@@ -35,9 +35,7 @@ def decode_action(action, state: np.ndarray, resolution: int = RESOLUTION) -> tu
         raise ValueError(f"action cells must lie in 0..{resolution - 1}, got {arr.tolist()}")
     pick = cell_to_point(arr[0], arr[1], resolution)
     place = cell_to_point(arr[2], arr[3], resolution)
-    gap = np.sqrt(((state - pick) ** 2).sum(axis=1))
-    node = int(np.argmin(gap))
-    return (node if gap[node] <= SNAP_RADIUS else -1), place
+    return int(snap_pick(state, pick)), place
 
 
 class ThreadEnv(dm_env.Environment):

@@ -44,6 +44,19 @@ def cell_to_point(row: np.ndarray, col: np.ndarray, resolution: int = RESOLUTION
     return np.stack([x, y], axis=-1)
 
 
+def snap_pick(states: np.ndarray, points: np.ndarray, snap: float = SNAP_RADIUS) -> np.ndarray:
+    """The node a pick at `points` grasps: the nearest one, or -1 if it is farther than `snap`.
+
+    states (..., n, 2), points (..., 2) -> node (...,) int64. The one pick rule of the
+    project: the CNN's decoder, the baselines and ThreadEnv all go through it.
+    """
+    states = np.asarray(states, dtype=np.float64)
+    gap = np.sqrt(((states - np.asarray(points, dtype=np.float64)[..., None, :]) ** 2).sum(axis=-1))
+    node = gap.argmin(axis=-1)
+    nearest = np.take_along_axis(gap, node[..., None], axis=-1)[..., 0]
+    return np.where(nearest <= snap, node, -1).astype(np.int64)
+
+
 def distance(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Mean Euclidean distance between corresponding nodes: (..., n, 2) x2 -> (...,)."""
     a = np.asarray(a, dtype=np.float64)

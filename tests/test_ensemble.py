@@ -18,7 +18,6 @@ def test_table_one_has_160_slots_in_four_layers():
 
 @pytest.mark.parametrize("layers, match", [
     (((2, 8), (4, 2)), "layer 0 gives 8 maps but layer 1 takes 4"),
-    (((3, 2),), "first layer"),
     (((2, 3),), "last layer"),
     (((2, 0), (0, 2)), "positive"),
 ])

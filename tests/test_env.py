@@ -6,8 +6,8 @@ from dm_env import test_utils
 
 from mjthread import ThreadEnv, make_backend, task_score
 from mjthread.backends.mujoco_camera import rendering_problem
-from mjthread.env import SNAP_RADIUS, decode_action
-from mjthread.geometry import cell_to_point, point_to_cell
+from mjthread.env import decode_action
+from mjthread.geometry import SNAP_RADIUS, cell_to_point, point_to_cell
 
 
 def pick_and_place_actions(env, count, seed=0):

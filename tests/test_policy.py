@@ -104,7 +104,7 @@ def test_bad_observations(obs, match):
         cnn_forward(kernels, obs)
 
 
-@pytest.mark.parametrize("layers, match", [(((2, 4), (3, 2)), "gives 4 maps"), (((1, 2),), "first layer")])
+@pytest.mark.parametrize("layers, match", [(((2, 4), (3, 2)), "gives 4 maps"), (((1, 2),), "observations must be")])
 def test_kernels_that_do_not_chain(layers, match):
     kernels = random_kernels(np.random.default_rng(0), 2, layers, 3)
     with pytest.raises(ValueError, match=match):

@@ -25,6 +25,8 @@ class Backend(abc.ABC):
     """Nodes per thread."""
     spacing: float
     """Maximum distance between neighbouring nodes (field units)."""
+    failures: int = 0
+    """Manipulations that failed (diverged and were left undone) since the backend was made."""
 
     @abc.abstractmethod
     def random_states(self, count: int, rng: np.random.Generator) -> np.ndarray:
@@ -53,3 +55,34 @@ class Backend(abc.ABC):
     def observe(self, states: np.ndarray, resolution: int = RESOLUTION) -> np.ndarray:
         """The CNN's view of each state: (B, n, 2) -> (B, R, R) uint8 in {0, 1}."""
         return rasterize(validate.states(states, n_nodes=self.n_nodes), resolution)
+
+    def render(self, states: np.ndarray, *, size: int = 256) -> np.ndarray:
+        """Pictures of the table for people: (B, n, 2) -> (B, size, size, 3) uint8.
+
+        The default draws each thread as white lines on a dark table with numpy (no OpenGL);
+        a backend with a camera returns its frames.
+        """
+        from mjthread.render import START, blank, draw_thread
+
+        states = validate.states(states, n_nodes=self.n_nodes)
+        size = validate.positive_int(size, "size")
+        images = np.stack([blank(size) for _ in states])
+        for image, state in zip(images, states):
+            draw_thread(image, state, START, max(1.5, size / 120))
+        return images
+
+    def manipulation_images(self, state: np.ndarray, node: int, target: np.ndarray, *, count: int,
+                            size: int = 256) -> np.ndarray:
+        """`count` pictures of one manipulation from pick to result: (count, size, size, 3) uint8.
+
+        state (n, 2), node (-1: nothing moves), target (2,). The default shows the state,
+        then the result; backends that can show the motion override it.
+        """
+        count = validate.positive_int(count, "count")
+        state = validate.states(np.asarray(state)[None], n_nodes=self.n_nodes)
+        after = self.apply(state, np.array([node]), np.asarray(target, dtype=np.float64)[None])
+        images = self.render(np.concatenate([state, after]), size=size)
+        return images[(np.arange(count) >= count // 2).astype(int)]
+
+    def close(self) -> None:
+        """Free what the backend holds outside Python (rendering contexts); it stays usable."""

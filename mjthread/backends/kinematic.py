@@ -8,7 +8,9 @@ point nearest its current position that satisfies its constraints with respect t
 already updated node i-1 (the anchor) and segment (i-2, i-1) (the reference direction):
 
 * distance to the anchor = spacing: the thread is inextensible, like a real thread and
-  the MuJoCo cable, so the paper's maximum distance holds with equality;
+  the MuJoCo cable, so the paper's maximum distance holds with equality (with
+  `extensible=True`, the paper's literal model, the distance is at most the spacing: a
+  node closer than that stays where it is, and a segment can shrink to nothing);
 * angle between the reference direction and the new segment <= max_angle;
 * inside the field: a segment that would cross the field's edge stops on it (it keeps its
   direction and gets shorter), so a thread pushed into the edge piles up there as slack.
@@ -27,6 +29,7 @@ import math
 
 import numpy as np
 
+from mjthread import validate
 from mjthread.backends.base import Backend
 from mjthread.geometry import FIELD_HALF, cell_size
 from mjthread.shapes import random_walks
@@ -48,6 +51,8 @@ class KinematicConfig:
     """Maximum turning angle between adjacent segments, degrees."""
     substep: float = 0.5
     """Longest sub-step of the dragged node, as a fraction of the spacing."""
+    extensible: bool = False
+    """The paper's literal model: neighbour distance at most `spacing` (False: exactly `spacing`)."""
 
     def __post_init__(self):
         if isinstance(self.n_nodes, bool) or not isinstance(self.n_nodes, int) or self.n_nodes < 2:
@@ -56,6 +61,8 @@ class KinematicConfig:
             raise ValueError(f"spacing must be in (0, 0.5], got {self.spacing!r}")
         if not (0.0 < self.max_angle < 180.0):
             raise ValueError(f"max_angle must be in (0, 180) degrees, got {self.max_angle!r}")
+        if not isinstance(self.extensible, bool):
+            raise ValueError(f"extensible must be true or false, got {self.extensible!r}")
         if not (0.0 < self.substep <= 1.0):
             raise ValueError(f"substep must be in (0, 1], got {self.substep!r}")
         if (self.n_nodes - 1) * self.spacing >= 2.0 * FIELD_HALF:
@@ -95,6 +102,17 @@ class KinematicBackend(Backend):
         frames: list[np.ndarray] = []
         self._drag(states, node, target, frames)
         return frames
+
+    def manipulation_images(self, state, node, target, *, count, size=256):
+        """The drag's sub-steps resampled to `count` pictures (see `Backend.manipulation_images`)."""
+        count = validate.positive_int(count, "count")
+        if node < 0:
+            return self.render(np.asarray(state)[None], size=size)[np.zeros(count, int)]
+        state = validate.states(np.asarray(state)[None], n_nodes=self.n_nodes)
+        target = np.clip(validate.targets(np.asarray(target)[None], batch=1), -FIELD_HALF, FIELD_HALF)
+        path = [f[0] for f in self.drag_frames(state, np.array([node]), target)]
+        picks = np.round(np.linspace(0, len(path) - 1, count)).astype(int)
+        return self.render(np.stack([path[i] for i in picks]), size=size)
 
     def _manipulate(self, states, node, target):
         return self._drag(states, node, target, None)
@@ -147,7 +165,7 @@ class KinematicBackend(Backend):
                 below = slice(lo - 1, hi)
                 px, py, ux, uy = _follow(X[below, :cols], Y[below, :cols], X[band, :cols], Y[band, :cols],
                                          UX[below, :cols], UY[below, :cols], cos_lim[band, :cols], sin_lim[band, :cols],
-                                         cfg.spacing)
+                                         cfg.spacing, cfg.extensible)
                 # Entries past their last sub-step are recomputed too (their values are never read
                 # by an entry still moving); each entry's result is kept when it finishes.
                 for array, fresh in ((X, px), (Y, py), (UX, ux), (UY, uy)):
@@ -220,11 +238,12 @@ def _unit(v: np.ndarray) -> np.ndarray:
     return np.where(norm > DEGENERATE, v / np.maximum(norm, DEGENERATE), 0.0)
 
 
-def _follow(ax, ay, qx, qy, ux, uy, cos_lim, sin_lim, spacing):
+def _follow(ax, ay, qx, qy, ux, uy, cos_lim, sin_lim, spacing, extensible=False):
     """Move each node q to the nearest point allowed by anchor a and reference direction u.
 
-    All arrays of one shape, the limits (cosine and sine of the largest turn) too. Returns
-    the new node (x, y) and the next reference direction (x, y).
+    All arrays of one shape, the limits (cosine and sine of the largest turn) too. The
+    allowed points lie at distance `spacing` from a (up to `spacing` if extensible) within
+    the cone around u. Returns the new node (x, y) and the next reference direction (x, y).
     """
     vx = qx - ax
     vy = qy - ay
@@ -237,22 +256,29 @@ def _follow(ax, ay, qx, qy, ux, uy, cos_lim, sin_lim, spacing):
     along = np.maximum(along, cos_lim)
     dx = along * ux - across * uy
     dy = along * uy + across * ux
-    on_anchor = np.nonzero(norm <= DEGENERATE)
-    if on_anchor[0].size:
-        dx[on_anchor], dy[on_anchor] = ux[on_anchor], uy[on_anchor]
-    px = ax + spacing * dx
-    py = ay + spacing * dy
+    if extensible:  # the nearest point of the cone's sector: v projected on d, at most spacing
+        length = np.clip(vx * dx + vy * dy, 0.0, spacing)
+        short = length <= DEGENERATE
+        length[short] = 0.0
+        dx, dy = np.where(short, ux, dx), np.where(short, uy, dy)
+    else:
+        length = np.full_like(vx, spacing)
+        on_anchor = np.nonzero(norm <= DEGENERATE)
+        if on_anchor[0].size:
+            dx[on_anchor], dy[on_anchor] = ux[on_anchor], uy[on_anchor]
+    px = ax + length * dx
+    py = ay + length * dy
     out = np.nonzero((np.abs(px) > FIELD_HALF) | (np.abs(py) > FIELD_HALF))
     if out[0].size:
-        px[out], py[out], dx[out], dy[out] = _stop_at_edge(ax[out], ay[out], dx[out], dy[out], ux[out], uy[out], spacing)
+        px[out], py[out], dx[out], dy[out] = _stop_at_edge(ax[out], ay[out], dx[out], dy[out], ux[out], uy[out], length[out])
     return px, py, dx, dy
 
 
 def _stop_at_edge(ax, ay, dx, dy, ux, uy, spacing):
     """Shorten segments that would leave the field so that they end on the field's edge.
 
-    Anchors a (inside the field), unit segment directions d, reference directions u: all
-    (C,). Returns the new points and the next reference directions (d, or u where the
+    Anchors a (inside the field), unit segment directions d, reference directions u and
+    the segments' lengths `spacing`: all (C,). Returns the new points and the next reference directions (d, or u where the
     segment shrank to nothing), each as (x, y).
     """
     room = np.ones_like(ax)

@@ -57,6 +57,10 @@ class ManipulationFrames:
     """Simulated time between frames."""
 
 
+PHYSICS_STRIDE = 5
+"""Physics steps between the frames taken of a manipulation for pictures (resampled afterwards)."""
+
+
 class MujocoBackend(Backend):
     """The MuJoCo cable, stepped in batches, observed through the top camera."""
 
@@ -159,6 +163,16 @@ class MujocoBackend(Backend):
         states = validate.states(states, n_nodes=self.n_nodes)
         resolution = validate.positive_int(resolution, "resolution")
         return self.camera.masks(self._lift(states), resolution)
+
+    def manipulation_images(self, state, node, target, *, count, size=256):
+        """The top camera's frames of the manipulation, gripper included, resampled to `count`."""
+        count = validate.positive_int(count, "count")
+        if node < 0:
+            return self.render(np.asarray(state)[None], size=size)[np.zeros(count, int)]
+        frames = self.manipulation_frames(np.asarray(state)[None], np.array([node]), np.asarray(target, dtype=np.float64)[None],
+                                          stride=PHYSICS_STRIDE)
+        picks = np.round(np.linspace(0, len(frames.vertices) - 1, count)).astype(int)
+        return self.render(frames.vertices[picks, 0], size=size, gripper=frames.gripper[picks, 0])
 
     def render(self, states: np.ndarray, *, size: int = 256, gripper: np.ndarray | None = None) -> np.ndarray:
         """RGB pictures of the table from the top camera, for people: (B, n, 2) or (B, n, 3) -> (B, size, size, 3) uint8.
