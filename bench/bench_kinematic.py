@@ -5,7 +5,7 @@
 Prints absolute rates (per CPU second of this process, so other load on the machine does
 not skew them; everything here is single-threaded) and the ratio to two baselines measured
 in the same run:
-the scalar pure-Python reference (`mjthread.backends.kinematic_loop`, the fastest plain
+the scalar pure-Python reference (`tests/kinematic_reference.py`, the fastest plain
 per-state loop we have) and the vectorised backend called once per state.
 """
 
@@ -14,13 +14,17 @@ from __future__ import annotations
 import argparse
 import os
 import platform
+import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
 from mjthread import make_backend, rasterize
-from mjthread.backends import kinematic_loop
 from mjthread.geometry import point_to_cell
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
+import kinematic_reference  # noqa: E402  (the tests' scalar reference)
 
 
 def timed(fn, *args):

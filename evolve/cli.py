@@ -156,6 +156,15 @@ def _replace(config: TrainConfig, **changes) -> TrainConfig:
     return TrainConfig.from_dict(data)
 
 
+def _version() -> str:
+    from importlib import metadata
+
+    try:
+        return metadata.version("mjthread")
+    except metadata.PackageNotFoundError:
+        return "unknown (not installed)"
+
+
 def positive(text: str) -> int:
     value = int(text)
     if value < 1:
@@ -172,11 +181,12 @@ def non_negative(text: str) -> int:
 
 def parser() -> argparse.ArgumentParser:
     p = OneLineParser(prog="evolve", description="Evolve CPPN-CNN policies for thread manipulation.")
+    p.add_argument("--version", action="version", version=f"evolve (mjthread) {_version()}")
     sub = p.add_subparsers(dest="command", required=True, parser_class=OneLineParser)
 
     t = sub.add_parser("train", help="evolve a policy; writes a run folder")
     t.add_argument("--preset", help=f"starting settings: {', '.join(PRESETS)}")
-    t.add_argument("--config", type=Path, help="TOML file of settings (keys as in evolve.config.TrainConfig)")
+    t.add_argument("--config", type=Path, help="TOML file of settings (keys as in evolve.config.TrainConfig), or a run's config.json")
     t.add_argument("--backend", choices=sorted(BACKENDS), help="thread simulator (default mujoco; the paper-* presets use kinematic)")
     t.add_argument("--moves", type=positive, help="moves per task: 1 (one-step) or 2 (two-step)")
     t.add_argument("--generations", type=positive, help="generations to evolve (default 200)")

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
 import tomllib
 from pathlib import Path
@@ -54,6 +55,8 @@ class TrainConfig:
     """Share of mutations that replace a CPPN (the rest copy another slot)."""
     cppn: dict = dataclasses.field(default_factory=dict)
     """Overrides of evolve.cppn.CPPNConfig fields (grow, max_depth, ...)."""
+    fitness_clip: float = 0.0
+    """Selection sees each task score clipped at this value (0: unclipped, the paper's); logs and evaluations do not."""
     policy: dict = dataclasses.field(default_factory=dict)
     """Overrides of evolve.policy.PolicyConfig fields (inputs, activation, pick_on_thread, place_on_goal)."""
     eval_tasks: int = 512
@@ -72,6 +75,9 @@ class TrainConfig:
             raise ConfigError(f"seed must be a non-negative integer, got {self.seed!r}")
         if isinstance(self.threshold, bool) or not isinstance(self.threshold, (int, float)) or not 0 <= self.threshold < math.inf:
             raise ConfigError(f"threshold must be a finite number >= 0, got {self.threshold!r}")
+        if isinstance(self.fitness_clip, bool) or not isinstance(self.fitness_clip, (int, float)) \
+                or not 0 <= self.fitness_clip < math.inf:
+            raise ConfigError(f"fitness_clip must be a finite number >= 0 (0: off), got {self.fitness_clip!r}")
         for name in ("backend_options", "cppn", "policy"):
             if not isinstance(getattr(self, name), dict):
                 raise ConfigError(f"{name} must be a table of settings, got {getattr(self, name)!r}")
@@ -147,12 +153,21 @@ def preset(name: str) -> dict:
 
 
 def load_toml(path: str | Path) -> dict:
-    """Settings from a TOML file (flat keys as in TrainConfig; [backend_options] and [cppn] tables)."""
+    """Settings from a TOML file (flat keys as in TrainConfig; [backend_options], [cppn] and
+    [policy] tables), or from a JSON file such as a run's own config.json."""
     path = Path(path)
     try:
         with open(path, "rb") as f:
-            return tomllib.load(f)
+            if path.suffix.lower() == ".json":
+                data = json.load(f)
+            else:
+                data = tomllib.load(f)
     except OSError as exc:
         raise ConfigError(f"config file {path}: {exc.strerror or exc}") from None
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"config file {path}: not valid TOML: {exc}") from None
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"config file {path}: not valid JSON: {exc}") from None
+    if not isinstance(data, dict):
+        raise ConfigError(f"config file {path}: expected a table of settings")
+    return data

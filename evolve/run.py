@@ -195,7 +195,8 @@ class Run:
             failures = backend.failures
             rollout = evaluator.rollout(population, tasks)
             fitness = rollout.fitness
-            population, breeding = next_generation(population, fitness, generators["ga"], cfg.ga, cfg.cppn_config)
+            selection = rollout.scores.clip(max=cfg.fitness_clip).mean(axis=1) if cfg.fitness_clip else fitness
+            population, breeding = next_generation(population, selection, generators["ga"], cfg.ga, cfg.cppn_config)
             seconds = time.perf_counter() - began
             entry = {
                 "generation": generation, "best": float(fitness.min()), "mean": float(fitness.mean()),
@@ -285,15 +286,39 @@ def _fixed(config: dict) -> dict:
 def environment() -> dict:
     """Versions and machine a run was started with (for whoever has to trust its numbers)."""
     import platform
+    import subprocess
+    from importlib import metadata
 
+    import dm_control  # noqa: F401  (its version is read from the metadata)
     import mujoco
     import torch
 
+    def version(package: str) -> str | None:
+        try:
+            return metadata.version(package)
+        except metadata.PackageNotFoundError:
+            return None
+
+    try:
+        commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=Path(__file__).resolve().parent, capture_output=True,
+                                text=True, timeout=5).stdout.strip() or None
+    except (OSError, subprocess.SubprocessError):
+        commit = None
     return {
-        "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "command": sys.argv, "python": platform.python_version(),
-        "platform": platform.platform(), "cpus": os.cpu_count(), "numpy": np.__version__, "torch": torch.__version__,
-        "torch_threads": torch.get_num_threads(), "mujoco": mujoco.__version__,
+        "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "command": sys.argv, "mjthread": version("mjthread"),
+        "git_commit": commit, "python": platform.python_version(), "platform": platform.platform(),
+        "cpu": _cpu_model() or platform.machine(), "cpus": os.cpu_count(), "numpy": np.__version__,
+        "torch": torch.__version__, "torch_threads": torch.get_num_threads(), "mujoco": mujoco.__version__,
+        "dm_control": version("dm_control") or version("dm-control"),
     }
+
+
+def _cpu_model() -> str | None:
+    try:
+        with open("/proc/cpuinfo") as f:
+            return next((line.split(":", 1)[1].strip() for line in f if line.startswith("model name")), None)
+    except OSError:
+        return None
 
 
 def format_evaluation(result: dict) -> str:

@@ -1,16 +1,17 @@
+import kinematic_reference
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from mjthread import make_backend
-from mjthread.backends import kinematic_loop
 from mjthread.geometry import segment_lengths, turning_angles
 
 TOL = 1e-6
 border = st.sampled_from([-1.0, 1.0, -1.3, 1.3])
 coordinate = st.one_of(st.floats(-1.2, 1.2, allow_nan=False), border)
-configs = st.sampled_from([{}, {"n_nodes": 8}, {"n_nodes": 12, "max_angle": 45.0}, {"n_nodes": 20, "spacing": 0.06, "substep": 1.0}])
+configs = st.sampled_from([{}, {"n_nodes": 8}, {"n_nodes": 12, "max_angle": 45.0}, {"n_nodes": 20, "spacing": 0.06, "substep": 1.0},
+                           {"n_nodes": 16, "extensible": True}, {"n_nodes": 12, "max_angle": 60.0, "extensible": True}])
 
 
 @st.composite
@@ -44,7 +45,7 @@ def test_manipulation_keeps_every_constraint(case):
 @given(manipulations(batch=4))
 def test_vectorised_backend_agrees_with_scalar_reference(case):
     backend, states, node, target = case
-    expected = kinematic_loop.manipulate(backend.config, states, node, np.clip(target, -1, 1))
+    expected = kinematic_reference.manipulate(backend.config, states, node, np.clip(target, -1, 1))
     assert np.allclose(backend.apply(states, node, target), expected, atol=1e-9, rtol=0)
 
 

@@ -9,9 +9,9 @@ hot path indexes flat arrays instead of looking names up.
 from __future__ import annotations
 
 import dataclasses
+import importlib.resources
 import math
 import os
-import sys
 from pathlib import Path
 
 import mujoco
@@ -19,11 +19,9 @@ import numpy as np
 
 from mjthread.geometry import FIELD_HALF, cell_size
 
-SCENE_PATHS = (
-    Path(__file__).resolve().parents[2] / "assets" / "thread.xml",  # a checkout (editable install)
-    Path(sys.prefix) / "share" / "mjthread" / "assets" / "thread.xml",  # a wheel's data files
-)
-"""Where the scene file is looked for, in order; `MJTHREAD_SCENE` in the environment overrides them."""
+SCENE = ("mjthread.assets", "thread.xml")
+"""The scene as package data (the project's assets/ folder, installed as `mjthread.assets`);
+`MJTHREAD_SCENE` in the environment names another file instead."""
 OBSERVATIONS = ("render", "raster")
 """Values of `MujocoConfig.observation`."""
 RIM_HEIGHT = 0.3
@@ -186,11 +184,17 @@ def build_xml(config: MujocoConfig) -> str:
     """The scene's MJCF text with the options of `config` written in (PyMJCF)."""
     from dm_control import mjcf
 
-    found = [p for p in SCENE_PATHS if p.is_file()]
-    path = Path(os.environ["MJTHREAD_SCENE"]) if "MJTHREAD_SCENE" in os.environ else (found or SCENE_PATHS)[0]
-    if not path.is_file():
-        raise FileNotFoundError(f"MuJoCo scene not found: {path} (set MJTHREAD_SCENE to its path)")
-    root = mjcf.from_path(str(path))
+    if "MJTHREAD_SCENE" in os.environ:
+        path = Path(os.environ["MJTHREAD_SCENE"])
+        if not path.is_file():
+            raise FileNotFoundError(f"MuJoCo scene not found: MJTHREAD_SCENE={path}")
+        root = mjcf.from_path(str(path))
+    else:
+        resource = importlib.resources.files(SCENE[0]) / SCENE[1]
+        if not resource.is_file():
+            raise FileNotFoundError(f"MuJoCo scene not found: package data {SCENE[0]}/{SCENE[1]} (reinstall mjthread)")
+        with importlib.resources.as_file(resource) as path:
+            root = mjcf.from_path(str(path))
     root.option.timestep = config.timestep
     thread = root.find("flexcomp", "thread")
     thread.count = [config.n_nodes, 1, 1]

@@ -1,4 +1,4 @@
-"""A plain per-state Python implementation of the kinematic manipulation.
+"""A plain per-state Python implementation of the kinematic manipulation (test-only).
 
 It follows the description in `mjthread.backends.kinematic` line by line, with scalar
 floats and no numpy on the hot path. It is the slow, readable reference that the tests
@@ -35,7 +35,7 @@ def manipulate_one(config: KinematicConfig, state: np.ndarray, node: int, target
             i = node + direction
             while 0 <= i < n:
                 anchor = pts[i - direction]
-                pts[i], (ux, uy) = _follow(anchor, pts[i], (ux, uy), limit, config.spacing)
+                pts[i], (ux, uy) = _follow(anchor, pts[i], (ux, uy), limit, config.spacing, config.extensible)
                 limit = config.max_angle_rad
                 i += direction
     return np.array(pts)
@@ -62,7 +62,7 @@ def _tangent(pts, node):
     return _unit(tx, ty)
 
 
-def _follow(anchor, point, u, limit, spacing):
+def _follow(anchor, point, u, limit, spacing, extensible=False):
     """New position of `point` and the next reference direction."""
     ax, ay = anchor
     ux, uy = u
@@ -71,6 +71,8 @@ def _follow(anchor, point, u, limit, spacing):
     norm = math.sqrt(vx * vx + vy * vy)
     if norm <= DEGENERATE:
         dx, dy = ux, uy
+        if extensible:
+            return [ax, ay], (ux, uy)
     else:
         inverse = 1.0 / norm
         along = (vx * ux + vy * uy) * inverse  # cos and sin of the turn from u to v
@@ -78,9 +80,14 @@ def _follow(anchor, point, u, limit, spacing):
         if along < cos_lim:  # outside the cone: its edge on v's side
             along, across = cos_lim, math.copysign(sin_lim, across)
         dx, dy = along * ux - across * uy, along * uy + across * ux
-    px, py = ax + spacing * dx, ay + spacing * dy
+    length = spacing
+    if extensible:  # at most spacing: the projection of the old segment on the allowed direction
+        length = min(max(vx * dx + vy * dy, 0.0), spacing)
+        if length <= DEGENERATE:
+            return [ax, ay], (ux, uy)
+    px, py = ax + length * dx, ay + length * dy
     if abs(px) > FIELD_HALF or abs(py) > FIELD_HALF:
-        px, py, dx, dy = stop_at_edge(ax, ay, dx, dy, ux, uy, spacing)
+        px, py, dx, dy = stop_at_edge(ax, ay, dx, dy, ux, uy, length)
     return [px, py], (dx, dy)
 
 

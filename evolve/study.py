@@ -1,0 +1,137 @@
+"""Named studies: sets of training runs that differ in a few settings, trained and collected
+into one JSON file (`python -m evolve.study NAME`).
+
+A study is a base config plus variants (each a dict of overrides) and seeds. Every run
+goes to RUNS/NAME/VARIANT-sSEED; finished runs are kept, interrupted ones resume, so the
+command can be re-run until it completes. Runs go `--jobs` at a time, each in its own
+process with one torch thread (the same numbers as a run alone: results do not depend on
+threads). The JSON holds, per variant, each seed's final evaluation summary (policy and
+baselines on the same 512 fresh tasks per seed) and learning curve, and the pooled
+mean +- std over all seeds' tasks.
+"""
+
+from __future__ import annotations
+
+import argparse
+import concurrent.futures
+import json
+import os
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from evolve.config import TrainConfig, preset
+from mjthread.files import write_json
+
+DIFF_INPUTS = {"policy.inputs": ["current", "goal", "current_only", "goal_only"],
+               "layers": [[4, 8], [8, 8], [8, 8], [8, 2]]}
+"""The four-map input: the two rasters and each without the other."""
+IMPROVED = {"policy.pick_on_thread": True, "policy.place_on_goal": True, **DIFF_INPUTS}
+"""What the ablation kept (see docs/results.md)."""
+
+STUDIES = {
+    "ablation-one-step": dict(
+        base={**preset("paper-one-step"), "generations": 50},
+        seeds=(0, 1),
+        variants={
+            "paper": {},
+            "pick_on_thread": {"policy.pick_on_thread": True},
+            "place_on_goal": {"policy.place_on_goal": True},
+            "diff_inputs": DIFF_INPUTS,
+            "perturb_weights": {"cppn.perturb_weights": True},
+            "fitness_clip": {"fitness_clip": 1.0},
+            "combined": {**IMPROVED, "cppn.perturb_weights": True, "fitness_clip": 1.0},
+        },
+    ),
+    "tiny": dict(  # the tests' study: seconds
+        base=dict(backend="kinematic", population=4, generations=2, tasks=3, eval_tasks=8, kernel_size=5,
+                  layers=[[2, 2], [2, 2]], backend_options={"n_nodes": 10}),
+        seeds=(0, 1),
+        variants={"paper": {}, "pick_on_thread": {"policy.pick_on_thread": True},
+                  "diff_inputs": {"policy.inputs": ["current", "goal", "goal_only"], "layers": [[3, 2], [2, 2]]}},
+    ),
+}
+"""Study name -> base settings, seeds and variants (overrides with dotted keys into tables)."""
+
+
+def settings(study: dict, variant: str, seed: int) -> dict:
+    """The full settings of one run of a study."""
+    data = json.loads(json.dumps(study["base"]))
+    for key, value in study["variants"][variant].items():
+        *tables, last = key.split(".")
+        target = data
+        for name in tables:
+            target = target.setdefault(name, {})
+        target[last] = value
+    data["seed"] = seed
+    return data
+
+
+def train_one(folder: str, data: dict) -> str:
+    """Train (or resume, or keep) the run in `folder`; returns the folder."""
+    import torch
+
+    from evolve.run import Run
+
+    torch.set_num_threads(1)
+    path = Path(folder)
+    if (path / "final.json").is_file():
+        return folder
+    run = Run.open(path) if (path / "config.json").is_file() else Run.create(path, TrainConfig.from_dict(data))
+    run.train(out=None)
+    return folder
+
+
+def collect(name: str, study: dict, runs: Path) -> dict:
+    """The study's JSON: per variant, per seed summaries and curves, pooled over seeds."""
+    variants = {}
+    for variant in study["variants"]:
+        per_seed, pooled = [], {}
+        for seed in study["seeds"]:
+            folder = runs / name / f"{variant}-s{seed}"
+            final = json.loads((folder / "final.json").read_text())
+            log = [json.loads(line) for line in (folder / "log.jsonl").read_text().splitlines() if line.strip()]
+            per_seed.append({"seed": seed, "folder": str(folder), "training_seconds": final.get("training_seconds"),
+                             "no_manipulation": final.get("no_manipulation"),
+                             **{k: final[k] for k in final["scores"]},
+                             "curve": {"best": [e["best"] for e in log], "median": [e["median"] for e in log]}})
+            for k, scores in final["scores"].items():
+                pooled.setdefault(k, []).extend(scores)
+        variants[variant] = {
+            "overrides": study["variants"][variant],
+            "pooled": {k: {"mean": float(np.mean(v)), "std": float(np.std(v)), "tasks": len(v)} for k, v in pooled.items()},
+            "per_seed": per_seed,
+        }
+    return {"study": name, "base": study["base"], "seeds": list(study["seeds"]), "variants": variants,
+            "command": f"python -m evolve.study {name}"}
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m evolve.study", description=__doc__.split("\n\n")[0])
+    p.add_argument("name", choices=sorted(STUDIES), help="the study to run")
+    p.add_argument("--runs", type=Path, default=Path("runs"), help="parent folder of the run folders (default runs)")
+    p.add_argument("--out", type=Path, help="JSON output (default results/NAME.json)")
+    p.add_argument("--jobs", type=int, default=max(1, (os.cpu_count() or 1)), help="runs at a time (default: one per CPU)")
+    args = p.parse_args(argv)
+    study = STUDIES[args.name]
+    jobs = [(str(args.runs / args.name / f"{v}-s{s}"), settings(study, v, s)) for v in study["variants"] for s in study["seeds"]]
+    for _, data in jobs:  # every config is checked before the first run starts
+        TrainConfig.from_dict(data)
+    began = time.time()
+    with concurrent.futures.ProcessPoolExecutor(max(1, args.jobs)) as pool:
+        for done in concurrent.futures.as_completed([pool.submit(train_one, folder, data) for folder, data in jobs]):
+            print(f"finished {done.result()} ({time.time() - began:.0f} s)", file=sys.stderr, flush=True)
+    result = collect(args.name, study, args.runs)
+    out = args.out or Path("results") / f"{args.name}.json"
+    write_json(out, result)
+    for variant, v in result["variants"].items():
+        s = v["pooled"]
+        print(f"{variant:18s} policy {s['policy']['mean']:.3f} +- {s['policy']['std']:.3f}   heuristic {s['heuristic']['mean']:.3f}")
+    print(f"wrote {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
