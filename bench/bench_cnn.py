@@ -4,13 +4,16 @@
 
 Prints: our batched FFT CNN beside a plain loop of
 `torch.nn.functional.conv2d` per individual (the faster of the default and channels-last
-layouts, measured on a subset of individuals in the same run); where the time goes per
-layer; and painting time per generation with and without the genome cache.
+layouts, measured on a subset of individuals in the same run); single-policy inference
+(P = 1 at 64, 128 and 512 tasks) against the population's per-forward rate, on a quiet
+machine and beside a process that keeps one core busy; where the time goes per layer; and
+painting time per generation with and without the genome cache.
 """
 
 from __future__ import annotations
 
 import argparse
+import multiprocessing
 import os
 import time
 
@@ -73,6 +76,29 @@ def layer_breakdown(kernels, obs):
     return rows
 
 
+def _spin(stop) -> None:
+    while not stop.is_set():
+        sum(range(10_000))
+
+
+def single_policy(kernels, obs) -> list[tuple[int, float]]:
+    """Forwards per second of one policy at 64, 128 and 512 tasks."""
+    one = [k[:1] for k in kernels]
+    return [(T, T / best_of(3, lambda T=T: cnn_forward(one, obs[:T]))) for T in (64, 128, 512)]
+
+
+def _busy_call(fn):
+    """fn() while another process keeps one core busy."""
+    stop = multiprocessing.Event()
+    spinner = multiprocessing.Process(target=_spin, args=(stop,), daemon=True)
+    spinner.start()
+    try:
+        return fn()
+    finally:
+        stop.set()
+        spinner.join()
+
+
 def painting(rng, generations=3):
     """Seconds to paint each generation's population with and without the genome cache."""
     population = [Ensemble.random(rng) for _ in range(64)]
@@ -102,8 +128,9 @@ def main() -> None:
     population = [Ensemble.random(rng) for _ in range(P)]
     kernels = population_kernels(population)
     backend = make_backend("kinematic")
-    tasks = make_tasks(backend, T, moves=1, rng=rng)
+    tasks = make_tasks(backend, max(T, 512), moves=1, rng=rng)
     obs = np.stack([rasterize(tasks.start), rasterize(tasks.goal)], axis=1)
+    single_obs, obs = obs, obs[:T]
     print(f"input density {obs.mean():.3f}; P={P} individuals x T={T} tasks = {P * T} forwards")
 
     cnn_forward([k[:2] for k in kernels], obs[:2])  # warm-up
@@ -115,6 +142,15 @@ def main() -> None:
     print(f"  batched FFT (cnn_forward)   {P * T / ours:8.0f} /s  ({ours:.2f} s)   ratio {baseline / ours:5.1f}x")
     print(f"  conv2d per individual       {P * T / baseline:8.0f} /s  ({baseline:.2f} s; default layout "
           f"{base[False]:.1f} s, channels-last {base[True]:.1f} s; {j} individuals timed)")
+
+    rate = P * T / ours
+    for busy in (False, True):
+        print(f"\none policy (P=1), {'beside a process that keeps one core busy' if busy else 'quiet'}:")
+        run = _busy_call if busy else (lambda fn: fn())
+        population_rate = rate if not busy else P * T / run(lambda: best_of(1, lambda: cnn_forward(kernels, obs)))
+        print(f"  population P={P} x T={T}: {population_rate:8.0f} forwards/s")
+        for tasks_count, single in run(lambda: single_policy(kernels, single_obs)):
+            print(f"  P=1 x T={tasks_count:<4d}             {single:8.0f} forwards/s   ratio {single / population_rate:.2f}")
 
     print("\nwhere the time goes (one forward, seconds):")
     print("  layer  maps    kernel FFT  input FFT  product+inverse  softmax")

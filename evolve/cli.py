@@ -21,7 +21,7 @@ from evolve.config import PRESETS, ConfigError, TrainConfig, load_toml, preset
 from evolve.run import Run, RunError, check_runnable, format_evaluation
 from mjthread.files import write_json
 from mjthread import BACKENDS
-from mjthread.cli import OneLineParser
+from mjthread.cli import OneLineParser, bounded_int
 
 TRAIN_FLAGS = ("backend", "moves", "generations", "population", "tasks", "seed")
 
@@ -35,7 +35,8 @@ def train(args: argparse.Namespace) -> None:
         if given:
             raise ConfigError(f"--resume continues a run with its own config (only --generations may change); drop {', '.join(given)}")
         run = Run.open(args.out)
-        state = run.checkpoint()  # a corrupt or foreign checkpoint stops here, before anything is rewritten
+        state = run.checkpoint()  # a corrupt or foreign checkpoint or log stops here, before anything is rewritten
+        run.log()
         done = 0 if state is None else state["generation"]
         generations = run.config.generations if args.generations is None else args.generations
         if done > generations:
@@ -165,18 +166,8 @@ def _version() -> str:
         return "unknown (not installed)"
 
 
-def positive(text: str) -> int:
-    value = int(text)
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be >= 1, got {value}")
-    return value
-
-
-def non_negative(text: str) -> int:
-    value = int(text)
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"must be >= 0, got {value}")
-    return value
+positive = bounded_int(1, 10**7)
+non_negative = bounded_int(0, 2**63 - 1)
 
 
 def parser() -> argparse.ArgumentParser:
@@ -231,7 +222,10 @@ def parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = parser().parse_args(argv)
+    try:
+        args = parser().parse_args(argv)
+    except SystemExit as exc:  # argparse: --help, --version, or a one-line usage error
+        return exc.code if isinstance(exc.code, int) else 2
     try:
         args.handler(args)
     except (ConfigError, RunError, ValueError, OSError, RuntimeError) as exc:  # RuntimeError: no offscreen GL

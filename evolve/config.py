@@ -19,6 +19,11 @@ class ConfigError(ValueError):
     """A configuration value or file is wrong; the message names it."""
 
 
+LIMITS = {"moves": (1, 100), "generations": (1, 10**7), "population": (2, 100_000), "tasks": (0, 10**6),
+          "resolution": (8, 1024), "eval_tasks": (1, 10**6), "kernel_size": (1, 255), "seed": (0, 2**63 - 1)}
+"""Allowed range of each integer setting (beyond them a run would not fit any machine)."""
+
+
 @dataclasses.dataclass(frozen=True)
 class TrainConfig:
     """Everything that determines a training run (with its seed, the whole run)."""
@@ -67,12 +72,10 @@ class TrainConfig:
     def __post_init__(self):
         if self.backend not in BACKENDS:
             raise ConfigError(f"backend {self.backend!r} is unknown; valid backends: {', '.join(sorted(BACKENDS))}")
-        for name, low in (("moves", 1), ("generations", 1), ("population", 2), ("tasks", 0), ("resolution", 8), ("eval_tasks", 1)):
+        for name, (low, high) in LIMITS.items():
             value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < low:
-                raise ConfigError(f"{name} must be an integer >= {low}, got {value!r}")
-        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
-            raise ConfigError(f"seed must be a non-negative integer, got {self.seed!r}")
+            if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
+                raise ConfigError(f"{name} must be an integer in {low}..{high}, got {value!r}")
         if isinstance(self.threshold, bool) or not isinstance(self.threshold, (int, float)) or not 0 <= self.threshold < math.inf:
             raise ConfigError(f"threshold must be a finite number >= 0, got {self.threshold!r}")
         if isinstance(self.fitness_clip, bool) or not isinstance(self.fitness_clip, (int, float)) \

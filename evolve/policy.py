@@ -28,6 +28,8 @@ ACTIVATIONS = ("softmax", "relu")
 """What follows each hidden convolution layer."""
 DIRECT_BELOW = 7
 """Kernels smaller than this use direct convolution under method='auto'."""
+SINGLE_TASKS = 128
+"""A single policy runs its tasks in chunks of this many (each chunk's maps are computed alone)."""
 CHUNK_BYTES = 28 * 2**20
 """Approximate size of the largest spectrum held at once; individuals are processed in chunks."""
 
@@ -93,6 +95,9 @@ def cnn_forward(kernels: Sequence, observations, *, device: str | torch.device =
     if activation not in ACTIVATIONS:
         raise ValueError(f"activation must be one of {', '.join(ACTIVATIONS)}, got {activation!r}")
     P, T, R, k = weights[0].shape[0], x.shape[-4], x.shape[-1], weights[0].shape[-1]
+    if P == 1 and T > SINGLE_TASKS:  # one policy: tasks in cache-sized chunks (exactly the same numbers)
+        return torch.cat([cnn_forward(weights, x[..., t:t + SINGLE_TASKS, :, :, :], device=device, method=method,
+                                      activation=activation) for t in range(0, T, SINGLE_TASKS)], dim=1)
     use_fft = method == "fft" or (method == "auto" and k >= DIRECT_BELOW)
     n = _fft_size(R, k)
     step = max(1, int(CHUNK_BYTES // (T * max(w.shape[1] for w in weights) * n * (n // 2 + 1) * 8)))
@@ -182,11 +187,22 @@ def _fft_size(resolution: int, k: int) -> int:
 def _fft_product(xf: torch.Tensor, wf: torch.Tensor, R: int, k: int) -> torch.Tensor:
     """'Same' cross-correlation from spectra: xf (T, in, n, m) shared or (p, T, in, n, m), wf (p, out, in, n, m).
 
-    Returns (p, T, out, R, R).
+    Returns (p, T, out, R, R). For one individual the per-frequency sums run as a few large
+    multiply-adds: einsum's batched matrix products over its 1600 tiny (out x in) matrices
+    are slower there, and erratic when another process holds a core.
     """
     n, h = xf.shape[-2], k // 2
-    equation = "poiab,tiab->ptoab" if xf.dim() == 4 else "poiab,ptiab->ptoab"
-    y = torch.fft.irfft2(torch.einsum(equation, wf, xf), s=(n, n))
+    if wf.shape[0] == 1:
+        x = xf if xf.dim() == 4 else xf[0]
+        w = wf[0]
+        y = w[None, :, 0] * x[:, None, 0]
+        for i in range(1, w.shape[1]):
+            y.addcmul_(w[None, :, i], x[:, None, i])
+        y = y[None]
+    else:
+        equation = "poiab,tiab->ptoab" if xf.dim() == 4 else "poiab,ptiab->ptoab"
+        y = torch.einsum(equation, wf, xf)
+    y = torch.fft.irfft2(y, s=(n, n))
     return y[..., h:h + R, h:h + R].contiguous()
 
 

@@ -17,6 +17,8 @@ from mjthread.render import grid, task_panel
 
 
 def tasks_command(args: argparse.Namespace) -> None:
+    if args.out.suffix.lower() not in (".png", ".jpg", ".jpeg"):
+        raise ValueError(f"--out {args.out}: the picture must end in .png or .jpg")
     backend = make_backend(args.backend)
     tasks = make_tasks(backend, args.count, moves=args.moves, rng=np.random.default_rng(args.seed), threshold=args.threshold)
     panels = [task_panel(s, g, size=args.size) for s, g in zip(tasks.start, tasks.goal)]
@@ -25,6 +27,20 @@ def tasks_command(args: argparse.Namespace) -> None:
     d = tasks.initial_distance
     print(f"wrote {args.out}: {len(tasks)} {args.moves}-move tasks on {args.backend} (seed {args.seed}); "
           f"D(start, goal) mean {d.mean():.3f}, min {d.min():.3f}")
+
+
+def bounded_int(low: int, high: int):
+    """An argparse type: an integer in [low, high]."""
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+        if not low <= value <= high:
+            raise argparse.ArgumentTypeError(f"must be in {low}..{high}, got {value}")
+        return value
+    parse.__name__ = "integer"
+    return parse
 
 
 class OneLineParser(argparse.ArgumentParser):
@@ -39,19 +55,22 @@ def parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True, parser_class=OneLineParser)
     t = sub.add_parser("tasks", help="write a PNG of example tasks (start white, goal green)")
     t.add_argument("--backend", default="kinematic", help="thread backend (default kinematic)")
-    t.add_argument("--moves", type=int, default=1, help="random moves from start to goal (default 1)")
-    t.add_argument("--count", type=int, default=8, help="tasks to draw (default 8)")
-    t.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    t.add_argument("--moves", type=bounded_int(1, 100), default=1, help="random moves from start to goal (default 1)")
+    t.add_argument("--count", type=bounded_int(1, 10_000), default=8, help="tasks to draw (default 8)")
+    t.add_argument("--seed", type=bounded_int(0, 2**63), default=0, help="random seed (default 0)")
     t.add_argument("--threshold", type=float, default=0.1, help="viability threshold on D(start, goal) (default 0.1)")
-    t.add_argument("--size", type=int, default=192, help="pixels per panel side (default 192)")
-    t.add_argument("--columns", type=int, default=4, help="panels per row (default 4)")
+    t.add_argument("--size", type=bounded_int(16, 4096), default=192, help="pixels per panel side (default 192)")
+    t.add_argument("--columns", type=bounded_int(1, 1000), default=4, help="panels per row (default 4)")
     t.add_argument("--out", type=Path, default=Path("tasks.png"), help="output PNG (default tasks.png)")
     t.set_defaults(run=tasks_command)
     return p
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = parser().parse_args(argv)
+    try:
+        args = parser().parse_args(argv)
+    except SystemExit as exc:  # argparse: --help, --version, or a one-line usage error
+        return exc.code if isinstance(exc.code, int) else 2
     try:
         args.run(args)
     except (ValueError, OSError) as exc:

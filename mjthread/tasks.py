@@ -56,9 +56,13 @@ def make_tasks(backend: Backend, count: int, *, moves: int, rng: np.random.Gener
     D(start, goal) <= `threshold` are discarded and re-drawn. Deterministic for a given
     backend and rng state.
     """
+    if not isinstance(backend, Backend):
+        raise ValueError(f"backend must be a Backend (see mjthread.make_backend), got {backend!r}")
+    if not isinstance(rng, np.random.Generator):
+        raise ValueError(f"rng must be a numpy Generator such as np.random.default_rng(seed), got {rng!r}")
     count = validate.positive_int(count, "count")
     moves = validate.positive_int(moves, "moves")
-    if not (isinstance(threshold, (int, float)) and math.isfinite(threshold) and threshold >= 0):
+    if isinstance(threshold, bool) or not (isinstance(threshold, (int, float)) and math.isfinite(threshold) and threshold >= 0):
         raise ValueError(f"threshold must be a finite number >= 0, got {threshold!r}")
     n = backend.n_nodes
     kept: list[Tasks] = []

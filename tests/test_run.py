@@ -99,14 +99,6 @@ def test_bad_options_give_one_error_line_and_exit_2(tmp_path, capsys, argv, matc
     assert len(err) == 1 and match in err[0]
 
 
-@pytest.mark.parametrize("argv", [["train", "--population", "-3"], ["train", "--generations", "0"], ["evaluate", "x", "--tasks", "-1"]])
-def test_negative_sizes_are_rejected_by_the_parser_in_one_line(capsys, argv):
-    with pytest.raises(SystemExit) as exit_info:
-        main(argv)
-    err = capsys.readouterr().err.strip().splitlines()
-    assert exit_info.value.code == 2 and len(err) == 1 and argv[-2] in err[0]
-
-
 def test_unknown_backend_in_a_config_file(tmp_path, capsys):
     path = tmp_path / "c.toml"
     path.write_text('backend = "rope"\n')

@@ -15,7 +15,7 @@ BACKENDS = {
 
 def make_backend(name: str, **options) -> Backend:
     """The backend registered under `name`, built with its keyword options."""
-    if name not in BACKENDS:
+    if not isinstance(name, str) or name not in BACKENDS:
         raise ValueError(f"unknown backend {name!r}; valid backends: {', '.join(sorted(BACKENDS))}")
     module, cls = BACKENDS[name].split(":")
     try:

@@ -1,0 +1,180 @@
+"""The bad-input matrix: every command and the public API, given bad input, answers with one
+line (exit 2) or one ValueError naming the argument, and leaves the file system as it was."""
+
+import json
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+import evolve
+import mjthread
+from evolve.cli import main as evolve_main
+from evolve.config import TrainConfig
+from evolve.policy import PolicyConfig
+from evolve.run import Run
+from mjthread.cli import main as mjthread_main
+
+TINY = dict(backend="kinematic", population=4, generations=2, tasks=3, eval_tasks=8, layers=[[2, 2], [2, 2]], kernel_size=5,
+            backend_options={"n_nodes": 10})
+NO_CUDA = pytest.mark.skipif(torch.cuda.is_available(), reason="this row is about a machine without CUDA")
+
+
+@pytest.fixture(scope="module")
+def finished(tmp_path_factory) -> Path:
+    """A finished tiny run, copied by each row that needs one."""
+    run = Run.create(tmp_path_factory.mktemp("template") / "run", TrainConfig.from_dict(TINY))
+    run.train(out=None)
+    return run.folder
+
+
+def snapshot(root: Path) -> dict:
+    return {str(p.relative_to(root)): (p.read_bytes() if p.is_file() else None) for p in sorted(root.rglob("*"))}
+
+
+def edit_json(path: Path, change) -> None:
+    data = json.loads(path.read_text())
+    change(data)
+    path.write_text(json.dumps(data))
+
+
+# Each row: (name, setup(work, run) -> argv, which main, substring the error line must hold).
+# `work` is an empty folder (the current directory), `run` a copy of a finished tiny run in it.
+CLI = [
+    ("unknown preset", lambda w, r: ["train", "--preset", "nope"], "evolve", "unknown preset"),
+    ("unknown backend flag", lambda w, r: ["train", "--backend", "rope"], "evolve", "--backend"),
+    ("zero population", lambda w, r: ["train", "--population", "0"], "evolve", "--population"),
+    ("negative generations", lambda w, r: ["train", "--generations", "-3"], "evolve", "--generations"),
+    ("huge population flag", lambda w, r: ["train", "--population", "10000000000"], "evolve", "--population"),
+    ("non-integer seed", lambda w, r: ["train", "--seed", "x"], "evolve", "--seed"),
+    ("missing config file", lambda w, r: ["train", "--config", "missing.toml"], "evolve", "missing.toml"),
+    ("config not TOML", lambda w, r: (w.joinpath("c.toml").write_text("a = = 1"), ["train", "--config", "c.toml"])[1], "evolve", "not valid TOML"),
+    ("config not JSON", lambda w, r: (w.joinpath("c.json").write_text("{"), ["train", "--config", "c.json"])[1], "evolve", "not valid JSON"),
+    ("config unknown key", lambda w, r: (w.joinpath("c.toml").write_text("colour = 1"), ["train", "--config", "c.toml"])[1], "evolve", "colour"),
+    ("config unknown backend", lambda w, r: (w.joinpath("c.toml").write_text('backend = "rope"'), ["train", "--config", "c.toml"])[1], "evolve", "rope"),
+    ("threshold nan", lambda w, r: ["train", "--set", "threshold=nan"], "evolve", "threshold"),
+    ("threshold inf", lambda w, r: ["train", "--set", "threshold=inf"], "evolve", "threshold"),
+    ("threshold negative", lambda w, r: ["train", "--set", "threshold=-1"], "evolve", "threshold"),
+    ("threshold a string", lambda w, r: ["train", "--set", "threshold=high"], "evolve", "threshold"),
+    ("mutation rate above 1", lambda w, r: ["train", "--set", "mutation_rate=2"], "evolve", "mutation_rate"),
+    ("fitness clip nan", lambda w, r: ["train", "--set", "fitness_clip=nan"], "evolve", "fitness_clip"),
+    ("huge population", lambda w, r: ["train", "--set", "population=1000000000"], "evolve", "population"),
+    ("generations a float", lambda w, r: ["train", "--set", "generations=1.5"], "evolve", "generations"),
+    ("even kernel size", lambda w, r: ["train", "--set", "kernel_size=4"], "evolve", "kernel_size"),
+    ("--set without =", lambda w, r: ["train", "--set", "population"], "evolve", "--set"),
+    ("backend option unknown", lambda w, r: ["train", "--backend", "kinematic", "--set", "backend_options.bogus=1"], "evolve", "bogus"),
+    ("backend option out of range", lambda w, r: ["train", "--backend", "kinematic", "--set", "backend_options.n_nodes=1"], "evolve", "n_nodes"),
+    ("backend option nan", lambda w, r: ["train", "--backend", "kinematic", "--set", "backend_options.max_angle=nan"], "evolve", "max_angle"),
+    ("backend options not a table", lambda w, r: ["train", "--set", "backend_options=3"], "evolve", "backend_options"),
+    ("physics option unknown", lambda w, r: ["train", "--set", "backend_options.stiffness=1"], "evolve", "stiffness"),
+    ("device cuda without CUDA", lambda w, r: ["train", "--backend", "kinematic", "--set", 'device="cuda"'], "evolve", "CUDA"),
+    ("device unknown", lambda w, r: ["train", "--backend", "kinematic", "--set", 'device="tpu"'], "evolve", "device"),
+    ("policy input unknown", lambda w, r: ["train", "--set", 'policy.inputs=["nope"]'], "evolve", "inputs"),
+    ("policy activation unknown", lambda w, r: ["train", "--set", 'policy.activation="tanh"'], "evolve", "activation"),
+    ("inputs and layers disagree", lambda w, r: ["train", "--set", 'policy.inputs=["current","goal","x"]'], "evolve", "layers"),
+    ("policy mask not a bool", lambda w, r: ["train", "--set", "policy.pick_on_thread=1"], "evolve", "pick_on_thread"),
+    ("out is an existing run", lambda w, r: ["train", "--backend", "kinematic", "--out", "run"], "evolve", "already holds a run"),
+    ("out is a file", lambda w, r: (w.joinpath("f").write_text("x"), ["train", "--backend", "kinematic", "--out", "f"])[1], "evolve", "is a file"),
+    ("resume without out", lambda w, r: ["train", "--resume"], "evolve", "--out"),
+    ("resume a missing folder", lambda w, r: ["train", "--resume", "--out", "nowhere"], "evolve", "not a run folder"),
+    ("resume with a changed flag", lambda w, r: ["train", "--resume", "--out", "run", "--seed", "3"], "evolve", "--seed"),
+    ("resume with --set", lambda w, r: ["train", "--resume", "--out", "run", "--set", "seed=3"], "evolve", "--set"),
+    ("resume a finished run", lambda w, r: ["train", "--resume", "--out", "run"], "evolve", "finished"),
+    ("resume to fewer generations", lambda w, r: ["train", "--resume", "--out", "run", "--generations", "1"], "evolve", "already run 2"),
+    ("checkpoint not JSON", lambda w, r: (r.joinpath("checkpoint.json").write_text("{"), ["train", "--resume", "--out", "run", "--generations", "3"])[1], "evolve", "corrupt"),
+    ("checkpoint foreign format", lambda w, r: (edit_json(r / "checkpoint.json", lambda d: d.update(format="x")), ["train", "--resume", "--out", "run", "--generations", "3"])[1], "evolve", "not an evolve checkpoint"),
+    ("checkpoint negative generation", lambda w, r: (edit_json(r / "checkpoint.json", lambda d: d.update(generation=-1)), ["train", "--resume", "--out", "run", "--generations", "3"])[1], "evolve", "generation"),
+    ("checkpoint negative slot", lambda w, r: (edit_json(r / "checkpoint.json", lambda d: d["population"][0].__setitem__(0, -1)), ["train", "--resume", "--out", "run", "--generations", "3"])[1], "evolve", "indices"),
+    ("checkpoint of another run", lambda w, r: (edit_json(r / "checkpoint.json", lambda d: d["config"].update(seed=9)), ["train", "--resume", "--out", "run", "--generations", "3"])[1], "evolve", "another run"),
+    ("checkpoint bad rng", lambda w, r: (edit_json(r / "checkpoint.json", lambda d: d["rng"]["ga"].update(bit_generator="Evil")), ["train", "--resume", "--out", "run", "--generations", "3"])[1], "evolve", "bit generator"),
+    ("config.json corrupt", lambda w, r: (r.joinpath("config.json").write_text("[]"), ["train", "--resume", "--out", "run", "--generations", "3"])[1], "evolve", "config.json"),
+    ("log line without keys", lambda w, r: (r.joinpath("log.jsonl").write_text('{"generation": 0}\n'), ["train", "--resume", "--out", "run", "--generations", "3"])[1], "evolve", "log.jsonl line 1"),
+    ("evaluate a missing folder", lambda w, r: ["evaluate", "nowhere"], "evolve", "not a run folder"),
+    ("evaluate zero tasks", lambda w, r: ["evaluate", "run", "--tasks", "0"], "evolve", "--tasks"),
+    ("evaluate a corrupt best.json", lambda w, r: (r.joinpath("best.json").write_text("{"), ["evaluate", "run"])[1], "evolve", "best.json"),
+    ("evaluate a foreign best.json", lambda w, r: (r.joinpath("best.json").write_text('{"format": "x"}'), ["evaluate", "run"])[1], "evolve", "best.json"),
+    ("figures with a bad log", lambda w, r: (r.joinpath("log.jsonl").write_text('{"best": 1}\n'), ["figures", "run", "--out", "figs"])[1], "evolve", "log.jsonl"),
+    ("figures with a malformed final.json", lambda w, r: (r.joinpath("final.json").write_text('{"scores": 3}'), ["figures", "run", "--out", "figs"])[1], "evolve", "final.json"),
+    ("figures with final.json not JSON", lambda w, r: (r.joinpath("final.json").write_text("nan]"), ["figures", "run", "--out", "figs"])[1], "evolve", "final.json"),
+    ("figures of a missing run", lambda w, r: ["figures", "nowhere", "--out", "figs"], "evolve", "not a run folder"),
+    ("video fps zero", lambda w, r: ["video", "run", "--fps", "0", "--out", "v.mp4"], "evolve", "--fps"),
+    ("video fps nan", lambda w, r: ["video", "run", "--fps", "nan", "--out", "v.mp4"], "evolve", "--fps"),
+    ("video unknown format", lambda w, r: ["video", "run", "--out", "v.avi"], "evolve", ".mp4"),
+    ("video of a missing run into new folders", lambda w, r: ["video", "nowhere", "--out", "newdir/deeper/v.mp4"], "evolve", "not a run folder"),
+    ("video of a corrupt run", lambda w, r: (r.joinpath("best.json").write_text("{"), ["video", "run", "--out", "v.gif"])[1], "evolve", "best.json"),
+    ("tasks zero columns", lambda w, r: ["tasks", "--columns", "0", "--out", "t.png"], "mjthread", "--columns"),
+    ("tasks zero count", lambda w, r: ["tasks", "--count", "0", "--out", "t.png"], "mjthread", "--count"),
+    ("tasks unknown backend", lambda w, r: ["tasks", "--backend", "rope", "--out", "t.png"], "mjthread", "rope"),
+    ("tasks threshold nan", lambda w, r: ["tasks", "--threshold", "nan", "--out", "t.png"], "mjthread", "threshold"),
+    ("tasks unknown picture format", lambda w, r: ["tasks", "--out", "t.txt"], "mjthread", "--out"),
+]
+
+
+@pytest.mark.parametrize("name, setup, which, match", [pytest.param(*row, id=row[0], marks=[NO_CUDA] if "CUDA" in row[3] else [])
+                                                       for row in CLI])
+def test_bad_command_line_input(tmp_path, monkeypatch, capsys, finished, name, setup, which, match):
+    shutil.copytree(finished, tmp_path / "run")
+    monkeypatch.chdir(tmp_path)
+    argv = setup(tmp_path, tmp_path / "run")
+    capsys.readouterr()
+    before = snapshot(tmp_path)
+    code = (evolve_main if which == "evolve" else mjthread_main)(argv)
+    captured = capsys.readouterr()
+    lines = captured.err.strip().splitlines()
+    assert code == 2, captured.err
+    assert len(lines) == 1 and "error" in lines[0] and match in lines[0], lines
+    assert "Traceback" not in captured.err and captured.out == ""
+    assert snapshot(tmp_path) == before
+
+
+backend = mjthread.make_backend("kinematic", n_nodes=10)
+states = backend.random_states(2, np.random.default_rng(0))
+tasks = mjthread.make_tasks(backend, 2, moves=1, rng=np.random.default_rng(0))
+ensemble = evolve.Ensemble.random(np.random.default_rng(0), evolve.Architecture(((2, 2), (2, 2)), 5))
+kernels = [k[None] for k in ensemble.kernels()]
+observations = np.zeros((2, 2, 12, 12))
+
+API = [
+    ("backend name a list", lambda: mjthread.make_backend(["kinematic"]), "unknown backend"),
+    ("backend unknown option", lambda: mjthread.make_backend("kinematic", bogus=1), "bogus"),
+    ("backend too few nodes", lambda: mjthread.make_backend("kinematic", n_nodes=1), "n_nodes"),
+    ("backend extensible not a bool", lambda: mjthread.make_backend("kinematic", extensible="yes"), "extensible"),
+    ("tasks from a backend name", lambda: mjthread.make_tasks("kinematic", 4, moves=1, rng=np.random.default_rng(0)), "backend"),
+    ("tasks from an int rng", lambda: mjthread.make_tasks(backend, 4, moves=1, rng=0), "rng"),
+    ("tasks count zero", lambda: mjthread.make_tasks(backend, 0, moves=1, rng=np.random.default_rng(0)), "count"),
+    ("tasks moves zero", lambda: mjthread.make_tasks(backend, 2, moves=0, rng=np.random.default_rng(0)), "moves"),
+    ("tasks threshold nan", lambda: mjthread.make_tasks(backend, 2, moves=1, rng=np.random.default_rng(0), threshold=float("nan")), "threshold"),
+    ("apply NaN states", lambda: backend.apply(np.full((1, 10, 2), np.nan), np.array([0]), np.zeros((1, 2))), "states"),
+    ("apply states outside the field", lambda: backend.apply(states * 5, np.array([0, 0]), np.zeros((2, 2))), "states"),
+    ("apply node out of range", lambda: backend.apply(states, np.array([0, 10]), np.zeros((2, 2))), "node"),
+    ("apply float nodes", lambda: backend.apply(states, np.array([0.5, 1.0]), np.zeros((2, 2))), "node"),
+    ("apply target shape", lambda: backend.apply(states, np.array([0, 1]), np.zeros((2, 3))), "target"),
+    ("apply infinite target", lambda: backend.apply(states, np.array([0, 1]), np.full((2, 2), np.inf)), "target"),
+    ("rasterize NaN", lambda: mjthread.rasterize(np.full((3, 2), np.nan)), "states"),
+    ("rasterize resolution zero", lambda: mjthread.rasterize(states, 0), "resolution"),
+    ("distance shapes differ", lambda: mjthread.distance(states, states[:, :5]), "distance"),
+    ("forward with zero tasks", lambda: evolve.cnn_forward(kernels, np.zeros((0, 2, 12, 12))), "observations"),
+    ("forward on cuda without CUDA", lambda: evolve.cnn_forward(kernels, observations, device="cuda"), "CUDA"),
+    ("forward on an unknown device", lambda: evolve.cnn_forward(kernels, observations, device="abacus"), "device"),
+    ("forward kernels as one array", lambda: evolve.cnn_forward(kernels[0], observations), "kernels"),
+    ("forward NaN kernels", lambda: evolve.cnn_forward([k * np.nan for k in kernels], observations), "kernels"),
+    ("forward NaN observations", lambda: evolve.cnn_forward(kernels, observations * np.nan), "observations"),
+    ("forward strings", lambda: evolve.cnn_forward(kernels, "abc"), "observations"),
+    ("forward unknown activation", lambda: evolve.cnn_forward(kernels, observations, activation="tanh"), "activation"),
+    ("decode maps shape", lambda: evolve.decode(np.zeros((2, 3, 8, 8)), states), "maps"),
+    ("ensemble JSON broken", lambda: evolve.Ensemble.from_json("{"), "ensemble JSON"),
+    ("policy inputs empty", lambda: PolicyConfig(inputs=[]), "inputs"),
+    ("config wrong type", lambda: TrainConfig.from_dict({"population": "x"}), "population"),
+]
+
+
+@pytest.mark.parametrize("name, call, match", [pytest.param(*row, id=row[0], marks=[NO_CUDA] if "CUDA" in row[2] else [])
+                                               for row in API])
+def test_bad_api_input(tmp_path, monkeypatch, name, call, match):
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(ValueError, match=match) as info:
+        call()
+    assert "\n" not in str(info.value)
+    assert list(tmp_path.iterdir()) == []
