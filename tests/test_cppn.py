@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from evolve.cppn import CPPN, INPUTS, OPS, CPPNConfig, _paths, modify, random_cppn
+from evolve.cppn import CPPN, INPUTS, OPS, CPPNConfig, _paths, _removable, _replace, modify, random_cppn
 
 seeds = st.integers(0, 2**32 - 1)
 
@@ -69,8 +69,10 @@ def test_each_operator_does_what_it_says():
         if dh == 1:
             kind = "insert"
             assert len(leaves(child.tree)) == len(leaves(cppn.tree)) + 1
-        elif dh < 0:  # the dropped child's subtree goes too
+        elif dh < 0:  # a hidden node replaced by one of its children (its other subtree goes too)
             kind = "remove"
+            assert child.tree in {_replace(cppn.tree, path, kept) for path, kept in _removable(cppn.tree)}
+            assert (child.scale, child.shift) == (cppn.scale, cppn.shift) and not isinstance(child.tree, int)
         elif values_changed:
             kind = "value"
             assert values_changed == 1 and child.tree == cppn.tree

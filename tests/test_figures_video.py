@@ -30,22 +30,50 @@ def test_video_has_the_frames_and_size_asked_for(run_folder, tmp_path, suffix):
     assert (width, height) == layout.size == (192, 64 + 24)
 
 
-def test_figures_are_non_blank_pngs_of_the_expected_size(run_folder, tmp_path):
+def test_figures_are_the_pictures_of_this_run(run_folder, tmp_path):
     import mediapy
+
+    from mjthread import make_tasks
 
     out = tmp_path / "figs"
     assert main(["figures", str(run_folder), "--out", str(out)]) == 0
-    expected = {
-        "outcomes.png": figures.outcomes_shape(6, 2),
-        "learning.png": figures.plot_shape(),
-        "scores.png": figures.plot_shape(),
-        "tasks.png": (2 * figures.PANEL + 3 * figures.GAP, 4 * figures.PANEL + 5 * figures.GAP),
+    run = Run.open(run_folder)
+    backend = run.backend()
+    tasks = make_tasks(backend, 8, moves=2, rng=np.random.default_rng(0), threshold=0.1)
+    ensemble = run.best()
+    recomputed = {
+        "tasks.png": figures.tasks_figure(tasks),
+        "outcomes.png": figures.outcomes_figure(ensemble, run.evaluator(backend), tasks.subset(slice(0, 6))),
+        "kernels.png": figures.kernels_figure(ensemble, 5),
     }
-    for name in ("tasks.png", "outcomes.png", "kernels.png", "learning.png", "scores.png"):
-        image = mediapy.read_image(out / name)
-        assert image.ndim == 3 and image.std() > 5, name
-        if name in expected:
-            assert image.shape[:2] == expected[name], name
+    for name, image in recomputed.items():  # the PNG is lossless: what was drawn is what was written
+        assert np.array_equal(mediapy.read_image(out / name), image), name
+    assert recomputed["outcomes.png"].shape[:2] == figures.outcomes_shape(6, 2)
+    for name in ("learning.png", "scores.png"):
+        assert mediapy.read_image(out / name).shape[:2] == figures.plot_shape()
+
+
+@pytest.mark.parametrize("command", ["video", "figures"])
+def test_video_and_figures_use_the_runs_resolution_and_policy(tmp_path, monkeypatch, command):
+    from evolve.evaluate import Evaluator
+
+    folder = tmp_path / "r24"
+    config = {**TINY, "resolution": 24, "policy": {"pick_on_thread": True}}
+    Run.create(folder, TrainConfig.from_dict(config)).train(out=None)
+    seen = []
+    original = Evaluator.rollout
+
+    def spy(self, *args, **kwargs):
+        seen.append((self.resolution, self.policy.pick_on_thread))
+        result = original(self, *args, **kwargs)
+        assert result.maps[0].shape[-1] == 24
+        return result
+
+    monkeypatch.setattr(Evaluator, "rollout", spy)
+    argv = [str(folder), "--out", str(tmp_path / ("v.gif" if command == "video" else "figs"))]
+    extra = ["--tasks", "1", "--panel", "32", "--frames-per-move", "2", "--hold", "1"] if command == "video" else []
+    assert main([command, *argv, *extra]) == 0
+    assert seen and set(seen) == {(24, True)}
 
 
 def test_unwritable_output_gives_one_error_line(run_folder, tmp_path, capsys):

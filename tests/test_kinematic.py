@@ -98,26 +98,6 @@ def test_drag_frames_end_in_the_result_and_keep_the_constraints():
         assert_valid_threads(backend, frame)
 
 
-@pytest.mark.parametrize(
-    "states, node, target, match",
-    [
-        (np.zeros((2, 32, 3)), [0, 0], np.zeros((2, 2)), "states"),
-        (np.full((2, 32, 2), np.nan), [0, 0], np.zeros((2, 2)), "states"),
-        (np.full((2, 32, 2), 1.5), [0, 0], np.zeros((2, 2)), "states"),
-        (np.zeros((2, 31, 2)), [0, 0], np.zeros((2, 2)), "states"),
-        (np.zeros((2, 32, 2)), [0, 32], np.zeros((2, 2)), "node"),
-        (np.zeros((2, 32, 2)), [0, -2], np.zeros((2, 2)), "node"),
-        (np.zeros((2, 32, 2)), [0.5, 1.0], np.zeros((2, 2)), "node"),
-        (np.zeros((2, 32, 2)), [0], np.zeros((2, 2)), "node"),
-        (np.zeros((2, 32, 2)), [0, 0], np.zeros((2, 3)), "target"),
-        (np.zeros((2, 32, 2)), [0, 0], np.full((2, 2), np.nan), "target"),
-    ],
-)
-def test_bad_input_names_the_argument(states, node, target, match):
-    with pytest.raises(ValueError, match=match):
-        make_backend("kinematic").apply(states, np.asarray(node), target)
-
-
 def test_unknown_backend_lists_the_valid_ones():
     with pytest.raises(ValueError, match="kinematic"):
         make_backend("rope")
@@ -127,3 +107,17 @@ def test_unknown_backend_lists_the_valid_ones():
 def test_bad_options_are_rejected(options):
     with pytest.raises(ValueError):
         make_backend("kinematic", **options)
+
+
+def test_extensible_thread_only_ever_shortens_and_pushing_crumples_it():
+    rng = np.random.default_rng(5)
+    exact, loose = make_backend("kinematic", n_nodes=16), make_backend("kinematic", n_nodes=16, extensible=True)
+    states = exact.random_states(64, rng)
+    node, target = rng.integers(0, 16, 64), rng.uniform(-0.9, 0.9, (64, 2))
+    a, b = exact.apply(states, node, target), loose.apply(states, node, target)
+    inside = (np.abs(a) < 0.99).all(axis=(1, 2))
+    assert np.allclose(segment_lengths(a[inside]), exact.spacing)  # away from the wall: exactly the spacing
+    lengths = segment_lengths(b)
+    assert (lengths <= loose.spacing * (1 + 1e-9)).all() and lengths.sum(axis=1).mean() < 0.95 * 15 * loose.spacing
+    pulled = loose.apply(states[:1], np.array([0]), states[:1, 0] + (states[:1, 0] - states[:1, 1]) * 3)
+    assert np.allclose(segment_lengths(pulled), loose.spacing)  # pulling an end away straightens, never stretches

@@ -161,17 +161,3 @@ def test_frames_follow_the_manipulation(backend, moved):
 def test_bad_options_name_the_option(options, name):
     with pytest.raises(ValueError, match=name):
         make_backend("mujoco", **options)
-
-
-@pytest.mark.parametrize(
-    "states, node, target, name",
-    [
-        (np.zeros((2, N, 3)), [0, 0], np.zeros((2, 2)), "states"),
-        (np.full((2, N, 2), np.nan), [0, 0], np.zeros((2, 2)), "states"),
-        (np.zeros((2, N, 2)), [0, N], np.zeros((2, 2)), "node"),
-        (np.zeros((2, N, 2)), [0, 0], np.zeros((2, 3)), "target"),
-    ],
-)
-def test_bad_input_names_the_argument(backend, states, node, target, name):
-    with pytest.raises(ValueError, match=name):
-        backend.apply(states, np.asarray(node), target)

@@ -40,6 +40,46 @@ def test_batched_cnn_matches_per_individual_conv2d(method, shared, R, k):
     assert clear.float().mean() >= 0.5 and agree[clear].all()
 
 
+@pytest.mark.parametrize("activation", ["softmax", "relu"])
+def test_many_chunks_of_individuals_and_tasks_match_the_reference(monkeypatch, activation):
+    import evolve.policy as policy
+
+    monkeypatch.setattr(policy, "CHUNK_BYTES", 1)  # one individual per chunk
+    monkeypatch.setattr(policy, "SINGLE_TASKS", 3)  # a single policy in task chunks of 3
+    rng = np.random.default_rng(11)
+    kernels = random_kernels(rng, 5, ((3, 4), (4, 2)), 9)
+    obs = binary_obs(rng, (7, 3, 20, 20))
+    expected = reference_forward(kernels, obs, activation=activation)
+    assert torch.allclose(cnn_forward(kernels, obs, activation=activation), expected, rtol=1e-4, atol=1e-7)
+    one = [k[:1] for k in kernels]
+    chunked = cnn_forward(one, obs, activation=activation)
+    assert torch.allclose(chunked, expected[:1], rtol=1e-4, atol=1e-7)
+    monkeypatch.setattr(policy, "SINGLE_TASKS", 10**6)
+    assert torch.equal(chunked, cnn_forward(one, obs, activation=activation))  # task chunks change no number
+
+
+def test_input_maps_and_masked_decoding():
+    from evolve.policy import input_maps
+
+    current = np.zeros((1, 4, 4), np.uint8)
+    goal = np.zeros((1, 4, 4), np.uint8)
+    current[0, 1, 1:3] = 1
+    goal[0, 1, 2:4] = 1
+    maps = input_maps(current, goal, ("current", "goal", "current_only", "goal_only", "x", "y"))
+    assert maps.shape == (1, 6, 4, 4) and maps.dtype == np.float32
+    assert maps[0, 2].sum() == 1 and maps[0, 2, 1, 1] == 1 and maps[0, 3].sum() == 1 and maps[0, 3, 1, 3] == 1
+    assert np.allclose(maps[0, 4, 0], [-0.75, -0.25, 0.25, 0.75]) and np.allclose(maps[0, 5, :, 0], [0.75, 0.25, -0.25, -0.75])
+    scores = np.zeros((1, 2, 4, 4))
+    scores[0, :, 3, 3] = 5.0  # the unrestricted argmax lies off the thread and off the goal
+    scores[0, 0, 1, 2] = scores[0, 1, 1, 3] = 1.0
+    state = cell_to_point(np.array([1, 1, 1]), np.array([1, 2, 2]), 4)[None]
+    free = decode(scores, state, snap=0.1)
+    node, target = decode(scores, state, snap=0.1, pick_mask=current, place_mask=goal)
+    assert free[0][0] == -1 and node[0] == 1 and np.allclose(target[0], cell_to_point(1, 3, 4))
+    empty = np.zeros_like(current)
+    assert np.array_equal(decode(scores, state, pick_mask=empty)[1], free[1])  # no allowed cell: unrestricted
+
+
 def test_table_one_network_decodes_like_the_reference():
     rng = np.random.default_rng(7)
     population = [Ensemble.random(rng) for _ in range(2)]

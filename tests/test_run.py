@@ -66,25 +66,69 @@ def test_extending_a_finished_run_equals_running_longer(tmp_path):
 def test_run_folder_holds_no_pickles(tmp_path):
     run = Run.create(tmp_path / "run", tiny())
     run.train(out=None)
+    names = sorted(p.name for p in run.folder.iterdir())
+    assert names == ["best.json", "best_kernels.npz", "checkpoint.json", "config.json", "environment.json", "final.json", "log.jsonl"]
     for path in run.folder.iterdir():
         if path.suffix == ".npz":
             with np.load(path, allow_pickle=False) as data:
-                assert all(data[k].dtype != object for k in data.files)
+                assert data.files == ["layer0", "layer1"] and all(data[k].dtype == np.float32 for k in data.files)
+        elif path.suffix == ".json":
+            assert isinstance(json.loads(path.read_text()), dict)
         else:
-            json.loads(path.read_text()) if path.suffix == ".json" else [json.loads(line) for line in path.read_text().splitlines()]
+            assert [json.loads(line)["generation"] for line in path.read_text().splitlines()] == [0, 1]
+    environment = json.loads((run.folder / "environment.json").read_text())
+    assert {"mjthread", "git_commit", "mujoco", "dm_control", "torch", "numpy", "cpu"} <= set(environment)
+
+
+def test_final_json_is_a_recomputation_not_a_claim(tmp_path):
+    from evolve.baselines import DESCRIPTIONS, baselines
+    from evolve.run import stream
+    from mjthread import make_tasks
+
+    run = Run.create(tmp_path / "run", tiny(eval_tasks=16, policy={"pick_on_thread": False}))
+    run.train(out=None)
     final = json.loads((run.folder / "final.json").read_text())
-    assert set(final) >= {"policy", "random", "oracle", "oracle_cells"} and final["tasks"] == 8
+    backend = run.backend()
+    tasks = make_tasks(backend, 16, moves=1, rng=stream(0, "final"), threshold=0.1)
+    rollout = run.evaluator(backend).rollout([run.best()], tasks)
+    assert final["scores"]["policy"] == rollout.scores[0].tolist()
+    assert final["no_manipulation"] == float((rollout.nodes[0] < 0).mean())
+    for name, scores in baselines(backend, tasks, seed=0).items():
+        assert final["scores"][name] == scores.tolist()
+        assert final[name]["mean"] == float(np.mean(scores)) and final[name]["std"] == float(np.std(scores))
+    assert final["baselines"] == DESCRIPTIONS and final["tasks"] == 16
+    log = run.log()
+    assert final["training_seconds"] == round(sum(e["seconds"] for e in log), 1)
 
 
 def test_quick_preset_end_to_end_through_the_cli(tmp_path, capsys):
     out = tmp_path / "quick"
     assert main(["train", "--preset", "quick", "--backend", "kinematic", "--generations", "2", "--population", "4",
-                 "--tasks", "4", "--out", str(out)]) == 0
+                 "--tasks", "4", "--set", "eval_tasks=32", "--out", str(out)]) == 0
     err = capsys.readouterr().err
-    assert "gen    2/2" in err and "policy" in err
-    assert main(["evaluate", str(out), "--tasks", "8", "--json"]) == 0
+    assert "gen    2/2" in err and "policy" in err and "heuristic" in err
+    assert main(["evaluate", str(out), "--tasks", "32", "--json"]) == 0
     result = json.loads(capsys.readouterr().out)
-    assert result["tasks"] == 8 and 0 <= result["policy"]["mean"] < 10
+    final = json.loads((out / "final.json").read_text())
+    for name in ("policy", "heuristic", "random", "oracle", "oracle_cells"):  # the same tasks give the same scores
+        assert result["scores"][name] == final["scores"][name]
+    assert final["policy"]["mean"] < final["random"]["mean"] and final["oracle"]["mean"] <= final["oracle_cells"]["mean"]
+
+
+def test_settings_precedence_is_preset_then_file_then_flags_then_set(tmp_path, capsys):
+    path = tmp_path / "c.toml"
+    path.write_text('backend = "kinematic"\ngenerations = 5\npopulation = 6\n[backend_options]\nn_nodes = 12\n')
+    out = tmp_path / "r"
+    assert main(["train", "--preset", "quick", "--config", str(path), "--generations", "1", "--set", "population=4",
+                 "--set", "eval_tasks=4", "--set", "layers=[[2,2],[2,2]]", "--set", "kernel_size=3", "--out", str(out), "--quiet"]) == 0
+    config = json.loads((out / "config.json").read_text())
+    assert config["tasks"] == 16  # the preset's, untouched
+    assert config["backend"] == "kinematic" and config["backend_options"] == {"n_nodes": 12}  # the file's
+    assert config["generations"] == 1 and config["population"] == 4  # the flag's and --set's
+    again = tmp_path / "again"
+    assert main(["train", "--config", str(out / "config.json"), "--out", str(again), "--quiet"]) == 0  # a run's own config
+    assert json.loads((again / "config.json").read_text()) == config
+    assert json.loads((again / "final.json").read_text())["scores"] == json.loads((out / "final.json").read_text())["scores"]
 
 
 @pytest.mark.parametrize("argv, match", [

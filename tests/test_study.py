@@ -1,0 +1,26 @@
+import json
+
+from evolve.study import STUDIES, main, settings
+
+
+def test_tiny_study_trains_every_variant_and_collects_them(tmp_path, capsys):
+    out = tmp_path / "tiny.json"
+    assert main(["tiny", "--runs", str(tmp_path / "runs"), "--out", str(out), "--jobs", "2"]) == 0
+    result = json.loads(out.read_text())
+    study = STUDIES["tiny"]
+    assert set(result["variants"]) == set(study["variants"]) and result["seeds"] == [0, 1]
+    for name, variant in result["variants"].items():
+        assert [s["seed"] for s in variant["per_seed"]] == [0, 1]
+        pooled = variant["pooled"]["policy"]
+        assert pooled["tasks"] == 16 and len(variant["per_seed"][0]["curve"]["best"]) == 2
+        config = json.loads((tmp_path / "runs" / "tiny" / f"{name}-s1" / "config.json").read_text())
+        assert config == {**config, **{k: v for k, v in settings(study, name, 1).items() if "." not in k}}
+    first = out.read_text()
+    assert main(["tiny", "--runs", str(tmp_path / "runs"), "--out", str(out), "--jobs", "1"]) == 0  # finished runs are kept
+    assert json.loads(out.read_text())["variants"] == json.loads(first)["variants"]
+
+
+def test_variant_overrides_reach_nested_tables():
+    data = settings(STUDIES["tiny"], "pick_on_thread", 1)
+    assert data["policy"] == {"pick_on_thread": True} and data["seed"] == 1
+    assert "policy" not in STUDIES["tiny"]["base"]  # the base is not modified
