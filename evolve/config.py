@@ -140,9 +140,16 @@ class TrainConfig:
             raise ConfigError(f"{where}: {exc}") from None
 
 
+IMPROVED = dict(layers=[[4, 2]], kernel_size=33,
+                policy={"inputs": ["current", "goal", "current_only", "goal_only"], "pick_on_thread": True, "place_on_goal": True})
+"""What the improved presets change (docs/results.md): one layer of 33 x 33 CPPN-painted kernels
+over four input maps, picks on the thread, places on the goal."""
+
 PRESETS = {
     "paper-one-step": dict(backend="kinematic", moves=1, generations=200, population=64, tasks=64),
     "paper-two-step": dict(backend="kinematic", moves=2, generations=200, population=64, tasks=32),
+    "improved-one-step": dict(backend="kinematic", moves=1, generations=200, population=64, tasks=64, **IMPROVED),
+    "improved-two-step": dict(backend="kinematic", moves=2, generations=200, population=64, tasks=32, **IMPROVED),
     "quick": dict(backend="mujoco", moves=1, generations=12, population=16, tasks=16, eval_tasks=128),
 }
 """Named starting points; command-line options and config files override them."""

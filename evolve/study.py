@@ -45,6 +45,20 @@ STUDIES = {
             "combined": {**IMPROVED, "cppn.perturb_weights": True, "fitness_clip": 1.0},
         },
     ),
+    "improved-search": dict(
+        base=preset("improved-one-step"),
+        seeds=(0,),
+        variants={
+            "improved": {},
+            "perturb_weights": {"cppn.perturb_weights": True},
+            "fitness_clip": {"fitness_clip": 1.0},
+            "xy_inputs": {"policy.inputs": ["current", "goal", "current_only", "goal_only", "x", "y"], "layers": [[6, 2]]},
+            "tasks_128": {"tasks": 128},
+            "population_128_x_100": {"population": 128, "generations": 100},
+            "kernel_17": {"kernel_size": 17},
+            "two_layers": {"layers": [[4, 4], [4, 2]]},
+        },
+    ),
     "tiny": dict(  # the tests' study: seconds
         base=dict(backend="kinematic", population=4, generations=2, tasks=3, eval_tasks=8, kernel_size=5,
                   layers=[[2, 2], [2, 2]], backend_options={"n_nodes": 10}),

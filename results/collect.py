@@ -1,11 +1,15 @@
 """Collect finished runs into small result JSONs and the README's Table II comparison.
 
     .venv/bin/python results/collect.py runs/paper-one-step-s0 runs/paper-one-step-s1 ...
+    .venv/bin/python results/collect.py --results results/paper-one-step-s0.json ...
 
 For each run folder writes results/<folder name>.json (config essentials, the final
-evaluation summaries, the learning curve's best and median, wall time), then prints a
-markdown table: ours (mean and std of the per-task scores, pooled over seeds, and the
-per-seed means) beside the paper's Table II and the baselines.
+evaluation summaries and per-task scores of the policy and every baseline, the learning
+curve's best and median, wall time), then prints a markdown table: ours (mean and std of
+the per-task scores, pooled over seeds, and the per-seed means) beside the paper's Table II
+and the baselines. With --results it reads such JSONs instead of run folders; a kinematic
+one written before the heuristic baseline existed gets it added, after its final tasks have
+been regenerated from the seed and checked against its stored random and oracle scores.
 """
 
 from __future__ import annotations
@@ -30,22 +34,42 @@ def summarise(folder: Path) -> dict:
         "backend": config["backend"], "moves": config["moves"], "seed": config["seed"],
         "generations": config["generations"], "population": config["population"],
         "tasks_per_generation": config["tasks"] or (64 if config["moves"] == 1 else 32),
-        "final": {k: final[k] for k in ("tasks", "policy", "random", "oracle", "oracle_cells")},
-        "policy_scores": [round(v, 6) for v in final["scores"]["policy"]],
-        "random_scores": [round(v, 6) for v in final["scores"]["random"]],
-        "oracle_cells_scores": [round(v, 6) for v in final["scores"]["oracle_cells"]],
+        "backend_options": config["backend_options"], "policy_options": config.get("policy", {}),
+        "final": {k: final[k] for k in ("tasks", "policy", "heuristic", "random", "oracle", "oracle_cells", "no_manipulation")
+                  if k in final},
+        **{f"{name}_scores": [round(v, 6) for v in final["scores"][name]] for name in ("policy", "heuristic", "random", "oracle_cells")},
         "curve": {"best": [round(e["best"], 4) for e in log], "median": [round(e["median"], 4) for e in log]},
         "training_seconds": round(sum(e["seconds"] for e in log), 1),
         "seconds_per_generation": round(float(np.mean([e["seconds"] for e in log])), 2),
     }
 
 
+def add_heuristic(summary: dict) -> dict:
+    """`summary` with the heuristic's scores on its own final tasks (regenerated and checked)."""
+    from evolve.baselines import heuristic, oracle_in_cells, random_policy
+    from evolve.run import stream
+    from mjthread import make_backend, make_tasks
+
+    if summary["backend"] != "kinematic":
+        raise SystemExit(f"{summary['run']}: only kinematic results can be regenerated here")
+    backend = make_backend("kinematic", **summary.get("backend_options", {}))
+    tasks = make_tasks(backend, summary["final"]["tasks"], moves=summary["moves"], rng=stream(summary["seed"], "final"))
+    for name, scores in (("random", random_policy(backend, tasks, seed=summary["seed"])), ("oracle_cells", oracle_in_cells(backend, tasks))):
+        if np.round(scores, 6).tolist() != summary[f"{name}_scores"]:
+            raise SystemExit(f"{summary['run']}: regenerated tasks do not reproduce the stored {name} scores")
+    scores = heuristic(backend, tasks)
+    summary["heuristic_scores"] = [round(float(v), 6) for v in scores]
+    summary["final"]["heuristic"] = {"mean": float(scores.mean()), "std": float(scores.std()), "median": float(np.median(scores))}
+    return summary
+
+
 def table(results: list[dict]) -> str:
-    rows = ["| task | ours: mean +- std (per-task, all seeds) | ours per seed | paper (Table II) | random policy | "
-            "oracle (cells) | wall time per run |", "|---|---|---|---|---|---|---|"]
+    rows = ["| task | ours: mean +- std (per-task, all seeds) | ours per seed | paper (Table II) | heuristic | random policy | "
+            "oracle (cells) | wall time per run |", "|---|---|---|---|---|---|---|---|"]
     for moves in sorted({r["moves"] for r in results}):
         group = [r for r in results if r["moves"] == moves]
         pooled = np.concatenate([r["policy_scores"] for r in group])
+        heur = np.concatenate([r["heuristic_scores"] for r in group])
         rand = np.concatenate([r["random_scores"] for r in group])
         cells = np.concatenate([r["oracle_cells_scores"] for r in group])
         seeds = ", ".join(f"{r['final']['policy']['mean']:.3f}" for r in sorted(group, key=lambda r: r["seed"]))
@@ -53,13 +77,23 @@ def table(results: list[dict]) -> str:
         name = {1: "one-step", 2: "two-step"}.get(moves, f"{moves}-step")
         paper = PAPER.get(moves)
         rows.append(f"| {name} | {pooled.mean():.3f} +- {pooled.std():.3f} | {seeds} | "
-                    f"{f'{paper[0]:.3f} +- {paper[1]:.2f}' if paper else '-'} | {rand.mean():.3f} +- {rand.std():.3f} | "
+                    f"{f'{paper[0]:.3f} +- {paper[1]:.2f}' if paper else '-'} | {heur.mean():.3f} +- {heur.std():.3f} | "
+                    f"{rand.mean():.3f} +- {rand.std():.3f} | "
                     f"{cells.mean():.3f} +- {cells.std():.3f} | {minutes:.0f} min |")
     return "\n".join(rows)
 
 
 def main(folders: list[str]) -> None:
     results = []
+    if folders[:1] == ["--results"]:
+        for path in map(Path, folders[1:]):
+            summary = json.loads(path.read_text())
+            if "heuristic_scores" not in summary:
+                summary = add_heuristic(summary)
+                path.write_text(json.dumps(summary) + "\n")
+            results.append(summary)
+        print(table(results))
+        return
     for folder in map(Path, folders):
         if not (folder / "final.json").is_file():
             print(f"skipping {folder}: no final.json (unfinished run)", file=sys.stderr)

@@ -1,0 +1,198 @@
+"""The supervised ceiling of the architecture: the same fully convolutional CNN with free
+weights, trained by backprop on the moves that made each task's goal.
+
+    python -m evolve.supervised --tasks 12800 --epochs 4 --activation relu --out results/supervised.json
+
+Each training sample is one generating move: the CNN sees (state before the move, goal) and
+is trained with cross-entropy of its pick map (logits over the R x R cells) against the
+cell of the moved node, and of its place map against the cell of the move's target (for a
+one-step task, the moved node's goal position). Hidden layers are followed by the paper's
+per-map softmax or by ReLU. The trained CNN is then scored like any policy, through
+`evolve.evaluate.Evaluator`, on fresh tasks beside the baselines. These labels are ones the
+paper's GA never sees: the result bounds what the architecture can do, it is not a GA result.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import sys
+import time
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+
+from evolve.baselines import DESCRIPTIONS, baselines
+from evolve.evaluate import Evaluator
+from evolve.policy import ACTIVATIONS, PolicyConfig, _fft_size
+from mjthread import Backend, Tasks, make_backend, make_tasks
+from mjthread.files import write_json
+from mjthread.geometry import point_to_cell
+
+
+@dataclasses.dataclass(frozen=True)
+class SupervisedConfig:
+    """A supervised training run of the CNN architecture."""
+
+    tasks: int = 12_800
+    """Training tasks (the GA's budget: 64 tasks x 200 generations)."""
+    moves: int = 1
+    """Moves per task; every generating move is a sample."""
+    epochs: int = 4
+    """Passes over the training samples."""
+    batch: int = 64
+    """Samples per gradient step."""
+    learning_rate: float = 1e-3
+    """Adam's step size."""
+    activation: str = "relu"
+    """After each hidden layer: "softmax" per map (the paper's) or "relu"."""
+    layers: tuple = ((2, 8), (8, 8), (8, 8), (8, 2))
+    """(in, out) maps per convolution (Table I)."""
+    kernel_size: int = 17
+    """Kernel side."""
+    resolution: int = 48
+    """Cells per side of the maps."""
+    seed: int = 0
+    """Seed of the training tasks, the initial weights and the sample order."""
+
+    def __post_init__(self):
+        if self.activation not in ACTIVATIONS:
+            raise ValueError(f"activation must be one of {', '.join(ACTIVATIONS)}, got {self.activation!r}")
+        for name in ("tasks", "moves", "epochs", "batch", "kernel_size", "resolution"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise ValueError(f"{name} must be a positive integer, got {value!r}")
+        if not 0 < self.learning_rate < 1:
+            raise ValueError(f"learning_rate must be in (0, 1), got {self.learning_rate!r}")
+
+
+def samples(backend: Backend, tasks: Tasks, resolution: int) -> tuple[np.ndarray, np.ndarray]:
+    """One sample per generating move: inputs (S, 2, R, R) uint8 and labels (S, 2) flat cells (pick, place)."""
+    goal = backend.observe(tasks.goal, resolution)
+    rows = np.arange(len(tasks))
+    state, inputs, labels = tasks.start, [], []
+    for k in range(tasks.moves):
+        node = tasks.nodes[:, k]
+        target = tasks.goal[rows, node] if tasks.moves == 1 else tasks.targets[:, k]
+        pick_r, pick_c = point_to_cell(state[rows, node], resolution)
+        place_r, place_c = point_to_cell(np.clip(target, -1, 1), resolution)
+        inputs.append(np.stack([backend.observe(state, resolution), goal], axis=1))
+        labels.append(np.stack([pick_r * resolution + pick_c, place_r * resolution + place_c], axis=1))
+        state = backend.apply(state, node, target)
+    return np.concatenate(inputs), np.concatenate(labels)
+
+
+def forward(weights: list[torch.Tensor], x: torch.Tensor, activation: str) -> torch.Tensor:
+    """Logits (B, 2, R, R) of the CNN: x (B, 2, R, R); no normalisation after the last layer.
+
+    The same 'same' cross-correlations as `evolve.cnn_forward`, as differentiable FFT
+    products (several times faster than conv2d's backward for 17 x 17 kernels on a CPU).
+    """
+    R = x.shape[-1]
+    for layer, w in enumerate(weights):
+        k = w.shape[-1]
+        n, h = _fft_size(R, k), k // 2
+        wf = torch.fft.rfft2(torch.flip(w, dims=(-2, -1)), s=(n, n))
+        y = torch.einsum("oiuv,biuv->bouv", wf, torch.fft.rfft2(x, s=(n, n)))
+        x = torch.fft.irfft2(y, s=(n, n))[..., h:h + R, h:h + R]
+        if layer < len(weights) - 1:
+            x = torch.relu(x) if activation == "relu" else torch.softmax(x.flatten(-2), dim=-1).view_as(x)
+    return x
+
+
+def loss(weights: list[torch.Tensor], x: torch.Tensor, labels: torch.Tensor, activation: str) -> torch.Tensor:
+    """Mean cross-entropy of the pick and place maps against their labelled cells."""
+    logits = forward(weights, x, activation).flatten(-2)  # (B, 2, R * R)
+    return F.cross_entropy(logits.reshape(-1, logits.shape[-1]), labels.reshape(-1))
+
+
+def initial_weights(config: SupervisedConfig, generator: torch.Generator) -> list[torch.Tensor]:
+    """He-initialised kernels per layer, (out, in, k, k) float32, requiring gradients."""
+    k = config.kernel_size
+    return [(torch.randn(o, i, k, k, generator=generator) * (2.0 / (i * k * k)) ** 0.5).requires_grad_()
+            for i, o in config.layers]
+
+
+def train(config: SupervisedConfig, backend: Backend, *, out=sys.stderr) -> tuple[list[np.ndarray], list[float]]:
+    """Train; returns the kernels per layer (out, in, k, k) float32 and the mean loss of each epoch."""
+    rng = np.random.default_rng(np.random.SeedSequence([config.seed, 7]))
+    tasks = make_tasks(backend, config.tasks, moves=config.moves, rng=rng)
+    inputs, labels = samples(backend, tasks, config.resolution)
+    generator = torch.Generator().manual_seed(config.seed)
+    weights = initial_weights(config, generator)
+    optimiser = torch.optim.Adam(weights, lr=config.learning_rate)
+    x_all, y_all = torch.as_tensor(inputs, dtype=torch.float32), torch.as_tensor(labels)
+    losses = []
+    for epoch in range(config.epochs):
+        order = torch.randperm(len(x_all), generator=generator)
+        total, began = 0.0, time.perf_counter()
+        for start in range(0, len(order), config.batch):
+            index = order[start:start + config.batch]
+            optimiser.zero_grad()
+            value = loss(weights, x_all[index], y_all[index], config.activation)
+            value.backward()
+            optimiser.step()
+            total += value.item() * len(index)
+        losses.append(total / len(order))
+        if out is not None:
+            print(f"epoch {epoch + 1}/{config.epochs}: loss {losses[-1]:.3f} ({time.perf_counter() - began:.0f} s)", file=out, flush=True)
+    return [w.detach().numpy().astype(np.float32) for w in weights], losses
+
+
+def evaluate(kernels: list[np.ndarray], backend: Backend, *, activation: str, tasks: int, seed: int, moves: int,
+             resolution: int = 48) -> dict:
+    """Scores of the trained CNN on fresh tasks (paper decoding, and with the pick restricted to the thread)."""
+    from evolve.run import stream
+
+    batch = make_tasks(backend, tasks, moves=moves, rng=stream(seed, "final"))
+    result = {}
+    for name, policy in (("supervised", PolicyConfig(activation=activation)),
+                         ("supervised_pick_on_thread", PolicyConfig(activation=activation, pick_on_thread=True))):
+        rollout = Evaluator(backend, resolution=resolution, policy=policy).rollout_kernels([k[None] for k in kernels], batch)
+        result[name] = rollout.scores[0]
+    result.update(baselines(backend, batch, seed=seed, resolution=resolution))
+    return result
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m evolve.supervised", description=__doc__.split("\n\n")[0])
+    p.add_argument("--tasks", type=int, default=12_800, help="training tasks (default 12800)")
+    p.add_argument("--moves", type=int, default=1, help="moves per task (default 1)")
+    p.add_argument("--epochs", type=int, default=4, help="passes over the samples (default 4)")
+    p.add_argument("--activation", choices=ACTIVATIONS, default="relu", help="after hidden layers (default relu)")
+    p.add_argument("--seed", type=int, default=0, help="training seed (default 0)")
+    p.add_argument("--eval-tasks", type=int, default=512, help="fresh evaluation tasks (default 512)")
+    p.add_argument("--eval-seed", type=int, default=0, help="seed of the evaluation tasks, as a run's final.json (default 0)")
+    p.add_argument("--backend-option", action="append", default=[], metavar="KEY=VALUE",
+                   help="kinematic backend option, e.g. n_nodes=16 (repeatable)")
+    p.add_argument("--out", help="JSON output")
+    args = p.parse_args(argv)
+    options = {}
+    for item in args.backend_option:
+        key, _, value = item.partition("=")
+        options[key] = {"true": True, "false": False}.get(value.lower(), float(value) if "." in value else int(value)) \
+            if value.lower() in ("true", "false") or value.replace(".", "", 1).lstrip("-").isdigit() else value
+    try:
+        config = SupervisedConfig(tasks=args.tasks, moves=args.moves, epochs=args.epochs, activation=args.activation, seed=args.seed)
+        backend = make_backend("kinematic", **options)
+    except ValueError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    began = time.perf_counter()
+    kernels, losses = train(config, backend)
+    seconds = time.perf_counter() - began
+    scores = evaluate(kernels, backend, activation=config.activation, tasks=args.eval_tasks, seed=args.eval_seed, moves=config.moves)
+    result = {"config": {**dataclasses.asdict(config), "backend_options": options}, "losses": losses,
+              "training_seconds": round(seconds, 1), "eval_tasks": args.eval_tasks, "eval_seed": args.eval_seed,
+              **{name: {"mean": float(s.mean()), "std": float(s.std())} for name, s in scores.items()},
+              "baselines": DESCRIPTIONS, "scores": {name: s.tolist() for name, s in scores.items()}}
+    for name in ("supervised", "supervised_pick_on_thread", "heuristic", "random", "oracle_cells"):
+        print(f"{name:26s} {result[name]['mean']:.3f} +- {result[name]['std']:.3f}")
+    if args.out:
+        write_json(args.out, result)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
