@@ -11,7 +11,7 @@ STAMP := $(VENV)/.installed
 SEEDS ?= 0 1 2
 STAMP_TIME := $(shell date +%Y%m%d-%H%M%S)
 
-.PHONY: run test bench paper clean
+.PHONY: run test bench paper improved supervised studies clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -42,6 +42,29 @@ paper: $(STAMP)
 	  else $(VENV)/bin/evolve train --preset paper-$$task --seed $$s --out $$out; fi || exit 1; \
 	done; done
 	$(PY) results/collect.py runs/paper-one-step-s* runs/paper-two-step-s*
+
+# The improved presets on the kinematic backend, 3 seeds each, collected the same way.
+improved: $(STAMP)
+	for task in one-step two-step; do for s in $(SEEDS); do \
+	  out=runs/improved-$$task-s$$s; \
+	  if [ -f $$out/final.json ]; then continue; \
+	  elif [ -f $$out/config.json ]; then $(VENV)/bin/evolve train --out $$out --resume; \
+	  else $(VENV)/bin/evolve train --preset improved-$$task --seed $$s --out $$out; fi || exit 1; \
+	done; done
+	$(PY) results/collect.py runs/improved-one-step-s* runs/improved-two-step-s*
+
+# The supervised ceiling: the Table I CNN trained by backprop on the GA's task budget and on 10x it.
+supervised: $(STAMP)
+	for act in relu softmax; do \
+	  $(PY) -m evolve.supervised --tasks 12800 --epochs 4 --activation $$act --out results/supervised-12800-$$act.json && \
+	  $(PY) -m evolve.supervised --tasks 128000 --epochs 1 --activation $$act --out results/supervised-128000-$$act.json \
+	  || exit 1; done
+
+# The ablations, the search over the improved preset and the sweep of kinematic settings.
+studies: $(STAMP)
+	$(PY) -m evolve.study ablation-one-step
+	$(PY) -m evolve.study improved-search
+	$(PY) -m evolve.sweep
 
 clean:
 	rm -rf $(VENV) out

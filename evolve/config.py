@@ -150,7 +150,7 @@ PRESETS = {
     "paper-two-step": dict(backend="kinematic", moves=2, generations=200, population=64, tasks=32),
     "improved-one-step": dict(backend="kinematic", moves=1, generations=200, population=64, tasks=64, **IMPROVED),
     "improved-two-step": dict(backend="kinematic", moves=2, generations=200, population=64, tasks=32, **IMPROVED),
-    "quick": dict(backend="mujoco", moves=1, generations=12, population=16, tasks=16, eval_tasks=128),
+    "quick": dict(backend="mujoco", moves=1, generations=12, population=16, tasks=16, eval_tasks=128, **IMPROVED),
 }
 """Named starting points; command-line options and config files override them."""
 

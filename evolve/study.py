@@ -28,8 +28,8 @@ from mjthread.files import write_json
 DIFF_INPUTS = {"policy.inputs": ["current", "goal", "current_only", "goal_only"],
                "layers": [[4, 8], [8, 8], [8, 8], [8, 2]]}
 """The four-map input: the two rasters and each without the other."""
-IMPROVED = {"policy.pick_on_thread": True, "policy.place_on_goal": True, **DIFF_INPUTS}
-"""What the ablation kept (see docs/results.md)."""
+MASKS_AND_DIFF = {"policy.pick_on_thread": True, "policy.place_on_goal": True, **DIFF_INPUTS}
+"""Both action masks and the four-map input, on the Table I network."""
 
 STUDIES = {
     "ablation-one-step": dict(
@@ -42,7 +42,9 @@ STUDIES = {
             "diff_inputs": DIFF_INPUTS,
             "perturb_weights": {"cppn.perturb_weights": True},
             "fitness_clip": {"fitness_clip": 1.0},
-            "combined": {**IMPROVED, "cppn.perturb_weights": True, "fitness_clip": 1.0},
+            "combined": {**MASKS_AND_DIFF, "cppn.perturb_weights": True, "fitness_clip": 1.0},
+            "one_layer_33": {"layers": [[2, 2]], "kernel_size": 33},
+            "improved_preset": {**MASKS_AND_DIFF, "layers": [[4, 2]], "kernel_size": 33},
         },
     ),
     "improved-search": dict(
@@ -58,6 +60,14 @@ STUDIES = {
             "kernel_17": {"kernel_size": 17},
             "two_layers": {"layers": [[4, 4], [4, 2]]},
         },
+    ),
+    "paper-setting": dict(  # the paper-faithful GA at a reduced budget where the sweep looks most like the paper
+        base={**preset("paper-one-step"), "generations": 50},
+        seeds=(0,),
+        variants={f"n{n}-{'ext' if ext else 'inext'}-a{angle}-{kind}": {
+            "backend_options": {"n_nodes": n, "extensible": ext, "max_angle": float(angle)},
+            **({"moves": 2, "tasks": 32} if kind == "two" else {})}
+            for n, ext, angle in ((12, True, 30), (16, True, 30), (16, True, 60), (24, True, 60)) for kind in ("one", "two")},
     ),
     "tiny": dict(  # the tests' study: seconds
         base=dict(backend="kinematic", population=4, generations=2, tasks=3, eval_tasks=8, kernel_size=5,

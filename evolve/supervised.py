@@ -18,6 +18,7 @@ import argparse
 import dataclasses
 import sys
 import time
+import tomllib
 
 import numpy as np
 import torch
@@ -165,25 +166,33 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--eval-tasks", type=int, default=512, help="fresh evaluation tasks (default 512)")
     p.add_argument("--eval-seed", type=int, default=0, help="seed of the evaluation tasks, as a run's final.json (default 0)")
     p.add_argument("--backend-option", action="append", default=[], metavar="KEY=VALUE",
-                   help="kinematic backend option, e.g. n_nodes=16 (repeatable)")
+                   help="kinematic backend option as TOML, e.g. n_nodes=16 or extensible=true (repeatable)")
+    p.add_argument("--layers", nargs="+", default=["2,8", "8,8", "8,8", "8,2"], metavar="IN,OUT",
+                   help="maps per convolution (default Table I: 2,8 8,8 8,8 8,2)")
+    p.add_argument("--kernel-size", type=int, default=17, help="kernel side (default 17)")
     p.add_argument("--out", help="JSON output")
     args = p.parse_args(argv)
-    options = {}
-    for item in args.backend_option:
-        key, _, value = item.partition("=")
-        options[key] = {"true": True, "false": False}.get(value.lower(), float(value) if "." in value else int(value)) \
-            if value.lower() in ("true", "false") or value.replace(".", "", 1).lstrip("-").isdigit() else value
     try:
-        config = SupervisedConfig(tasks=args.tasks, moves=args.moves, epochs=args.epochs, activation=args.activation, seed=args.seed)
+        options = {}
+        for item in args.backend_option:
+            key, sep, value = item.partition("=")
+            if not sep:
+                raise ValueError(f"--backend-option {item!r}: expected KEY=VALUE")
+            options[key] = tomllib.loads(f"v = {value}")["v"]
+        layers = tuple(tuple(int(v) for v in pair.split(",")) for pair in args.layers)
+        config = SupervisedConfig(tasks=args.tasks, moves=args.moves, epochs=args.epochs, activation=args.activation,
+                                  seed=args.seed, layers=layers, kernel_size=args.kernel_size)
         backend = make_backend("kinematic", **options)
-    except ValueError as exc:
+    except (ValueError, tomllib.TOMLDecodeError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     began = time.perf_counter()
     kernels, losses = train(config, backend)
     seconds = time.perf_counter() - began
-    scores = evaluate(kernels, backend, activation=config.activation, tasks=args.eval_tasks, seed=args.eval_seed, moves=config.moves)
-    result = {"config": {**dataclasses.asdict(config), "backend_options": options}, "losses": losses,
+    scores = evaluate(kernels, backend, activation=config.activation, tasks=args.eval_tasks, seed=args.eval_seed,
+                      moves=config.moves, resolution=config.resolution)
+    result = {"config": {**dataclasses.asdict(config), "layers": [list(layer) for layer in config.layers],
+                         "backend_options": options}, "losses": losses,
               "training_seconds": round(seconds, 1), "eval_tasks": args.eval_tasks, "eval_seed": args.eval_seed,
               **{name: {"mean": float(s.mean()), "std": float(s.std())} for name, s in scores.items()},
               "baselines": DESCRIPTIONS, "scores": {name: s.tolist() for name, s in scores.items()}}

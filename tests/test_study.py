@@ -24,3 +24,20 @@ def test_variant_overrides_reach_nested_tables():
     data = settings(STUDIES["tiny"], "pick_on_thread", 1)
     assert data["policy"] == {"pick_on_thread": True} and data["seed"] == 1
     assert "policy" not in STUDIES["tiny"]["base"]  # the base is not modified
+
+
+def test_sweep_scores_every_point_of_a_tiny_grid(tmp_path):
+    from evolve.sweep import main as sweep
+
+    out = tmp_path / "sweep.json"
+    assert sweep(["--n-nodes", "8", "10", "--tasks", "8", "--out", str(out)]) == 0
+    result = json.loads(out.read_text())
+    points = result["points"]
+    assert len(points) == 2 * 2 * 2
+    assert {(p["options"]["n_nodes"], p["options"]["extensible"], p["options"]["max_angle"]) for p in points} == \
+        {(n, e, a) for n in (8, 10) for e in (False, True) for a in (30.0, 60.0)}
+    for p in points:
+        for kind in ("1-step", "2-step"):
+            assert set(p[kind]) == {"random", "heuristic", "oracle_cells", "initial_distance"}
+            assert p[kind]["oracle_cells"]["mean"] < p[kind]["random"]["mean"]
+        assert p["two_step_harder"] == (p["2-step"]["heuristic"]["mean"] > p["1-step"]["heuristic"]["mean"])
