@@ -120,7 +120,7 @@ def test_settings_precedence_is_preset_then_file_then_flags_then_set(tmp_path, c
     path.write_text('backend = "kinematic"\ngenerations = 5\npopulation = 6\n[backend_options]\nn_nodes = 12\n')
     out = tmp_path / "r"
     assert main(["train", "--preset", "quick", "--config", str(path), "--generations", "1", "--set", "population=4",
-                 "--set", "eval_tasks=4", "--set", "layers=[[2,2],[2,2]]", "--set", "kernel_size=3", "--out", str(out), "--quiet"]) == 0
+                 "--set", "eval_tasks=4", "--set", "layers=[[4,2]]", "--set", "kernel_size=3", "--out", str(out), "--quiet"]) == 0
     config = json.loads((out / "config.json").read_text())
     assert config["tasks"] == 16  # the preset's, untouched
     assert config["backend"] == "kinematic" and config["backend_options"] == {"n_nodes": 12}  # the file's
