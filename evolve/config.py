@@ -60,6 +60,8 @@ class TrainConfig:
     """Share of mutations that replace a CPPN (the rest copy another slot)."""
     cppn: dict = dataclasses.field(default_factory=dict)
     """Overrides of evolve.cppn.CPPNConfig fields (grow, max_depth, ...)."""
+    elite_memory: bool = False
+    """Rank a surviving elite by its mean score over every generation it was evaluated in (off: this generation's only, the paper's)."""
     fitness_clip: float = 0.0
     """Selection sees each task score clipped at this value (0: unclipped, the paper's); logs and evaluations do not."""
     policy: dict = dataclasses.field(default_factory=dict)
@@ -81,6 +83,8 @@ class TrainConfig:
         if isinstance(self.fitness_clip, bool) or not isinstance(self.fitness_clip, (int, float)) \
                 or not 0 <= self.fitness_clip < math.inf:
             raise ConfigError(f"fitness_clip must be a finite number >= 0 (0: off), got {self.fitness_clip!r}")
+        if not isinstance(self.elite_memory, bool):
+            raise ConfigError(f"elite_memory must be true or false, got {self.elite_memory!r}")
         for name in ("backend_options", "cppn", "policy"):
             if not isinstance(getattr(self, name), dict):
                 raise ConfigError(f"{name} must be a table of settings, got {getattr(self, name)!r}")

@@ -28,7 +28,7 @@ from evolve.cppn import CPPN
 from evolve.ensemble import Ensemble
 from evolve.baselines import DESCRIPTIONS, baselines
 from evolve.evaluate import Evaluator
-from evolve.ga import next_generation
+from evolve.ga import next_generation, rank
 from mjthread import Backend, make_backend, make_tasks
 from mjthread.files import write_json, write_npz, write_text
 
@@ -109,7 +109,13 @@ class Run:
             raise RunError(f"{path} is corrupt: generation must be an integer >= 0, got {generation!r}")
         if len(population) != self.config.population or set(generators) != {"tasks", "ga"}:
             raise RunError(f"{path} is corrupt: wrong population size or random streams")
-        return {"generation": generation, "population": population, "rng": generators}
+        try:
+            memory = np.array(data.get("memory", np.zeros((2, self.config.population)).tolist()), dtype=np.float64)
+        except (TypeError, ValueError):
+            memory = None
+        if memory is None or memory.shape != (2, self.config.population) or not np.isfinite(memory).all():
+            raise RunError(f"{path} is corrupt: memory must be 2 rows of {self.config.population} finite numbers")
+        return {"generation": generation, "population": population, "rng": generators, "memory": memory}
 
     def best(self) -> Ensemble:
         """The best ensemble saved so far (best.json, else the checkpoint's elite)."""
@@ -183,8 +189,9 @@ class Run:
             init = stream(cfg.seed, "init")
             population = [Ensemble.random(init, cfg.architecture, cfg.cppn_config) for _ in range(cfg.population)]
             generators, start = {"tasks": stream(cfg.seed, "tasks"), "ga": stream(cfg.seed, "ga")}, 0
+            memory = np.zeros((2, cfg.population))
         else:
-            population, generators, start = state["population"], state["rng"], state["generation"]
+            population, generators, start, memory = state["population"], state["rng"], state["generation"], state["memory"]
         log = [entry for entry in self.log() if entry["generation"] < start]
         _progress(out, f"run {self.folder}: {cfg.backend} backend, {cfg.moves}-move tasks, population {cfg.population}, "
                        f"{cfg.tasks_per_generation} tasks/generation, seed {cfg.seed}"
@@ -196,6 +203,11 @@ class Run:
             rollout = evaluator.rollout(population, tasks)
             fitness = rollout.fitness
             selection = rollout.scores.clip(max=cfg.fitness_clip).mean(axis=1) if cfg.fitness_clip else fitness
+            if cfg.elite_memory:  # an elite's record: the sum and count of its scores in earlier generations
+                memory = memory + np.stack([selection, np.ones_like(selection)])
+                selection = memory[0] / memory[1]
+                kept = rank(selection)[: cfg.ga.elite_count]
+                memory = np.concatenate([memory[:, kept], np.zeros((2, cfg.population - kept.size))], axis=1)
             population, breeding = next_generation(population, selection, generators["ga"], cfg.ga, cfg.cppn_config)
             seconds = time.perf_counter() - began
             entry = {
@@ -207,7 +219,7 @@ class Run:
                 "mutations": {"modified": breeding.modified, "replaced": breeding.replaced, "copied": breeding.copied},
             }
             log.append(entry)
-            self._save(generation + 1, population, generators, log)
+            self._save(generation + 1, population, generators, log, memory)
             _progress(out, f"{_bar(generation + 1, cfg.generations)} gen {generation + 1:4d}/{cfg.generations}  best {entry['best']:.3f}  median {entry['median']:.3f}  "
                            f"mean {entry['mean']:.3f}  worst {entry['worst']:.3f}  {seconds:5.1f} s "
                            f"(cnn {rollout.timings['cnn']:.1f}, sim {rollout.timings['simulate']:.1f})")
@@ -217,7 +229,8 @@ class Run:
         _progress(out, format_evaluation(final))
         return final
 
-    def _save(self, generation: int, population: list[Ensemble], generators: dict, log: list[dict]) -> None:
+    def _save(self, generation: int, population: list[Ensemble], generators: dict, log: list[dict],
+              memory: np.ndarray) -> None:
         """Write the state after `generation` generations. checkpoint.json goes last: it is the
         commit point. A kill before it leaves the previous checkpoint, and resuming from it
         redoes the generation, rewriting the log's last line and the best files identically."""
@@ -239,7 +252,7 @@ class Run:
         write_json(self.folder / "checkpoint.json", {
             "format": CHECKPOINT_FORMAT, "generation": generation, "config": self.config.to_dict(),
             "rng": {name: g.bit_generator.state for name, g in generators.items()},
-            "cppns": cppns, "population": slots,
+            "cppns": cppns, "population": slots, "memory": memory.tolist(),
         })
 
     # ---- evaluation --------------------------------------------------------------------

@@ -56,6 +56,8 @@ STUDIES = {
             "fitness_clip": {"fitness_clip": 1.0},
             "xy_inputs": {"policy.inputs": ["current", "goal", "current_only", "goal_only", "x", "y"], "layers": [[6, 2]]},
             "tasks_128": {"tasks": 128},
+            "elite_memory": {"elite_memory": True},
+            "generations_400": {"generations": 400},
             "population_128_x_100": {"population": 128, "generations": 100},
             "kernel_17": {"kernel_size": 17},
             "two_layers": {"layers": [[4, 4], [4, 2]]},

@@ -195,3 +195,31 @@ def test_training_and_evaluating_on_the_physics_backend_end_to_end(tmp_path, cap
     assert json.loads(capsys.readouterr().out)["backend"] == "mujoco"
     assert main(["evaluate", str(out), "--tasks", "2", "--backend", "kinematic", "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["backend"] == "kinematic"
+
+
+def test_elite_memory_ranks_elites_by_their_mean_and_resumes_bit_identical(tmp_path, monkeypatch):
+    straight = Run.create(tmp_path / "straight", tiny(generations=4, elite_memory=True))
+    straight.train(out=None)
+    memory = np.array(json.loads((straight.folder / "checkpoint.json").read_text())["memory"])
+    elite = straight.config.ga.elite_count
+    assert memory.shape == (2, 4) and (memory[1, :elite] >= 1).all() and (memory[:, elite:] == 0).all()
+    assert (memory[1, :elite] <= 4).all() and np.array_equal(memory[1], np.round(memory[1])) and (memory[0, :elite] > 0).all()
+    killed = Run.create(tmp_path / "killed", tiny(generations=4, elite_memory=True))
+    original = Evaluator.rollout
+    calls = {"n": 0}
+
+    def dying(self, *args, **kwargs):
+        calls["n"] += 1
+        if calls["n"] == 3:
+            raise KeyboardInterrupt
+        return original(self, *args, **kwargs)
+
+    monkeypatch.setattr(Evaluator, "rollout", dying)
+    with pytest.raises(KeyboardInterrupt):
+        killed.train(out=None)
+    monkeypatch.setattr(Evaluator, "rollout", original)
+    assert main(["train", "--out", str(killed.folder), "--resume", "--quiet"]) == 0
+    assert_same_run(straight, killed)
+    plain = Run.create(tmp_path / "plain", tiny(generations=4))
+    plain.train(out=None)
+    assert read(plain.folder)["checkpoint.json"] != read(straight.folder)["checkpoint.json"]  # the option changes the search
