@@ -92,7 +92,11 @@ class Run:
         data = _read_json(path)
         if not isinstance(data, dict) or data.get("format") != CHECKPOINT_FORMAT:
             raise RunError(f"{path} is not an evolve checkpoint")
-        if not isinstance(data.get("config"), dict) or _fixed(data["config"]) != _fixed(self.config.to_dict()):
+        try:  # through TrainConfig, so that fields added since the checkpoint was written take their defaults
+            theirs = TrainConfig.from_dict(data["config"]).to_dict() if isinstance(data.get("config"), dict) else None
+        except ValueError:
+            theirs = None
+        if theirs is None or _fixed(theirs) != _fixed(self.config.to_dict()):
             raise RunError(f"{path} belongs to another run: its config differs from {self.folder / 'config.json'}")
         try:
             cppns = [CPPN.from_dict(c, f"{path}: cppns[{k}]") for k, c in enumerate(data["cppns"])]

@@ -60,6 +60,8 @@ STUDIES = {
             "generations_400": {"generations": 400},
             "population_128_x_100": {"population": 128, "generations": 100},
             "kernel_17": {"kernel_size": 17},
+            "kernel_49": {"kernel_size": 49},
+            "kernel_49_elite_memory": {"kernel_size": 49, "elite_memory": True},
             "two_layers": {"layers": [[4, 4], [4, 2]]},
         },
     ),
@@ -117,6 +119,9 @@ def collect(name: str, study: dict, runs: Path) -> dict:
         per_seed, pooled = [], {}
         for seed in study["seeds"]:
             folder = runs / name / f"{variant}-s{seed}"
+            if not (folder / "final.json").is_file():
+                per_seed.append({"seed": seed, "folder": str(folder), "unfinished": True})
+                continue
             final = json.loads((folder / "final.json").read_text())
             log = [json.loads(line) for line in (folder / "log.jsonl").read_text().splitlines() if line.strip()]
             per_seed.append({"seed": seed, "folder": str(folder), "training_seconds": final.get("training_seconds"),
@@ -129,6 +134,7 @@ def collect(name: str, study: dict, runs: Path) -> dict:
             "overrides": study["variants"][variant],
             "pooled": {k: {"mean": float(np.mean(v)), "std": float(np.std(v)), "tasks": len(v)} for k, v in pooled.items()},
             "per_seed": per_seed,
+            "finished": all(not s.get("unfinished") for s in per_seed),
         }
     return {"study": name, "base": study["base"], "seeds": list(study["seeds"]), "variants": variants,
             "command": f"python -m evolve.study {name}"}
@@ -140,12 +146,15 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--runs", type=Path, default=Path("runs"), help="parent folder of the run folders (default runs)")
     p.add_argument("--out", type=Path, help="JSON output (default results/NAME.json)")
     p.add_argument("--jobs", type=int, default=max(1, (os.cpu_count() or 1)), help="runs at a time (default: one per CPU)")
+    p.add_argument("--collect", action="store_true", help="train nothing: collect the runs that have finished")
     args = p.parse_args(argv)
     study = STUDIES[args.name]
     jobs = [(str(args.runs / args.name / f"{v}-s{s}"), settings(study, v, s)) for v in study["variants"] for s in study["seeds"]]
     for _, data in jobs:  # every config is checked before the first run starts
         TrainConfig.from_dict(data)
     began = time.time()
+    if args.collect:
+        jobs = []
     with concurrent.futures.ProcessPoolExecutor(max(1, args.jobs)) as pool:
         for done in concurrent.futures.as_completed([pool.submit(train_one, folder, data) for folder, data in jobs]):
             print(f"finished {done.result()} ({time.time() - began:.0f} s)", file=sys.stderr, flush=True)
@@ -154,7 +163,11 @@ def main(argv: list[str] | None = None) -> int:
     write_json(out, result)
     for variant, v in result["variants"].items():
         s = v["pooled"]
-        print(f"{variant:18s} policy {s['policy']['mean']:.3f} +- {s['policy']['std']:.3f}   heuristic {s['heuristic']['mean']:.3f}")
+        if not s:
+            print(f"{variant:18s} unfinished")
+            continue
+        print(f"{variant:18s} policy {s['policy']['mean']:.3f} +- {s['policy']['std']:.3f}   heuristic {s['heuristic']['mean']:.3f}"
+              + ("" if v["finished"] else f"   ({sum(not x.get('unfinished') for x in v['per_seed'])} of {len(v['per_seed'])} seeds)"))
     print(f"wrote {out}")
     return 0
 

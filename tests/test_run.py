@@ -223,3 +223,16 @@ def test_elite_memory_ranks_elites_by_their_mean_and_resumes_bit_identical(tmp_p
     plain = Run.create(tmp_path / "plain", tiny(generations=4))
     plain.train(out=None)
     assert read(plain.folder)["checkpoint.json"] != read(straight.folder)["checkpoint.json"]  # the option changes the search
+
+
+def test_a_run_from_before_a_config_field_existed_still_resumes(tmp_path):
+    run = Run.create(tmp_path / "old", tiny(generations=2))
+    run.train(out=None)
+    for name in ("config.json", "checkpoint.json"):  # as written before `elite_memory` and `policy` existed
+        path = run.folder / name
+        data = json.loads(path.read_text())
+        target = data["config"] if name == "checkpoint.json" else data
+        del target["elite_memory"], target["policy"]
+        path.write_text(json.dumps(data))
+    assert main(["train", "--out", str(run.folder), "--resume", "--generations", "3", "--quiet"]) == 0
+    assert Run.open(run.folder).checkpoint()["generation"] == 3

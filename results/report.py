@@ -1,0 +1,100 @@
+"""Markdown tables of the committed result JSONs, for docs/results.md and the README.
+
+    .venv/bin/python results/report.py [ablation-one-step|improved-search|paper-setting|supervised|sweep|main]
+
+Every number in those documents comes from a table printed here, from the JSON files in
+results/ (written by the commands that the documents name).
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+PAPER = {1: (0.330, 0.16), 2: (0.387, 0.13)}
+
+
+def load(name: str) -> dict:
+    return json.loads((HERE / name).read_text())
+
+
+def pm(summary: dict) -> str:
+    return f"{summary['mean']:.3f} +- {summary['std']:.3f}"
+
+
+def study(name: str) -> str:
+    data = load(f"{name}.json")
+    rows = [f"| variant | policy (mean +- std over {len(data['seeds'])} x 512 tasks) | per seed | heuristic | "
+            "oracle (cells) | picks grasping nothing | minutes per run |", "|---|---|---|---|---|---|---|"]
+    for variant, v in data["variants"].items():
+        done = [s for s in v["per_seed"] if not s.get("unfinished")]
+        if not done:
+            rows.append(f"| {variant} | not run yet | | | | | |")
+            continue
+        p = v["pooled"]
+        seeds = ", ".join(f"{s['policy']['mean']:.3f}" for s in done)
+        minutes = np.mean([s["training_seconds"] for s in done]) / 60
+        share = np.mean([s["no_manipulation"] for s in done])
+        note = "" if v["finished"] else f" ({len(done)} of {len(v['per_seed'])} seeds)"
+        rows.append(f"| {variant} | {pm(p['policy'])}{note} | {seeds} | {pm(p['heuristic'])} | {pm(p['oracle_cells'])} | "
+                    f"{100 * share:.0f}% | {minutes:.1f} |")
+    return "\n".join(rows)
+
+
+def supervised() -> str:
+    rows = ["| training | hidden activation | supervised CNN | same, pick on the thread | heuristic | training minutes |",
+            "|---|---|---|---|---|---|"]
+    for path in sorted(HERE.glob("supervised-*.json")):
+        d = load(path.name)
+        c = d["config"]
+        rows.append(f"| {c['tasks']} one-step tasks x {c['epochs']} epochs | {c['activation']} | {pm(d['supervised'])} | "
+                    f"{pm(d['supervised_pick_on_thread'])} | {pm(d['heuristic'])} | {d['training_seconds'] / 60:.0f} |")
+    return "\n".join(rows)
+
+
+def sweep() -> str:
+    d = load("sweep.json")
+    rows = ["| n_nodes | extensible | max_angle | heuristic one-step | heuristic two-step | random one / two | "
+            "oracle (cells) one / two |", "|---|---|---|---|---|---|---|"]
+    for p in d["points"]:
+        o, one, two = p["options"], p["1-step"], p["2-step"]
+        rows.append(f"| {o['n_nodes']} | {'yes' if o['extensible'] else 'no'} | {o['max_angle']:.0f} | {pm(one['heuristic'])} | "
+                    f"{pm(two['heuristic'])} | {one['random']['mean']:.2f} / {two['random']['mean']:.2f} | "
+                    f"{one['oracle_cells']['mean']:.3f} / {two['oracle_cells']['mean']:.3f} |")
+    return "\n".join(rows)
+
+
+def pooled(prefix: str, moves: int) -> dict | None:
+    """Pooled per-task scores of results/PREFIX-s*.json: name -> (mean, std, per-seed means)."""
+    files = sorted(HERE.glob(f"{prefix}-s*.json"))
+    runs = [load(f.name) for f in files]
+    runs = [r for r in runs if r["moves"] == moves]
+    if not runs:
+        return None
+    out = {}
+    for name in ("policy", "heuristic", "random", "oracle_cells"):
+        scores = np.concatenate([r[f"{name}_scores"] for r in runs])
+        out[name] = (scores.mean(), scores.std(), [float(np.mean(r[f"{name}_scores"])) for r in runs])
+    out["minutes"] = np.mean([r["training_seconds"] for r in runs]) / 60
+    return out
+
+
+def main_table() -> str:
+    rows = ["| task (32-node thread, kinematic) | paper (Table II) | ours, paper presets | ours, improved presets | "
+            "heuristic | random | oracle (cells) |", "|---|---|---|---|---|---|---|"]
+    for moves, name in ((1, "one-step"), (2, "two-step")):
+        faithful, improved = pooled(f"paper-{name}", moves), pooled(f"improved-{name}", moves)
+        cell = lambda r: (f"{r['policy'][0]:.3f} +- {r['policy'][1]:.3f} ({len(r['policy'][2])} seeds)" if r else "not run yet")
+        base = improved or faithful
+        rows.append(f"| {name} | {PAPER[moves][0]:.3f} +- {PAPER[moves][1]:.2f} | {cell(faithful)} | {cell(improved)} | "
+                    + " | ".join(f"{base[k][0]:.3f} +- {base[k][1]:.3f}" for k in ("heuristic", "random", "oracle_cells")) + " |")
+    return "\n".join(rows)
+
+
+if __name__ == "__main__":
+    which = sys.argv[1] if len(sys.argv) > 1 else "main"
+    print({"supervised": supervised, "sweep": sweep, "main": main_table}.get(which, lambda: study(which))())
