@@ -63,6 +63,7 @@ STUDIES = {
             "kernel_49": {"kernel_size": 49},
             "kernel_49_elite_memory": {"kernel_size": 49, "elite_memory": True},
             "two_layers": {"layers": [[4, 4], [4, 2]]},
+            "two_layers_relu": {"layers": [[4, 4], [4, 2]], "policy.activation": "relu"},
         },
     ),
     "paper-setting": dict(  # the paper-faithful GA at a reduced budget where the sweep looks most like the paper
