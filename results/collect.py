@@ -9,7 +9,8 @@ curve's best and median, wall time), then prints a markdown table: ours (mean an
 the per-task scores, pooled over seeds, and the per-seed means) beside the paper's Table II
 and the baselines. With --results it reads such JSONs instead of run folders; a kinematic
 one written before the heuristic baseline existed gets it added, after its final tasks have
-been regenerated from the seed and checked against its stored random and oracle scores.
+been regenerated from the seed and checked against its stored random and oracle scores
+(both backends are deterministic, the physics one bit for bit).
 """
 
 from __future__ import annotations
@@ -50,9 +51,7 @@ def add_heuristic(summary: dict) -> dict:
     from evolve.run import stream
     from mjthread import make_backend, make_tasks
 
-    if summary["backend"] != "kinematic":
-        raise SystemExit(f"{summary['run']}: only kinematic results can be regenerated here")
-    backend = make_backend("kinematic", **summary.get("backend_options", {}))
+    backend = make_backend(summary["backend"], **summary.get("backend_options", {}))
     tasks = make_tasks(backend, summary["final"]["tasks"], moves=summary["moves"], rng=stream(summary["seed"], "final"))
     for name, scores in (("random", random_policy(backend, tasks, seed=summary["seed"])), ("oracle_cells", oracle_in_cells(backend, tasks))):
         if np.round(scores, 6).tolist() != summary[f"{name}_scores"]:
