@@ -33,7 +33,7 @@ def study(name: str) -> str:
     for variant, v in data["variants"].items():
         done = [s for s in v["per_seed"] if not s.get("unfinished")]
         if not done:
-            rows.append(f"| {variant} | not run yet | | | | | |")
+            rows.append(f"| {variant} | unfinished (resume: the same command) | | | | | |")
             continue
         p = v["pooled"]
         seeds = ", ".join(f"{s['policy']['mean']:.3f}" for s in done)
