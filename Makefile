@@ -11,7 +11,7 @@ STAMP := $(VENV)/.installed
 SEEDS ?= 0 1 2
 STAMP_TIME := $(shell date +%Y%m%d-%H%M%S)
 
-.PHONY: run test bench paper improved supervised studies clean
+.PHONY: run test bench paper improved paper-setting supervised studies clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -52,6 +52,19 @@ improved: $(STAMP)
 	  else $(VENV)/bin/evolve train --preset improved-$$task --seed $$s --out $$out; fi || exit 1; \
 	done; done
 	$(PY) results/collect.py runs/improved-one-step-s* runs/improved-two-step-s*
+
+# The paper presets and the improved presets at the thread setting the sweep and the
+# paper-setting study found closest to the paper's (docs/results.md), 3 seeds each.
+SETTING ?= --set backend_options.n_nodes=12 --set backend_options.extensible=true --set backend_options.max_angle=30.0
+paper-setting: $(STAMP)
+	for preset in paper-one-step paper-two-step improved-one-step improved-two-step; do for s in $(SEEDS); do \
+	  out=runs/setting-$$preset-s$$s; \
+	  if [ -f $$out/final.json ]; then continue; \
+	  elif [ -f $$out/config.json ]; then $(VENV)/bin/evolve train --out $$out --resume; \
+	  else $(VENV)/bin/evolve train --preset $$preset $(SETTING) --seed $$s --out $$out; fi || exit 1; \
+	done; done
+	$(PY) results/collect.py runs/setting-paper-*
+	$(PY) results/collect.py runs/setting-improved-*
 
 # The supervised ceiling: the Table I CNN trained by backprop on the GA's task budget and on 10x it.
 supervised: $(STAMP)

@@ -1,6 +1,6 @@
 """Markdown tables of the committed result JSONs, for docs/results.md and the README.
 
-    .venv/bin/python results/report.py [ablation-one-step|improved-search|paper-setting|supervised|sweep|main]
+    .venv/bin/python results/report.py [main|setting|ablation-one-step|improved-search|paper-setting|supervised|sweep]
 
 Every number in those documents comes from a table printed here, from the JSON files in
 results/ (written by the commands that the documents name).
@@ -83,13 +83,16 @@ def pooled(prefix: str, moves: int) -> dict | None:
     return out
 
 
-def main_table() -> str:
-    rows = ["| task (32-node thread, kinematic) | paper (Table II) | ours, paper presets | ours, improved presets | "
+def main_table(prefix: str = "", setting: str = "32-node thread") -> str:
+    rows = [f"| task ({setting}, kinematic) | paper (Table II) | ours, paper presets | ours, improved presets | "
             "heuristic | random | oracle (cells) |", "|---|---|---|---|---|---|---|"]
     for moves, name in ((1, "one-step"), (2, "two-step")):
-        faithful, improved = pooled(f"paper-{name}", moves), pooled(f"improved-{name}", moves)
+        faithful, improved = pooled(f"{prefix}paper-{name}", moves), pooled(f"{prefix}improved-{name}", moves)
         cell = lambda r: (f"{r['policy'][0]:.3f} +- {r['policy'][1]:.3f} ({len(r['policy'][2])} seeds)" if r else "not run yet")
         base = improved or faithful
+        if base is None:
+            rows.append(f"| {name} | {PAPER[moves][0]:.3f} +- {PAPER[moves][1]:.2f} | not run yet | not run yet | | | |")
+            continue
         rows.append(f"| {name} | {PAPER[moves][0]:.3f} +- {PAPER[moves][1]:.2f} | {cell(faithful)} | {cell(improved)} | "
                     + " | ".join(f"{base[k][0]:.3f} +- {base[k][1]:.3f}" for k in ("heuristic", "random", "oracle_cells")) + " |")
     return "\n".join(rows)
@@ -97,4 +100,6 @@ def main_table() -> str:
 
 if __name__ == "__main__":
     which = sys.argv[1] if len(sys.argv) > 1 else "main"
-    print({"supervised": supervised, "sweep": sweep, "main": main_table}.get(which, lambda: study(which))())
+    tables = {"supervised": supervised, "sweep": sweep, "main": main_table,
+              "setting": lambda: main_table("setting-", "12 extensible nodes, 30 degrees")}
+    print(tables.get(which, lambda: study(which))())
