@@ -55,7 +55,7 @@ improved: $(STAMP)
 
 # The paper presets and the improved presets at the thread setting the sweep and the
 # paper-setting study found closest to the paper's (docs/results.md), 3 seeds each.
-SETTING ?= --set backend_options.n_nodes=12 --set backend_options.extensible=true --set backend_options.max_angle=30.0
+SETTING ?= --set backend_options.n_nodes=16 --set backend_options.extensible=true --set backend_options.max_angle=60.0
 paper-setting: $(STAMP)
 	for preset in paper-one-step paper-two-step improved-one-step improved-two-step; do for s in $(SEEDS); do \
 	  out=runs/setting-$$preset-s$$s; \

@@ -101,5 +101,5 @@ def main_table(prefix: str = "", setting: str = "32-node thread") -> str:
 if __name__ == "__main__":
     which = sys.argv[1] if len(sys.argv) > 1 else "main"
     tables = {"supervised": supervised, "sweep": sweep, "main": main_table,
-              "setting": lambda: main_table("setting-", "12 extensible nodes, 30 degrees")}
+              "setting": lambda: main_table("setting-", "16 extensible nodes, 60 degrees")}
     print(tables.get(which, lambda: study(which))())
