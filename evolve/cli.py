@@ -19,9 +19,9 @@ import numpy as np
 
 from evolve.config import PRESETS, ConfigError, TrainConfig, load_toml, preset
 from evolve.run import Run, RunError, check_runnable, format_evaluation
-from mjthread.files import write_json
 from mjthread import BACKENDS
 from mjthread.cli import OneLineParser, bounded_int
+from mjthread.files import write_json
 
 TRAIN_FLAGS = ("backend", "moves", "generations", "population", "tasks", "seed")
 
