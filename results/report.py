@@ -88,7 +88,7 @@ def main_table(prefix: str = "", setting: str = "32-node thread") -> str:
             "heuristic | random | oracle (cells) |", "|---|---|---|---|---|---|---|"]
     for moves, name in ((1, "one-step"), (2, "two-step")):
         faithful, improved = pooled(f"{prefix}paper-{name}", moves), pooled(f"{prefix}improved-{name}", moves)
-        cell = lambda r: (f"{r['policy'][0]:.3f} +- {r['policy'][1]:.3f} ({len(r['policy'][2])} seeds)" if r else "not run yet")
+        cell = lambda r: (f"{r['policy'][0]:.3f} +- {r['policy'][1]:.3f} ({len(r['policy'][2])} seed{'s' if len(r['policy'][2]) > 1 else ''})" if r else "not run yet")
         base = improved or faithful
         if base is None:
             rows.append(f"| {name} | {PAPER[moves][0]:.3f} +- {PAPER[moves][1]:.2f} | not run yet | not run yet | | | |")
