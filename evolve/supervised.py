@@ -26,7 +26,7 @@ import torch.nn.functional as F
 
 from evolve.baselines import DESCRIPTIONS, baselines
 from evolve.evaluate import Evaluator
-from evolve.policy import ACTIVATIONS, PolicyConfig, _fft_size
+from evolve.policy import ACTIVATIONS, PolicyConfig, _fft_product, _fft_size
 from mjthread import Backend, Tasks, make_backend, make_tasks
 from mjthread.files import write_json
 from mjthread.geometry import point_to_cell
@@ -93,10 +93,9 @@ def forward(weights: list[torch.Tensor], x: torch.Tensor, activation: str) -> to
     R = x.shape[-1]
     for layer, w in enumerate(weights):
         k = w.shape[-1]
-        n, h = _fft_size(R, k), k // 2
+        n = _fft_size(R, k)
         wf = torch.fft.rfft2(torch.flip(w, dims=(-2, -1)), s=(n, n))
-        y = torch.einsum("oiuv,biuv->bouv", wf, torch.fft.rfft2(x, s=(n, n)))
-        x = torch.fft.irfft2(y, s=(n, n))[..., h:h + R, h:h + R]
+        x = _fft_product(torch.fft.rfft2(x, s=(n, n)), wf[None], R, k)[0]
         if layer < len(weights) - 1:
             x = torch.relu(x) if activation == "relu" else torch.softmax(x.flatten(-2), dim=-1).view_as(x)
     return x
