@@ -11,6 +11,7 @@ from pathlib import Path
 from evolve.cppn import CPPNConfig
 from evolve.ensemble import Architecture
 from evolve.ga import GAConfig
+from evolve.lamarck import LamarckConfig
 from evolve.policy import PolicyConfig
 from mjthread import BACKENDS
 
@@ -66,6 +67,8 @@ class TrainConfig:
     """Selection sees each task score clipped at this value (0: unclipped, the paper's); logs and evaluations do not."""
     policy: dict = dataclasses.field(default_factory=dict)
     """Overrides of evolve.policy.PolicyConfig fields (inputs, activation, pick_on_thread, place_on_goal)."""
+    lamarck: dict = dataclasses.field(default_factory=dict)
+    """Overrides of evolve.lamarck.LamarckConfig fields (steps, individuals, ...): Lamarckian tuning from labelled moves; off by default."""
     eval_tasks: int = 512
     """Fresh tasks of the final evaluation of the best individual."""
     device: str = "cpu"
@@ -85,14 +88,15 @@ class TrainConfig:
             raise ConfigError(f"fitness_clip must be a finite number >= 0 (0: off), got {self.fitness_clip!r}")
         if not isinstance(self.elite_memory, bool):
             raise ConfigError(f"elite_memory must be true or false, got {self.elite_memory!r}")
-        for name in ("backend_options", "cppn", "policy"):
+        for name in ("backend_options", "cppn", "policy", "lamarck"):
             if not isinstance(getattr(self, name), dict):
                 raise ConfigError(f"{name} must be a table of settings, got {getattr(self, name)!r}")
         if not isinstance(self.device, str) or not self.device:
             raise ConfigError(f"device must be a torch device name such as 'cpu' or 'cuda', got {self.device!r}")
         object.__setattr__(self, "layers", tuple(tuple(layer) for layer in self.layers))
         for name, build in (("architecture", lambda: self.architecture), ("GA", lambda: self.ga),
-                            ("cppn", lambda: self.cppn_config), ("policy", lambda: self.policy_config)):
+                            ("cppn", lambda: self.cppn_config), ("policy", lambda: self.policy_config),
+                            ("lamarck", lambda: self.lamarck_config)):
             try:
                 build()
             except (TypeError, ValueError) as exc:
@@ -121,6 +125,10 @@ class TrainConfig:
     @property
     def policy_config(self) -> PolicyConfig:
         return PolicyConfig(**self.policy)
+
+    @property
+    def lamarck_config(self) -> LamarckConfig:
+        return LamarckConfig(**self.lamarck)
 
     def to_dict(self) -> dict:
         data = dataclasses.asdict(self)

@@ -11,6 +11,7 @@ import collections
 from typing import Sequence
 
 import numpy as np
+import torch
 
 from evolve.cppn import CPPN
 
@@ -87,6 +88,58 @@ class PaintCache:
         while len(self._store) > self.capacity:
             self._store.popitem(last=False)
         return out
+
+
+class TorchPainter:
+    """Many CPPNs as one table of torch tensors: paint on any device, and differentiate the
+    kernels with respect to every connection weight, input scale and input shift.
+
+    `parameters` are w1, w2 (one per node, unused at leaves) and scale, shift (count, 4);
+    `cppns()` rebuilds the genomes with the tensors' current values (same trees).
+    """
+
+    def __init__(self, cppns: Sequence[CPPN], *, device: str | torch.device = "cpu", dtype=torch.float64,
+                 requires_grad: bool = False):
+        self.table = table = _NodeTable(cppns)
+        self.ops = [c.tree[0] for c in cppns]
+        make = lambda values: torch.tensor(np.asarray(values), dtype=dtype, device=device).requires_grad_(requires_grad)
+        self.w1, self.w2 = make(table.w1), make(table.w2)
+        self.scale, self.shift = make([c.scale for c in cppns]), make([c.shift for c in cppns])
+        index = lambda values: torch.as_tensor(values, device=device)
+        self._levels = [(index(nodes), index(table.left[nodes]), index(table.right[nodes]), index(table.op[nodes]))
+                        for h in range(1, int(table.height.max()) + 1) for nodes in [np.flatnonzero(table.height == h)]]
+        leaves = np.flatnonzero(table.height == 0)
+        self._leaves = index(leaves), index(table.owner[leaves]), index(table.input[leaves])
+        self._root = index(table.root)
+
+    @property
+    def parameters(self) -> list[torch.Tensor]:
+        return [self.w1, self.w2, self.scale, self.shift]
+
+    def paint(self, size: int) -> torch.Tensor:
+        """The kernels (count, size, size) in [-1, 1], in the tensors' dtype and device (as `paint`)."""
+        coords = torch.as_tensor(kernel_coordinates(size), dtype=self.w1.dtype, device=self.w1.device)
+        leaves, owner, feature = self._leaves
+        values = torch.zeros((self.table.size, size * size), dtype=self.w1.dtype, device=self.w1.device)
+        values = values.index_put((leaves,), self.scale[owner, feature, None] * coords[feature] + self.shift[owner, feature, None])
+        for nodes, left, right, ops in self._levels:
+            z = self.w1[nodes, None] * values[left] + self.w2[nodes, None] * values[right]
+            out = torch.stack([torch.sin(z), torch.cos(z), torch.exp(-z * z), torch.tanh(z)])
+            out = out.gather(0, ops[None, :, None].expand(1, *z.shape))[0]
+            values = values.index_put((nodes,), out)
+        return values[self._root].clamp(-1.0, 1.0).reshape(-1, size, size)
+
+    def cppns(self) -> list[CPPN]:
+        """The genomes with the current parameter values."""
+        t = self.table
+        w1, w2 = self.w1.detach().cpu().tolist(), self.w2.detach().cpu().tolist()
+        left, right, op, height, inputs = t.left.tolist(), t.right.tolist(), t.op.tolist(), t.height.tolist(), t.input.tolist()
+
+        def tree(i):
+            return inputs[i] if height[i] == 0 else (op[i], w1[i], w2[i], tree(left[i]), tree(right[i]))
+
+        scale, shift = self.scale.detach().cpu().tolist(), self.shift.detach().cpu().tolist()
+        return [CPPN(tree(int(r)), tuple(a), tuple(b)) for r, a, b in zip(t.root, scale, shift)]
 
 
 def _gauss(z):

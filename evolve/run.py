@@ -29,6 +29,7 @@ from evolve.ensemble import Ensemble
 from evolve.baselines import DESCRIPTIONS, baselines
 from evolve.evaluate import Evaluator
 from evolve.ga import next_generation, rank
+from evolve.lamarck import tune_population
 from mjthread import Backend, make_backend, make_tasks
 from mjthread.files import write_json, write_npz, write_text
 
@@ -36,7 +37,7 @@ LOG_KEYS = ("generation", "best", "mean", "median", "worst", "seconds")
 """Numeric fields every log.jsonl line holds."""
 CHECKPOINT_FORMAT = "evolve.checkpoint/1"
 """Tag of checkpoint.json."""
-STREAMS = {"init": 0, "tasks": 1, "ga": 2, "final": 3}
+STREAMS = {"init": 0, "tasks": 1, "ga": 2, "final": 3, "lamarck": 4}
 """Independent random streams of a run, spawned from its seed."""
 
 
@@ -111,7 +112,8 @@ class Run:
             raise RunError(f"{path} is corrupt: {exc}") from None
         if isinstance(generation, bool) or not isinstance(generation, int) or generation < 0:
             raise RunError(f"{path} is corrupt: generation must be an integer >= 0, got {generation!r}")
-        if len(population) != self.config.population or set(generators) != {"tasks", "ga"}:
+        streams = {"tasks", "ga"} | ({"lamarck"} if self.config.lamarck_config.steps else set())
+        if len(population) != self.config.population or set(generators) != streams:
             raise RunError(f"{path} is corrupt: wrong population size or random streams")
         try:
             memory = np.array(data.get("memory", np.zeros((2, self.config.population)).tolist()), dtype=np.float64)
@@ -193,6 +195,8 @@ class Run:
             init = stream(cfg.seed, "init")
             population = [Ensemble.random(init, cfg.architecture, cfg.cppn_config) for _ in range(cfg.population)]
             generators, start = {"tasks": stream(cfg.seed, "tasks"), "ga": stream(cfg.seed, "ga")}, 0
+            if cfg.lamarck_config.steps:
+                generators["lamarck"] = stream(cfg.seed, "lamarck")
             memory = np.zeros((2, cfg.population))
         else:
             population, generators, start, memory = state["population"], state["rng"], state["generation"], state["memory"]
@@ -213,6 +217,11 @@ class Run:
                 kept = rank(selection)[: cfg.ga.elite_count]
                 memory = np.concatenate([memory[:, kept], np.zeros((2, cfg.population - kept.size))], axis=1)
             population, breeding = next_generation(population, selection, generators["ga"], cfg.ga, cfg.cppn_config)
+            tuning = None
+            if cfg.lamarck_config.steps:
+                population, tuning = tune_population(population, backend, generators["lamarck"], cfg.lamarck_config,
+                                                     cfg.policy_config, moves=cfg.moves, resolution=cfg.resolution,
+                                                     threshold=cfg.threshold)
             seconds = time.perf_counter() - began
             entry = {
                 "generation": generation, "best": float(fitness.min()), "mean": float(fitness.mean()),
@@ -221,6 +230,7 @@ class Run:
                 "simulated": rollout.simulated, "failed": backend.failures - failures,
                 "no_manipulation": float((rollout.nodes < 0).mean()),
                 "mutations": {"modified": breeding.modified, "replaced": breeding.replaced, "copied": breeding.copied},
+                **({"lamarck": tuning} if tuning else {}),
             }
             log.append(entry)
             self._save(generation + 1, population, generators, log, memory)

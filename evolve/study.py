@@ -31,6 +31,9 @@ DIFF_INPUTS = {"policy.inputs": ["current", "goal", "current_only", "goal_only"]
 MASKS_AND_DIFF = {"policy.pick_on_thread": True, "policy.place_on_goal": True, **DIFF_INPUTS}
 """Both action masks and the four-map input, on the Table I network."""
 
+THREE_LAYERS_RELU = {"layers": [[4, 4], [4, 4], [4, 2]], "kernel_size": 17, "policy.activation": "relu"}
+"""Three layers of 17 x 17 kernels with ReLU between them, over the improved preset's four maps."""
+
 STUDIES = {
     "ablation-one-step": dict(
         base={**preset("paper-one-step"), "generations": 50},
@@ -64,6 +67,15 @@ STUDIES = {
             "kernel_49_elite_memory": {"kernel_size": 49, "elite_memory": True},
             "two_layers": {"layers": [[4, 4], [4, 2]]},
             "two_layers_relu": {"layers": [[4, 4], [4, 2]], "policy.activation": "relu"},
+        },
+    ),
+    "lamarck": dict(  # Lamarckian tuning from labelled moves: reported apart from the GA-only results
+        base=preset("improved-one-step"),
+        seeds=(0,),
+        variants={
+            "tune_one_layer": {"lamarck": {"steps": 20, "individuals": 2}},
+            "three_layers_relu": THREE_LAYERS_RELU,
+            "tune_three_layers_relu": {**THREE_LAYERS_RELU, "lamarck": {"steps": 20, "individuals": 2}},
         },
     ),
     "paper-setting": dict(  # the paper-faithful GA at a reduced budget where the sweep looks most like the paper

@@ -26,7 +26,7 @@ import torch.nn.functional as F
 
 from evolve.baselines import DESCRIPTIONS, baselines
 from evolve.evaluate import Evaluator
-from evolve.policy import ACTIVATIONS, PolicyConfig, _fft_product, _fft_size
+from evolve.policy import ACTIVATIONS, INPUT_MAPS, PolicyConfig, _fft_product, _fft_size, input_maps
 from mjthread import Backend, Tasks, make_backend, make_tasks
 from mjthread.files import write_json
 from mjthread.geometry import point_to_cell
@@ -52,6 +52,12 @@ class SupervisedConfig:
     """(in, out) maps per convolution (Table I)."""
     kernel_size: int = 17
     """Kernel side."""
+    inputs: tuple = ("current", "goal")
+    """Input maps of the first layer, names from `evolve.policy.INPUT_MAPS`."""
+    pick_on_thread: bool = False
+    """Train and decode the pick map over the cells the thread occupies only."""
+    place_on_goal: bool = False
+    """Train and decode the place map over the cells the goal occupies only."""
     resolution: int = 48
     """Cells per side of the maps."""
     seed: int = 0
@@ -66,6 +72,15 @@ class SupervisedConfig:
                 raise ValueError(f"{name} must be a positive integer, got {value!r}")
         if not 0 < self.learning_rate < 1:
             raise ValueError(f"learning_rate must be in (0, 1), got {self.learning_rate!r}")
+        object.__setattr__(self, "inputs", self.policy_config.inputs)
+        if self.layers[0][0] != len(self.inputs):
+            raise ValueError(f"layers: the first layer takes {self.layers[0][0]} maps but there are "
+                             f"{len(self.inputs)} inputs ({', '.join(self.inputs)})")
+
+    @property
+    def policy_config(self) -> PolicyConfig:
+        return PolicyConfig(inputs=self.inputs, activation=self.activation,
+                            pick_on_thread=self.pick_on_thread, place_on_goal=self.place_on_goal)
 
 
 def samples(backend: Backend, tasks: Tasks, resolution: int) -> tuple[np.ndarray, np.ndarray]:
@@ -101,10 +116,30 @@ def forward(weights: list[torch.Tensor], x: torch.Tensor, activation: str) -> to
     return x
 
 
-def loss(weights: list[torch.Tensor], x: torch.Tensor, labels: torch.Tensor, activation: str) -> torch.Tensor:
-    """Mean cross-entropy of the pick and place maps against their labelled cells."""
+def loss(weights: list[torch.Tensor], x: torch.Tensor, labels: torch.Tensor, activation: str,
+         mask: torch.Tensor | None = None) -> torch.Tensor:
+    """Mean cross-entropy of the pick and place maps against their labelled cells.
+
+    x: (B, C, R, R) input maps; labels: (B, 2) flat cells; mask: (B, 2, R * R) bool, the
+    cells each map may choose (the labelled cell always among them), or None for all.
+    """
     logits = forward(weights, x, activation).flatten(-2)  # (B, 2, R * R)
+    if mask is not None:
+        mask = mask.scatter(-1, labels[..., None], True)
+        logits = logits.masked_fill(~mask, -1e9)
     return F.cross_entropy(logits.reshape(-1, logits.shape[-1]), labels.reshape(-1))
+
+
+def batch_maps(config: SupervisedConfig, rasters: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor | None]:
+    """The CNN's input maps (B, C, R, R) float32 and the choice mask of `loss` from rasters (B, 2, R, R) uint8."""
+    current, goal = rasters[:, 0].numpy(), rasters[:, 1].numpy()
+    x = torch.as_tensor(input_maps(current, goal, config.inputs))
+    if not (config.pick_on_thread or config.place_on_goal):
+        return x, None
+    free = torch.ones(rasters.shape[0], rasters.shape[-1] ** 2, dtype=torch.bool)
+    pick = rasters[:, 0].flatten(1) > 0 if config.pick_on_thread else free
+    place = rasters[:, 1].flatten(1) > 0 if config.place_on_goal else free
+    return x, torch.stack([pick, place], dim=1)
 
 
 def initial_weights(config: SupervisedConfig, generator: torch.Generator) -> list[torch.Tensor]:
@@ -122,7 +157,7 @@ def train(config: SupervisedConfig, backend: Backend, *, out=sys.stderr) -> tupl
     generator = torch.Generator().manual_seed(config.seed)
     weights = initial_weights(config, generator)
     optimiser = torch.optim.Adam(weights, lr=config.learning_rate)
-    x_all, y_all = torch.as_tensor(inputs, dtype=torch.float32), torch.as_tensor(labels)
+    x_all, y_all = torch.as_tensor(inputs), torch.as_tensor(labels)
     losses = []
     for epoch in range(config.epochs):
         order = torch.randperm(len(x_all), generator=generator)
@@ -130,7 +165,8 @@ def train(config: SupervisedConfig, backend: Backend, *, out=sys.stderr) -> tupl
         for start in range(0, len(order), config.batch):
             index = order[start:start + config.batch]
             optimiser.zero_grad()
-            value = loss(weights, x_all[index], y_all[index], config.activation)
+            x, mask = batch_maps(config, x_all[index])
+            value = loss(weights, x, y_all[index], config.activation, mask)
             value.backward()
             optimiser.step()
             total += value.item() * len(index)
@@ -140,15 +176,15 @@ def train(config: SupervisedConfig, backend: Backend, *, out=sys.stderr) -> tupl
     return [w.detach().numpy().astype(np.float32) for w in weights], losses
 
 
-def evaluate(kernels: list[np.ndarray], backend: Backend, *, activation: str, tasks: int, seed: int, moves: int,
+def evaluate(kernels: list[np.ndarray], backend: Backend, *, policy: PolicyConfig, tasks: int, seed: int, moves: int,
              resolution: int = 48) -> dict:
-    """Scores of the trained CNN on fresh tasks (paper decoding, and with the pick restricted to the thread)."""
+    """Scores of the trained CNN on fresh tasks (its own decoding, and with the pick restricted to the thread)."""
     from evolve.run import stream
 
     batch = make_tasks(backend, tasks, moves=moves, rng=stream(seed, "final"))
     result = {}
-    for name, policy in (("supervised", PolicyConfig(activation=activation)),
-                         ("supervised_pick_on_thread", PolicyConfig(activation=activation, pick_on_thread=True))):
+    for name, policy in (("supervised", policy),
+                         ("supervised_pick_on_thread", dataclasses.replace(policy, pick_on_thread=True))):
         rollout = Evaluator(backend, resolution=resolution, policy=policy).rollout_kernels([k[None] for k in kernels], batch)
         result[name] = rollout.scores[0]
     result.update(baselines(backend, batch, seed=seed, resolution=resolution))
@@ -169,6 +205,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--layers", nargs="+", default=["2,8", "8,8", "8,8", "8,2"], metavar="IN,OUT",
                    help="maps per convolution (default Table I: 2,8 8,8 8,8 8,2)")
     p.add_argument("--kernel-size", type=int, default=17, help="kernel side (default 17)")
+    p.add_argument("--inputs", nargs="+", default=["current", "goal"], choices=INPUT_MAPS, metavar="MAP",
+                   help=f"input maps of the first layer, from {', '.join(INPUT_MAPS)} (default current goal)")
+    p.add_argument("--pick-on-thread", action="store_true", help="pick only among the thread's cells")
+    p.add_argument("--place-on-goal", action="store_true", help="place only among the goal's cells")
     p.add_argument("--out", help="JSON output")
     args = p.parse_args(argv)
     try:
@@ -180,7 +220,8 @@ def main(argv: list[str] | None = None) -> int:
             options[key] = tomllib.loads(f"v = {value}")["v"]
         layers = tuple(tuple(int(v) for v in pair.split(",")) for pair in args.layers)
         config = SupervisedConfig(tasks=args.tasks, moves=args.moves, epochs=args.epochs, activation=args.activation,
-                                  seed=args.seed, layers=layers, kernel_size=args.kernel_size)
+                                  seed=args.seed, layers=layers, kernel_size=args.kernel_size, inputs=tuple(args.inputs),
+                                  pick_on_thread=args.pick_on_thread, place_on_goal=args.place_on_goal)
         backend = make_backend("kinematic", **options)
     except (ValueError, tomllib.TOMLDecodeError) as exc:
         print(f"error: {exc}", file=sys.stderr)
@@ -188,9 +229,10 @@ def main(argv: list[str] | None = None) -> int:
     began = time.perf_counter()
     kernels, losses = train(config, backend)
     seconds = time.perf_counter() - began
-    scores = evaluate(kernels, backend, activation=config.activation, tasks=args.eval_tasks, seed=args.eval_seed,
+    scores = evaluate(kernels, backend, policy=config.policy_config, tasks=args.eval_tasks, seed=args.eval_seed,
                       moves=config.moves, resolution=config.resolution)
     result = {"config": {**dataclasses.asdict(config), "layers": [list(layer) for layer in config.layers],
+                         "inputs": list(config.inputs),
                          "backend_options": options}, "losses": losses,
               "training_seconds": round(seconds, 1), "eval_tasks": args.eval_tasks, "eval_seed": args.eval_seed,
               **{name: {"mean": float(s.mean()), "std": float(s.std())} for name, s in scores.items()},

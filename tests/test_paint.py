@@ -4,8 +4,10 @@ import numpy as np
 from hypothesis import given
 from hypothesis import strategies as st
 
-from evolve.cppn import random_cppn
-from evolve.paint import PaintCache, kernel_coordinates, paint
+import torch
+
+from evolve.cppn import CPPNConfig, random_cppn
+from evolve.paint import PaintCache, TorchPainter, kernel_coordinates, paint
 
 FUNCTIONS = [math.sin, math.cos, lambda z: math.exp(-z * z), math.tanh]
 
@@ -65,3 +67,35 @@ def test_cache_capacity_is_bounded():
     cache = PaintCache(capacity=4)
     cache.kernels([random_cppn(rng) for _ in range(10)], 3)
     assert len(cache) == 4
+
+
+@given(st.integers(0, 2**32 - 1), st.sampled_from([1, 5, 17]))
+def test_torch_painter_paints_the_same_kernels_and_rebuilds_the_same_genomes(seed, size):
+    rng = np.random.default_rng(seed)
+    cppns = [random_cppn(rng, CPPNConfig(max_depth=4, grow=0.7)) for _ in range(5)]
+    painter = TorchPainter(cppns)
+    assert np.array_equal(painter.paint(size).float().numpy(), paint(cppns, size))
+    assert painter.cppns() == cppns
+
+
+def test_torch_painter_gradients_agree_with_finite_differences():
+    rng = np.random.default_rng(3)
+    cppns = [random_cppn(rng, CPPNConfig(max_depth=3, grow=0.9)) for _ in range(3)]
+    painter = TorchPainter(cppns, requires_grad=True)
+    probe = torch.as_tensor(rng.normal(size=(3, 7, 7)))
+    objective = lambda: (painter.paint(7) * probe).sum()
+    objective().backward()
+    for tensor in painter.parameters:
+        flat, grad = tensor.data.view(-1), tensor.grad.view(-1)
+        for k in rng.choice(flat.numel(), size=min(6, flat.numel()), replace=False):
+            old = flat[k].item()
+            flat[k] = old + 1e-6
+            up = objective().item()
+            flat[k] = old - 1e-6
+            down = objective().item()
+            flat[k] = old
+            assert abs((up - down) / 2e-6 - grad[k].item()) < 1e-4 * (1 + abs(grad[k].item()))
+    painter.scale.data += 0.5
+    changed = painter.cppns()
+    assert [c.tree for c in changed] == [c.tree for c in cppns]
+    assert np.array_equal(paint(changed, 7), painter.paint(7).detach().float().numpy())

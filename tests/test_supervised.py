@@ -4,7 +4,9 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
-from evolve.supervised import SupervisedConfig, evaluate, forward, initial_weights, loss, main, samples, train
+from evolve.policy import PolicyConfig
+from evolve.supervised import (SupervisedConfig, batch_maps, evaluate, forward, initial_weights, loss, main, samples,
+                               train)
 from mjthread import make_backend, make_tasks
 from mjthread.geometry import point_to_cell
 
@@ -56,9 +58,32 @@ def test_training_is_seeded_and_evaluates_beside_the_baselines():
     config = SupervisedConfig(tasks=16, epochs=2, batch=8, **SMALL)
     (a, losses), (b, _) = train(config, backend, out=None), train(config, backend, out=None)
     assert all(np.array_equal(x, y) for x, y in zip(a, b)) and len(losses) == 2
-    scores = evaluate(a, backend, activation="relu", tasks=8, seed=0, moves=1, resolution=16)
+    scores = evaluate(a, backend, policy=PolicyConfig(activation="relu"), tasks=8, seed=0, moves=1, resolution=16)
     assert {"supervised", "supervised_pick_on_thread", "heuristic", "random", "oracle_cells"} <= set(scores)
     assert all(s.shape == (8,) for s in scores.values())
+
+
+def test_masked_loss_is_cross_entropy_over_the_allowed_cells_only():
+    backend = make_backend("kinematic", n_nodes=10)
+    tasks = make_tasks(backend, 6, moves=1, rng=np.random.default_rng(2))
+    rasters, labels = samples(backend, tasks, 16)
+    config = SupervisedConfig(**{**SMALL, "layers": ((4, 3), (3, 2))}, inputs=("current", "goal", "current_only", "goal_only"),
+                              pick_on_thread=True, place_on_goal=True)
+    x, mask = batch_maps(config, torch.as_tensor(rasters))
+    assert x.shape == (6, 4, 16, 16) and mask.shape == (6, 2, 256)
+    assert torch.equal(mask[:, 0], torch.as_tensor(rasters[:, 0]).flatten(1) > 0)
+    weights = initial_weights(config, torch.Generator().manual_seed(0))
+    y = torch.as_tensor(labels)
+    logits = forward(weights, x, "relu").flatten(-2)
+    expected = []
+    for b in range(6):
+        for m in range(2):
+            allowed = mask[b, m].clone()
+            allowed[y[b, m]] = True
+            log_p = torch.log_softmax(logits[b, m][allowed], 0)
+            expected.append(-log_p[allowed[:y[b, m]].sum()])
+    assert torch.allclose(loss(weights, x, y, "relu", mask), torch.stack(expected).mean(), atol=1e-5)
+    assert SupervisedConfig(**SMALL, pick_on_thread=True).policy_config.pick_on_thread
 
 
 def test_command_line_writes_json(tmp_path):
@@ -69,3 +94,4 @@ def test_command_line_writes_json(tmp_path):
     assert result["eval_tasks"] == 4 and len(result["scores"]["supervised"]) == 4 and len(result["losses"]) == 1
     assert result["config"]["layers"] == [[2, 2], [2, 2]] and result["config"]["backend_options"] == {"n_nodes": 10}
     assert main(["--tasks", "0"]) == 2 and not list(tmp_path.glob("*.tmp"))
+    assert main(["--tasks", "8", "--inputs", "current", "goal", "goal_only"]) == 2  # layers take 2 maps
