@@ -18,12 +18,13 @@ from pathlib import Path
 import numpy as np
 
 from evolve.config import PRESETS, ConfigError, TrainConfig, load_toml, preset
+from evolve.executors import EXECUTORS, EvaluatorSpec, make_executor
 from evolve.run import Run, RunError, check_runnable, format_evaluation
 from mjthread import BACKENDS
 from mjthread.cli import OneLineParser, bounded_int
 from mjthread.files import write_json
 
-TRAIN_FLAGS = ("backend", "moves", "generations", "population", "tasks", "seed")
+TRAIN_FLAGS = ("backend", "moves", "generations", "population", "tasks", "seed", "device")
 
 
 def train(args: argparse.Namespace) -> None:
@@ -56,10 +57,31 @@ def train(args: argparse.Namespace) -> None:
         for assignment in args.set or ():
             _assign(settings, assignment)
         config = TrainConfig.from_dict(settings, where=str(args.config) if args.config else "options")
+        check_runnable(config)
         out = args.out or Path("runs") / f"{args.preset or 'train'}-{config.backend}-{config.moves}move-seed{config.seed}"
-        run = Run.create(out, config)
-    run.train(out=None if args.quiet else sys.stderr)
+    executor = _executor(args, run.config if args.resume else config)  # Ray's absence stops here, before any write
+    try:
+        if not args.resume:
+            run = Run.create(out, config)
+        run.train(out=None if args.quiet else sys.stderr, executor=executor)
+    finally:
+        if executor is not None:
+            executor.close()
     print(run.folder / "final.json")
+
+
+def _executor(args: argparse.Namespace, config: TrainConfig):
+    """The evaluation executor the flags ask for (None: the run's own, in this process)."""
+    if args.executor == "local":
+        if args.workers is not None or args.ray_address:
+            raise ConfigError("--workers and --ray-address need --executor processes or ray")
+        return None
+    if args.ray_address and args.executor != "ray":
+        raise ConfigError("--ray-address needs --executor ray")
+    spec = EvaluatorSpec(config.backend, config.backend_options, config.resolution, config.device,
+                         config.policy_config, threads=args.threads)
+    return make_executor(args.executor, spec, workers=args.workers or os.cpu_count() or 1, address=args.ray_address,
+                         timeout=args.chunk_timeout)
 
 
 def evaluate(args: argparse.Namespace) -> None:
@@ -170,6 +192,17 @@ positive = bounded_int(1, 10**7)
 non_negative = bounded_int(0, 2**63 - 1)
 
 
+def positive_float(text: str) -> float:
+    """An argparse type: a finite number > 0."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not 0 < value < float("inf"):
+        raise argparse.ArgumentTypeError(f"must be a finite number > 0, got {text}")
+    return value
+
+
 def parser() -> argparse.ArgumentParser:
     p = OneLineParser(prog="evolve", description="Evolve CPPN-CNN policies for thread manipulation.")
     p.add_argument("--version", action="version", version=f"evolve (mjthread) {_version()}")
@@ -184,12 +217,19 @@ def parser() -> argparse.ArgumentParser:
     t.add_argument("--population", type=positive, help="individuals per generation (default 64)")
     t.add_argument("--tasks", type=positive, help="tasks per generation (default 64 one-step, 32 two-step)")
     t.add_argument("--seed", type=non_negative, help="random seed (default 0)")
+    t.add_argument("--device", help="torch device of painting and the CNN: cpu (default) or cuda")
     t.add_argument("--set", action="append", metavar="KEY=VALUE",
                    help="override any config field, e.g. --set mutation_rate=0.1 --set policy.pick_on_thread=true "
                         "--set backend_options.n_nodes=16 (TOML values; applied after the preset, file and flags)")
     t.add_argument("--out", type=Path, help="run folder (default runs/PRESET-BACKEND-NmoveS-seedS)")
     t.add_argument("--resume", action="store_true", help="continue the run in --out from its checkpoint")
     t.add_argument("--quiet", action="store_true", help="no progress output")
+    t.add_argument("--executor", choices=EXECUTORS, default="local",
+                   help="where generations are evaluated: here (local, default), a pool of local worker processes, or Ray")
+    t.add_argument("--workers", type=positive, help="worker processes or Ray workers (default: one per CPU)")
+    t.add_argument("--threads", type=positive, default=1, help="torch threads per worker (default 1)")
+    t.add_argument("--ray-address", help="a running Ray cluster: auto or HOST:PORT (default: start a local Ray)")
+    t.add_argument("--chunk-timeout", type=positive_float, default=600.0, help="seconds before a worker's chunk is retried (default 600)")
     t.set_defaults(handler=train)
 
     e = sub.add_parser("evaluate", help="score a run's best policy on fresh tasks, with baselines")

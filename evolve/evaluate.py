@@ -40,6 +40,8 @@ class Rollout:
     """Distinct manipulations actually simulated (after removing repeats)."""
     timings: dict = dataclasses.field(default_factory=dict)
     """Seconds spent in paint, cnn, observe, decode, simulate."""
+    failed: int = 0
+    """Simulations that failed (the backend kept the state before the move)."""
 
     @property
     def fitness(self) -> np.ndarray:
@@ -85,6 +87,7 @@ class Evaluator:
             clock = now
 
         policy = self.policy
+        failures = backend.failures
         goal_view = backend.observe(tasks.goal, R)
         current = np.broadcast_to(tasks.start, (P, T, n, 2))
         states, maps_kept = [current], []
@@ -118,7 +121,7 @@ class Evaluator:
             current = after.reshape(P, T, n, 2)
             states.append(current)
         scores = task_score(current, tasks.start[None], tasks.goal[None])
-        return Rollout(scores, states, nodes, targets, maps_kept, simulated, timings)
+        return Rollout(scores, states, nodes, targets, maps_kept, simulated, timings, backend.failures - failures)
 
 
 def apply_unique(backend: Backend, states: np.ndarray, node: np.ndarray, target: np.ndarray) -> tuple[np.ndarray, int]:

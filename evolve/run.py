@@ -28,6 +28,7 @@ from evolve.cppn import CPPN
 from evolve.ensemble import Ensemble
 from evolve.baselines import DESCRIPTIONS, baselines
 from evolve.evaluate import Evaluator
+from evolve.executors import ExecutorError, LocalExecutor
 from evolve.ga import next_generation, rank
 from evolve.lamarck import tune_population
 from mjthread import Backend, make_backend, make_tasks
@@ -185,11 +186,15 @@ class Run:
 
     # ---- training ----------------------------------------------------------------------
 
-    def train(self, *, out=sys.stderr) -> dict:
-        """Evolve until config.generations, checkpointing every generation, then evaluate."""
+    def train(self, *, out=sys.stderr, executor=None) -> dict:
+        """Evolve until config.generations, checkpointing every generation, then evaluate.
+
+        executor: where each generation is evaluated (`evolve.executors`; default here).
+        """
         cfg = self.config
         backend = self.backend()
         evaluator = self.evaluator(backend)
+        executor = executor or LocalExecutor(evaluator)
         state = self.checkpoint()
         if state is None:
             init = stream(cfg.seed, "init")
@@ -207,8 +212,11 @@ class Run:
         for generation in range(start, cfg.generations):
             began = time.perf_counter()
             tasks = make_tasks(backend, cfg.tasks_per_generation, moves=cfg.moves, rng=generators["tasks"], threshold=cfg.threshold)
-            failures = backend.failures
-            rollout = evaluator.rollout(population, tasks)
+            try:
+                rollout = executor.rollout(population, tasks)
+            except ExecutorError as exc:
+                raise RunError(f"{exc}; {self.folder} keeps its checkpoint after generation {generation}: "
+                               f"continue with --resume") from None
             fitness = rollout.fitness
             selection = rollout.scores.clip(max=cfg.fitness_clip).mean(axis=1) if cfg.fitness_clip else fitness
             if cfg.elite_memory:  # an elite's record: the sum and count of its scores in earlier generations
@@ -227,7 +235,7 @@ class Run:
                 "generation": generation, "best": float(fitness.min()), "mean": float(fitness.mean()),
                 "median": float(np.median(fitness)), "worst": float(fitness.max()), "seconds": round(seconds, 3),
                 "timings": {k: round(v, 3) for k, v in rollout.timings.items()},
-                "simulated": rollout.simulated, "failed": backend.failures - failures,
+                "simulated": rollout.simulated, "failed": rollout.failed,
                 "no_manipulation": float((rollout.nodes < 0).mean()),
                 "mutations": {"modified": breeding.modified, "replaced": breeding.replaced, "copied": breeding.copied},
                 **({"lamarck": tuning} if tuning else {}),

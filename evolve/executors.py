@@ -1,0 +1,227 @@
+"""Where a generation is evaluated: in this process, in a pool of local worker processes, or on Ray.
+
+An executor plays a population on a batch of tasks and returns the same `Rollout` as
+`Evaluator.rollout`. Work splits by individuals only (each chunk plays all tasks), so the
+fitness is bit-identical for every executor and worker count: the evaluation draws no random
+numbers, and a chunk of individuals computes exactly the numbers it would in the whole
+population. Each worker builds its own backend and evaluator once, from an `EvaluatorSpec`.
+
+Faults: a chunk whose worker dies, raises or runs past `timeout` seconds is retried (on a
+fresh worker) up to `retries` times; the generation's result is the same as without the
+failure. A chunk that keeps failing raises `ExecutorError`, and the run stops before it
+saves the generation, so `--resume` starts again from the last checkpoint.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures
+import dataclasses
+import multiprocessing
+import os
+from typing import Sequence
+
+import numpy as np
+
+from evolve.ensemble import Ensemble
+from evolve.evaluate import Evaluator, Rollout
+from evolve.policy import PolicyConfig
+from mjthread import Tasks, make_backend
+
+EXECUTORS = ("local", "processes", "ray")
+"""Executor names, as `--executor` takes them."""
+CRASH_ONCE = "EVOLVE_CRASH_ONCE"
+"""Fault injection for tests: a worker that finds this variable naming a file that does not
+exist creates the file and dies (os._exit) before it returns its chunk."""
+
+
+class ExecutorError(RuntimeError):
+    """A chunk of the evaluation failed on every try."""
+
+
+@dataclasses.dataclass(frozen=True)
+class EvaluatorSpec:
+    """Everything a worker needs to build the run's evaluator."""
+
+    backend: str
+    """Backend name."""
+    backend_options: dict
+    """Backend constructor options."""
+    resolution: int = 48
+    """Cells per side of the CNN's maps."""
+    device: str = "cpu"
+    """Torch device of the CNN."""
+    policy: PolicyConfig = PolicyConfig()
+    """Input maps, activation and decoding of the policy."""
+    threads: int = 1
+    """Torch threads per worker."""
+
+    def build(self) -> Evaluator:
+        return Evaluator(make_backend(self.backend, **self.backend_options), resolution=self.resolution,
+                         device=self.device, policy=self.policy)
+
+
+class LocalExecutor:
+    """Evaluates in this process (the default)."""
+
+    workers = 1
+
+    def __init__(self, evaluator: Evaluator):
+        self.evaluator = evaluator
+
+    def rollout(self, population: Sequence[Ensemble], tasks: Tasks) -> Rollout:
+        return self.evaluator.rollout(population, tasks)
+
+    def close(self) -> None:
+        pass
+
+
+def chunks(count: int, pieces: int) -> list[slice]:
+    """`count` individuals in at most `pieces` contiguous, nearly equal slices."""
+    bounds = np.linspace(0, count, min(count, pieces) + 1).round().astype(int)
+    return [slice(a, b) for a, b in zip(bounds[:-1], bounds[1:])]
+
+
+def combine(parts: Sequence[Rollout]) -> Rollout:
+    """One rollout from the rollouts of consecutive chunks of individuals (timings: summed over workers)."""
+    timings = {k: sum(p.timings.get(k, 0.0) for p in parts) for k in parts[0].timings}
+    return Rollout(scores=np.concatenate([p.scores for p in parts]),
+                   states=[np.concatenate(s) for s in zip(*(p.states for p in parts))],
+                   nodes=np.concatenate([p.nodes for p in parts]), targets=np.concatenate([p.targets for p in parts]),
+                   maps=[], simulated=sum(p.simulated for p in parts), timings=timings,
+                   failed=sum(p.failed for p in parts))
+
+
+_worker: dict = {}
+
+
+def _play_chunk(spec: EvaluatorSpec, population: Sequence[Ensemble], tasks: Tasks) -> Rollout:
+    """A worker's job: the chunk's rollout, with the evaluator built once per process (and spec)."""
+    if _worker.get("spec") != spec:
+        import torch
+
+        torch.set_num_threads(spec.threads)
+        _worker.update(spec=spec, evaluator=spec.build())
+    result = _worker["evaluator"].rollout(population, tasks)
+    marker = os.environ.get(CRASH_ONCE)
+    if marker and not os.path.exists(marker):
+        open(marker, "w").close()
+        os._exit(70)
+    return result
+
+
+class ProcessExecutor:
+    """A pool of local worker processes (spawned, each with its own backend and torch threads)."""
+
+    def __init__(self, spec: EvaluatorSpec, workers: int, *, timeout: float = 600.0, retries: int = 2):
+        if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+            raise ValueError(f"--workers must be a positive integer, got {workers!r}")
+        self.spec, self.workers, self.timeout, self.retries = spec, workers, timeout, retries
+        self._pool = None
+
+    def _fresh_pool(self):
+        self._stop_pool()
+        self._pool = concurrent.futures.ProcessPoolExecutor(self.workers, mp_context=multiprocessing.get_context("spawn"))
+
+    def _stop_pool(self):
+        if self._pool is not None:
+            for process in list(getattr(self._pool, "_processes", {}).values()):
+                process.kill()  # a hung worker would otherwise keep the pool's shutdown waiting
+            self._pool.shutdown(wait=True, cancel_futures=True)
+            self._pool = None
+
+    def rollout(self, population: Sequence[Ensemble], tasks: Tasks) -> Rollout:
+        pieces = chunks(len(population), self.workers)
+        results: dict[int, Rollout] = {}
+        tries = dict.fromkeys(range(len(pieces)), 0)
+        errors: dict[int, str] = {}
+        while len(results) < len(pieces):
+            if self._pool is None:
+                self._fresh_pool()
+            pending = {self._pool.submit(_play_chunk, self.spec, population[pieces[k]], tasks): k
+                       for k in range(len(pieces)) if k not in results}
+            done, late = concurrent.futures.wait(pending, timeout=self.timeout)
+            broken = bool(late)
+            for future in done:
+                k = pending[future]
+                try:
+                    results[k] = future.result()
+                except Exception as exc:  # a dead worker breaks the whole pool: every unfinished chunk is retried
+                    errors[k] = f"{type(exc).__name__}: {exc}" if str(exc) else type(exc).__name__
+                    broken = True
+            for future in late:
+                errors[pending[future]] = f"no result within {self.timeout:g} s"
+            for k in set(pending.values()) - set(results):
+                tries[k] += 1
+                if tries[k] > self.retries:
+                    self._stop_pool()
+                    raise ExecutorError(f"evaluation chunk {k} (individuals {pieces[k].start}..{pieces[k].stop - 1}) "
+                                        f"failed {tries[k]} times, last: {errors.get(k, 'worker lost')}")
+            if broken:
+                self._stop_pool()
+        return combine([results[k] for k in range(len(pieces))])
+
+    def close(self) -> None:
+        self._stop_pool()
+
+
+class RayExecutor:
+    """Ray tasks, on a running cluster (`address`) or on a local Ray started with `workers` CPUs.
+
+    Ray retries a task whose worker dies (`max_retries`); a task past `timeout` is cancelled
+    and retried here. Token authentication is left as Ray configures it.
+    """
+
+    def __init__(self, spec: EvaluatorSpec, workers: int, *, address: str | None = None, timeout: float = 600.0,
+                 retries: int = 2):
+        try:
+            import ray
+        except ImportError:
+            raise ValueError('--executor ray needs Ray: pip install "mjthread[ray]"') from None
+        if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+            raise ValueError(f"--workers must be a positive integer, got {workers!r}")
+        self.ray, self.spec, self.workers, self.timeout, self.retries = ray, spec, workers, timeout, retries
+        self._started = not ray.is_initialized()
+        if self._started:
+            options = dict(address=address) if address else dict(num_cpus=workers, include_dashboard=False)
+            ray.init(**options, log_to_driver=False, configure_logging=False)
+        self._play = ray.remote(num_cpus=spec.threads, max_retries=retries, retry_exceptions=True)(_play_chunk)
+        self._spec_ref = ray.put(spec)
+
+    def rollout(self, population: Sequence[Ensemble], tasks: Tasks) -> Rollout:
+        ray = self.ray
+        pieces = chunks(len(population), self.workers)
+        tasks_ref = ray.put(tasks)
+        results: dict[int, Rollout] = {}
+        for attempt in range(self.retries + 1):
+            refs = {self._play.remote(self._spec_ref, list(population[pieces[k]]), tasks_ref): k
+                    for k in range(len(pieces)) if k not in results}
+            ready, late = ray.wait(list(refs), num_returns=len(refs), timeout=self.timeout)
+            last = None
+            for ref in ready:
+                try:
+                    results[refs[ref]] = ray.get(ref)
+                except Exception as exc:
+                    last = f"{type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}"
+            for ref in late:
+                ray.cancel(ref, force=True)
+                last = f"no result within {self.timeout:g} s"
+            if len(results) == len(pieces):
+                return combine([results[k] for k in range(len(pieces))])
+        missing = sorted(set(range(len(pieces))) - set(results))
+        raise ExecutorError(f"evaluation chunks {missing} failed {self.retries + 1} times, last: {last}")
+
+    def close(self) -> None:
+        if self._started and self.ray.is_initialized():
+            self.ray.shutdown()
+
+
+def make_executor(name: str, spec: EvaluatorSpec, *, workers: int = 1, address: str | None = None,
+                  timeout: float = 600.0, retries: int = 2):
+    """The executor called `name` (one of EXECUTORS)."""
+    if name == "local":
+        return LocalExecutor(spec.build())
+    if name == "processes":
+        return ProcessExecutor(spec, workers, timeout=timeout, retries=retries)
+    if name == "ray":
+        return RayExecutor(spec, workers, address=address, timeout=timeout, retries=retries)
+    raise ValueError(f"--executor must be one of {', '.join(EXECUTORS)}, got {name!r}")

@@ -1,0 +1,138 @@
+"""Executors: the same fitness and checkpoints everywhere, and faults that change nothing."""
+
+import json
+import sys
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from evolve.cli import main
+from evolve.ensemble import Ensemble
+from evolve.executors import CRASH_ONCE, EvaluatorSpec, ProcessExecutor, RayExecutor, chunks, make_executor
+from evolve.run import Run
+from mjthread import make_tasks
+from test_run import read, tiny
+
+BACKENDS = {"kinematic": {"n_nodes": 10}, "mujoco": {"n_nodes": 10, "observation": "raster", "threads": 1}}
+
+
+@given(st.integers(1, 200), st.integers(1, 16))
+def test_chunks_cover_the_population_in_order_and_nearly_equal(count, pieces):
+    parts = chunks(count, pieces)
+    assert len(parts) == min(count, pieces) and parts[0].start == 0 and parts[-1].stop == count
+    assert all(a.stop == b.start for a, b in zip(parts, parts[1:]))
+    sizes = [p.stop - p.start for p in parts]
+    assert min(sizes) >= 1 and max(sizes) - min(sizes) <= 1
+
+
+def config(backend, **changes):
+    return tiny(backend=backend, backend_options=BACKENDS[backend], **changes)
+
+
+def spec_of(cfg):
+    return EvaluatorSpec(cfg.backend, cfg.backend_options, cfg.resolution, cfg.device, cfg.policy_config)
+
+
+@pytest.fixture(scope="module")
+def ray_session(tmp_path_factory):
+    """One local Ray for the module; a worker finding the marker missing dies once (armed by deleting it)."""
+    pytest.importorskip("ray")
+    marker = tmp_path_factory.mktemp("ray") / "crashed"
+    marker.touch()
+    monkey = pytest.MonkeyPatch()
+    monkey.setenv(CRASH_ONCE, str(marker))
+    executor = RayExecutor(spec_of(config("kinematic")), 2)
+    yield executor, marker
+    executor.close()
+    monkey.undo()
+
+
+@pytest.fixture(scope="module")
+def straight(tmp_path_factory):
+    """The reference: each backend's tiny run evaluated in this process."""
+    runs = {}
+    for backend in BACKENDS:
+        run = Run.create(tmp_path_factory.mktemp("local") / backend, config(backend))
+        run.train(out=None)
+        runs[backend] = run
+    return runs
+
+
+def assert_same_files(a, b):
+    fa, fb = read(a.folder), read(b.folder)
+    assert fa["checkpoint.json"] == fb["checkpoint.json"] and fa["best.json"] == fb["best.json"]
+    # the work done differs: a chunk simulates again what another chunk's individuals share
+    strip = lambda log: [{k: v for k, v in json.loads(line).items() if k not in ("seconds", "timings", "simulated")}
+                         for line in log.splitlines()]
+    assert strip(fa["log.jsonl"]) == strip(fb["log.jsonl"])
+
+
+@pytest.mark.parametrize("backend", list(BACKENDS))
+@pytest.mark.parametrize("crash", [False, True])
+def test_processes_give_bit_identical_runs_even_when_a_worker_dies(tmp_path, monkeypatch, straight, backend, crash):
+    marker = tmp_path / "crashed"
+    if crash:
+        monkeypatch.setenv(CRASH_ONCE, str(marker))
+    run = Run.create(tmp_path / "run", config(backend))
+    executor = ProcessExecutor(spec_of(run.config), 2)
+    try:
+        run.train(out=None, executor=executor)
+    finally:
+        executor.close()
+    assert marker.exists() == crash  # the crash happened, and changed nothing
+    assert_same_files(straight[backend], run)
+
+
+@pytest.mark.parametrize("backend", list(BACKENDS))
+def test_ray_gives_bit_identical_runs_even_when_a_worker_dies(tmp_path, ray_session, straight, backend):
+    session, marker = ray_session
+    run = Run.create(tmp_path / "run", config(backend))
+    marker.unlink()  # the next chunk's worker dies once; Ray retries it
+    run.train(out=None, executor=RayExecutor(spec_of(run.config), 2))
+    assert marker.exists()
+    assert_same_files(straight[backend], run)
+
+
+def test_fitness_is_the_same_for_every_worker_count(straight):
+    run = straight["kinematic"]
+    population = [Ensemble.random(np.random.default_rng(k), run.config.architecture) for k in range(5)]
+    backend = run.backend()
+    tasks = make_tasks(backend, 4, moves=1, rng=np.random.default_rng(0))
+    expected = run.evaluator(backend).rollout(population, tasks)
+    for workers in (1, 2, 3):
+        executor = ProcessExecutor(spec_of(run.config), workers)
+        try:
+            got = executor.rollout(population, tasks)
+        finally:
+            executor.close()
+        assert np.array_equal(got.scores, expected.scores) and np.array_equal(got.nodes, expected.nodes)
+        assert got.simulated >= expected.simulated
+
+
+def test_a_chunk_that_keeps_failing_stops_the_run_after_its_checkpoint_and_resume_continues(tmp_path, capsys, straight):
+    folder = tmp_path / "run"
+    cfg = config("kinematic")
+    Run.create(folder, tiny(**{**json.loads(json.dumps(cfg.to_dict())), "generations": 1})).train(out=None)
+    code = main(["train", "--out", str(folder), "--resume", "--generations", "2", "--executor", "processes",
+                 "--workers", "2", "--chunk-timeout", "0.001", "--quiet"])
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(lines) == 1 and "failed 3 times" in lines[0] and "--resume" in lines[0], lines
+    assert Run.open(folder).checkpoint()["generation"] == 1
+    assert main(["train", "--out", str(folder), "--resume", "--quiet"]) == 0
+    assert_same_files(straight["kinematic"], Run.open(folder))
+
+
+def test_ray_missing_gives_one_line_and_writes_nothing(tmp_path, monkeypatch, capsys):
+    monkeypatch.setitem(sys.modules, "ray", None)  # import ray -> ImportError
+    monkeypatch.chdir(tmp_path)
+    code = main(["train", "--backend", "kinematic", "--executor", "ray", "--out", "run"])
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(lines) == 1 and 'pip install "mjthread[ray]"' in lines[0]
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_make_executor_names_the_choices():
+    with pytest.raises(ValueError, match="--executor"):
+        make_executor("slurm", spec_of(config("kinematic")))
