@@ -1,13 +1,15 @@
 """CNN forwards per second at P individuals x T tasks, against per-individual conv2d.
 
-    .venv/bin/python bench/bench_cnn.py [--population 64] [--tasks 64] [--baseline-individuals 8]
+    .venv/bin/python bench/bench_cnn.py [--population 64] [--tasks 64] [--baseline-individuals 8] [--device cuda]
 
 Prints: our batched FFT CNN beside a plain loop of
 `torch.nn.functional.conv2d` per individual (the faster of the default and channels-last
 layouts, measured on a subset of individuals in the same run); single-policy inference
 (P = 1 at 64, 128 and 512 tasks) against the population's per-forward rate, on a quiet
 machine and beside a process that keeps one core busy; where the time goes per layer; and
-painting time per generation with and without the genome cache.
+painting time per generation with and without the genome cache. With `--device cuda`: the
+CNN part of a paper generation (painting by the torch painter, and the forwards) on the GPU,
+against conv2d per individual on the GPU.
 """
 
 from __future__ import annotations
@@ -38,12 +40,13 @@ def best_of(repeats, fn):
 
 def conv2d_loop(kernels, obs, individuals, channels_last):
     x0 = torch.as_tensor(obs, dtype=torch.float32)
+    device = x0.device
     fmt = torch.channels_last if channels_last else torch.contiguous_format
     with torch.no_grad():
         for p in range(individuals):
             h = x0.contiguous(memory_format=fmt)
             for w in kernels:
-                weight = torch.as_tensor(w[p]).contiguous(memory_format=fmt)
+                weight = torch.as_tensor(w[p], device=device).contiguous(memory_format=fmt)
                 h = _softmax_maps(F.conv2d(h, weight, padding=weight.shape[-1] // 2)).contiguous(memory_format=fmt)
 
 
@@ -114,12 +117,37 @@ def painting(rng, generations=3):
     return np.mean(with_cache), np.mean(without), np.mean(painted)
 
 
+def on_cuda(population, obs, tasks_per_generation: int) -> None:
+    """The CNN part of a paper generation on the GPU: painting and forwards, against per-individual conv2d there."""
+    device = torch.device("cuda")
+    print(f"device: {torch.cuda.get_device_name(device)}")
+
+    def synced(fn):
+        def call():
+            fn()
+            torch.cuda.synchronize()
+        return call
+
+    kernels = population_kernels(population, device="cuda")
+    x = torch.as_tensor(obs, dtype=torch.float32, device=device)
+    cnn_forward(kernels, x, device=device)  # warm-up (cuFFT plans)
+    paint_s = best_of(5, synced(lambda: population_kernels(population, device="cuda")))
+    ours = best_of(5, synced(lambda: cnn_forward(kernels, x, device=device)))
+    base = best_of(2, synced(lambda: conv2d_loop(kernels, x, len(population), False)))
+    P, T = len(population), obs.shape[0]
+    print(f"  painting 64 x 160 CPPNs (torch painter)   {paint_s * 1e3:8.1f} ms")
+    print(f"  batched FFT (cnn_forward)                 {ours * 1e3:8.1f} ms  {P * T / ours:9.0f} forwards/s   ratio {base / ours:5.1f}x")
+    print(f"  conv2d per individual                     {base * 1e3:8.1f} ms  {P * T / base:9.0f} forwards/s")
+    print(f"  CNN part of a paper generation ({tasks_per_generation} one-step tasks): {(paint_s + ours) * 1e3:.1f} ms")
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--population", type=int, default=64)
     p.add_argument("--tasks", type=int, default=64)
     p.add_argument("--baseline-individuals", type=int, default=8)
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--device", default="cpu", choices=("cpu", "cuda"))
     args = p.parse_args()
     P, T = args.population, args.tasks
     rng = np.random.default_rng(args.seed)
@@ -132,6 +160,9 @@ def main() -> None:
     obs = np.stack([rasterize(tasks.start), rasterize(tasks.goal)], axis=1)
     single_obs, obs = obs, obs[:T]
     print(f"input density {obs.mean():.3f}; P={P} individuals x T={T} tasks = {P * T} forwards")
+    if args.device == "cuda":
+        on_cuda(population, obs, T)
+        return
 
     cnn_forward([k[:2] for k in kernels], obs[:2])  # warm-up
     ours = best_of(2, lambda: cnn_forward(kernels, obs))

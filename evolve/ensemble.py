@@ -7,9 +7,10 @@ import json
 from typing import Sequence
 
 import numpy as np
+import torch
 
 from evolve.cppn import CPPN, CPPNConfig, random_cppn
-from evolve.paint import PaintCache, paint
+from evolve.paint import PaintCache, TorchPainter, paint
 
 FORMAT = "evolve.ensemble/1"
 """Tag of the ensemble JSON format."""
@@ -121,17 +122,25 @@ class Ensemble:
 
 
 def population_kernels(ensembles: Sequence[Ensemble], size: int | None = None,
-                       cache: PaintCache | None = None) -> list[np.ndarray]:
+                       cache: PaintCache | None = None, device: str | None = None) -> list:
     """Kernels of a whole population, per layer (P, out, in, size, size) float32.
 
-    All genomes are painted in one batched call (through `cache` when given).
+    All genomes are painted in one batched call (through `cache` when given). With a
+    `device` other than the CPU, each distinct genome is painted there by the torch painter
+    (float32) and the kernels are torch tensors on that device.
     """
     architecture = ensembles[0].architecture
     if any(e.architecture != architecture for e in ensembles):
         raise ValueError("population_kernels: all ensembles must share one architecture")
     size = architecture.kernel_size if size is None else size
     genomes = [c for e in ensembles for c in e.cppns]
-    flat = (cache.kernels(genomes, size) if cache is not None else paint(genomes, size))
+    if device is not None and torch.device(device).type != "cpu":
+        distinct = list(dict.fromkeys(genomes))
+        where = {cppn: k for k, cppn in enumerate(distinct)}
+        painted = TorchPainter(distinct, device=device, dtype=torch.float32).paint(size)
+        flat = painted[torch.as_tensor([where[c] for c in genomes], device=painted.device)]
+    else:
+        flat = (cache.kernels(genomes, size) if cache is not None else paint(genomes, size))
     flat = flat.reshape(len(ensembles), architecture.slots, size, size)
     return [flat[:, s].reshape(len(ensembles), o, i, size, size)
             for s, (i, o) in zip(architecture.layer_slots, architecture.layers)]

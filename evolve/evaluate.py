@@ -67,7 +67,7 @@ class Evaluator:
     def rollout(self, population: Sequence[Ensemble], tasks: Tasks, *, keep_maps: bool = False) -> Rollout:
         """Play every task with every individual."""
         start = time.perf_counter()
-        kernels = population_kernels(population, self.kernel_size(population[0]), self.paint_cache)
+        kernels = population_kernels(population, self.kernel_size(population[0]), self.paint_cache, device=self.device)
         paint_seconds = time.perf_counter() - start
         result = self.rollout_kernels(kernels, tasks, keep_maps=keep_maps)
         result.timings["paint"] = paint_seconds

@@ -1,0 +1,100 @@
+"""Seconds per paper-scale generation evaluation for each executor, against local with one thread.
+
+    .venv/bin/python bench/bench_scale.py [--repeats 2] [--backends mujoco kinematic] [--workers 2] [--json OUT]
+
+For each backend, one population of 64 random Table I ensembles plays 64 one-step tasks
+(a paper-scale generation; the GA's own bookkeeping takes milliseconds). Each executor is
+warmed up with one evaluation (workers started, backends built), then timed over
+`--repeats` evaluations: local with 1 thread (the baseline), local with `--workers` threads
+(torch and MuJoCo), and `processes` and `ray` with `--workers` workers of 1 thread each.
+Every executor's fitness is checked bit-identical to the baseline's.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import time
+
+import numpy as np
+import torch
+
+from evolve import Ensemble
+from evolve.evaluate import Evaluator
+from evolve.executors import EvaluatorSpec, LocalExecutor, ProcessExecutor, RayExecutor
+from mjthread import make_backend, make_tasks
+
+OPTIONS = {"mujoco": {"observation": "raster"}, "kinematic": {}}
+"""Backend options of the benchmark (the physics backend observes by rasterizing, as in training)."""
+
+
+def timed(executor, population, tasks, repeats: int) -> tuple[float, np.ndarray]:
+    """Mean seconds per evaluation after a warm-up one, and the fitness."""
+    fitness = executor.rollout(population, tasks).fitness
+    began = time.perf_counter()
+    for _ in range(repeats):
+        executor.rollout(population, tasks)
+    return (time.perf_counter() - began) / repeats, fitness
+
+
+def bench_backend(name: str, workers: int, repeats: int) -> list[dict]:
+    rng = np.random.default_rng(0)
+    population = [Ensemble.random(rng) for _ in range(64)]
+    tasks = make_tasks(make_backend(name, **OPTIONS[name]), 64, moves=1, rng=rng)
+    rows, reference = [], None
+
+    def local(threads: int):
+        torch.set_num_threads(threads)
+        options = {**OPTIONS[name], **({"threads": threads} if name == "mujoco" else {})}
+        return LocalExecutor(Evaluator(make_backend(name, **options)))
+
+    spec = EvaluatorSpec(name, {**OPTIONS[name], **({"threads": 1} if name == "mujoco" else {})})
+    setups = [("local", 1, lambda: local(1)), ("local", workers, lambda: local(workers)),
+              ("processes", workers, lambda: ProcessExecutor(spec, workers)), ("ray", workers, lambda: RayExecutor(spec, workers))]
+    for executor_name, count, make in setups:
+        try:
+            executor = make()
+        except ValueError as exc:  # Ray not installed
+            print(f"  {executor_name}: skipped ({exc})")
+            continue
+        try:
+            seconds, fitness = timed(executor, population, tasks, repeats)
+        finally:
+            executor.close()
+        reference = fitness if reference is None else reference
+        label = f"{executor_name} x{count}" + (" threads" if executor_name == "local" else " workers")
+        rows.append({"backend": name, "executor": executor_name, "count": count, "seconds": round(seconds, 3),
+                     "identical": bool(np.array_equal(fitness, reference))})
+        print(f"  {label:20s} {seconds:7.2f} s   {rows[0]['seconds'] / seconds:5.2f}x   fitness identical: {rows[-1]['identical']}",
+              flush=True)
+    torch.set_num_threads(os.cpu_count() or 1)
+    return rows
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--repeats", type=int, default=2)
+    p.add_argument("--workers", type=int, default=2)
+    p.add_argument("--backends", nargs="+", default=["mujoco", "kinematic"], choices=sorted(OPTIONS))
+    p.add_argument("--json", help="also write the rows as JSON")
+    args = p.parse_args()
+    cpu = platform.processor() or platform.machine()
+    try:
+        cpu = next(line.split(":", 1)[1].strip() for line in open("/proc/cpuinfo") if line.startswith("model name"))
+    except (OSError, StopIteration):
+        pass
+    print(f"machine: {os.cpu_count()} cores, {cpu}; population 64 x 64 one-step tasks, Table I CNN; "
+          f"mean of {args.repeats} evaluations after a warm-up; ratio against local with 1 thread")
+    rows = []
+    for name in args.backends:
+        print(f"{name}:")
+        rows += bench_backend(name, args.workers, args.repeats)
+    if args.json:
+        with open(args.json, "w") as handle:
+            json.dump({"cpu": cpu, "cores": os.cpu_count(), "rows": rows}, handle, indent=1)
+
+
+if __name__ == "__main__":
+    main()
