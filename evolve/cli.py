@@ -78,8 +78,11 @@ def _executor(args: argparse.Namespace, config: TrainConfig):
         return None
     if args.ray_address and args.executor != "ray":
         raise ConfigError("--ray-address needs --executor ray")
-    spec = EvaluatorSpec(config.backend, config.backend_options, config.resolution, config.device,
-                         config.policy_config, threads=args.threads)
+    options = dict(config.backend_options)
+    if config.backend == "mujoco":  # each worker's physics steps on its own threads (results do not depend on it)
+        options["threads"] = args.threads
+    spec = EvaluatorSpec(config.backend, options, config.resolution, config.device, config.policy_config,
+                         threads=args.threads)
     return make_executor(args.executor, spec, workers=args.workers or os.cpu_count() or 1, address=args.ray_address,
                          timeout=args.chunk_timeout)
 
