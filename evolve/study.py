@@ -76,6 +76,8 @@ STUDIES = {
             "tune_one_layer": {"lamarck": {"steps": 20, "individuals": 2}},
             "three_layers_relu": THREE_LAYERS_RELU,
             "tune_three_layers_relu": {**THREE_LAYERS_RELU, "lamarck": {"steps": 20, "individuals": 2}},
+            "tune_table_one_relu": {"layers": [[4, 8], [8, 8], [8, 8], [8, 2]], "kernel_size": 17,
+                                    "policy.activation": "relu", "lamarck": {"steps": 10, "individuals": 1}},
         },
     ),
     "paper-setting": dict(  # the paper-faithful GA at a reduced budget where the sweep looks most like the paper
