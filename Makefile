@@ -11,7 +11,7 @@ STAMP := $(VENV)/.installed
 SEEDS ?= 0 1 2
 STAMP_TIME := $(shell date +%Y%m%d-%H%M%S)
 
-.PHONY: run test bench paper improved paper-setting supervised studies clean
+.PHONY: run test bench paper improved paper-setting supervised studies direct clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -81,3 +81,9 @@ studies: $(STAMP)
 
 clean:
 	rm -rf $(VENV) out
+
+# The direct encoding: the paper's GA over raw kernels at the paper-one-step budget, 3 seeds
+# (compare with `make paper`'s runs: same tasks every generation, same final tasks).
+direct: $(STAMP)
+	for s in $(SEEDS); do out=results/direct-paper-one-step-s$$s.json; [ -f $$out ] || \
+	  $(PY) -m evolve.direct --preset paper-one-step --seed $$s --out $$out || exit 1; done
