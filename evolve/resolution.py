@@ -1,0 +1,97 @@
+"""Are CPPN-painted CNNs resolution-free? Evolved ensembles evaluated at other field resolutions.
+
+    python -m evolve.resolution runs/improved-one-step-s0 ... [--resolutions 24 36 48 72 96] --out results/resolution.json
+
+Each run's best ensemble is repainted at every resolution R with kernels scaled to it
+(`Architecture.kernel_size_at`: 17 at 48 becomes 33 at 96), the thread unchanged, and
+plays the run's final tasks (its seed, 512 fresh tasks) through R x R maps, beside the
+heuristic at the same resolution. Two rasters: "nodes", the project's (a cell is on when a
+node lies in it: at 48 the nodes are one cell apart, so finer grids show a dotted thread),
+and "segments" (the cells the segments cross too: connected at every resolution).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from evolve.baselines import heuristic
+from evolve.evaluate import Evaluator
+from evolve.run import Run, RunError, stream
+from mjthread import Backend, make_tasks, rasterize
+from mjthread.files import write_json
+
+RESOLUTIONS = (24, 36, 48, 72, 96)
+"""The field resolutions of the study."""
+RASTERS = ("nodes", "segments")
+"""How a state becomes the CNN's binary image."""
+
+
+class SegmentRaster:
+    """A backend whose views mark the cells the thread's segments cross (everything else delegated)."""
+
+    def __init__(self, backend: Backend):
+        self._backend = backend
+
+    def __getattr__(self, name):
+        return getattr(self._backend, name)
+
+    def observe(self, states: np.ndarray, resolution: int) -> np.ndarray:
+        return rasterize(states, resolution, segments=True)
+
+
+def study_run(folder: Path, resolutions, tasks: int | None = None) -> dict:
+    """One run's scores at every resolution and raster (policy and heuristic means and stds, per-task scores)."""
+    run = Run.open(folder)
+    cfg, ensemble = run.config, run.best()
+    backend = run.backend()
+    batch = make_tasks(backend, tasks or cfg.eval_tasks, moves=cfg.moves, rng=stream(cfg.seed, "final"), threshold=cfg.threshold)
+    rows = []
+    for raster in RASTERS:
+        view = backend if raster == "nodes" else SegmentRaster(backend)
+        for R in resolutions:
+            began = time.perf_counter()
+            evaluator = Evaluator(view, resolution=R, device=cfg.device, policy=cfg.policy_config)
+            policy = evaluator.rollout([ensemble], batch).scores[0]
+            base = heuristic(view, batch, resolution=R)
+            rows.append({"raster": raster, "resolution": R, "kernel_size": ensemble.architecture.kernel_size_at(R),
+                         "policy": {"mean": float(policy.mean()), "std": float(policy.std())},
+                         "heuristic": {"mean": float(base.mean()), "std": float(base.std())},
+                         "seconds": round(time.perf_counter() - began, 1),
+                         "scores": {"policy": policy.tolist(), "heuristic": base.tolist()}})
+    return {"run": str(folder), "seed": cfg.seed, "moves": cfg.moves, "layers": [list(l) for l in cfg.layers],
+            "activation": cfg.policy_config.activation, "tasks": len(batch), "rows": rows}
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m evolve.resolution", description=__doc__.split("\n\n")[0])
+    p.add_argument("runs", nargs="+", type=Path, help="run folders")
+    p.add_argument("--resolutions", nargs="+", type=int, default=list(RESOLUTIONS), help="field resolutions (default 24 36 48 72 96)")
+    p.add_argument("--tasks", type=int, help="tasks per run (default: the run's eval_tasks)")
+    p.add_argument("--out", type=Path, required=True, help="JSON output")
+    args = p.parse_args(argv)
+    if any(r < 8 or r > 512 for r in args.resolutions):
+        print("error: --resolutions must lie in 8..512", file=sys.stderr)
+        return 2
+    try:
+        runs = [study_run(folder, args.resolutions, args.tasks) for folder in args.runs]
+    except RunError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    write_json(args.out, {"command": "python -m evolve.resolution " + " ".join(str(r) for r in args.runs),
+                          "resolutions": args.resolutions, "runs": runs})
+    for run in runs:
+        print(run["run"])
+        for row in run["rows"]:
+            print(f"  {row['raster']:8s} R={row['resolution']:3d} k={row['kernel_size']:3d}  policy {row['policy']['mean']:.3f}"
+                  f"  heuristic {row['heuristic']['mean']:.3f}")
+    print(f"wrote {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
