@@ -187,21 +187,17 @@ def _fft_size(resolution: int, k: int) -> int:
 def _fft_product(xf: torch.Tensor, wf: torch.Tensor, R: int, k: int) -> torch.Tensor:
     """'Same' cross-correlation from spectra: xf (T, in, n, m) shared or (p, T, in, n, m), wf (p, out, in, n, m).
 
-    Returns (p, T, out, R, R). For one individual the per-frequency sums run as a few large
-    multiply-adds: einsum's batched matrix products over its 1600 tiny (out x in) matrices
-    are slower there, and erratic when another process holds a core.
+    Returns (p, T, out, R, R). The per-frequency sums over input maps run as elementwise
+    multiply-adds, one input map at a time: every individual's numbers are then the same
+    whatever else is in the batch (einsum's batched matrix products change their summation
+    with the batch's shape), so a population split into chunks of any size, across
+    workers too, gives bit-identical maps.
     """
     n, h = xf.shape[-2], k // 2
-    if wf.shape[0] == 1:
-        x = xf if xf.dim() == 4 else xf[0]
-        w = wf[0]
-        y = w[None, :, 0] * x[:, None, 0]
-        for i in range(1, w.shape[1]):
-            y.addcmul_(w[None, :, i], x[:, None, i])
-        y = y[None]
-    else:
-        equation = "poiab,tiab->ptoab" if xf.dim() == 4 else "poiab,ptiab->ptoab"
-        y = torch.einsum(equation, wf, xf)
+    x = xf if xf.dim() == 5 else xf[None]
+    y = wf[:, None, :, 0] * x[:, :, None, 0]
+    for i in range(1, wf.shape[2]):
+        y.addcmul_(wf[:, None, :, i], x[:, :, None, i])
     y = torch.fft.irfft2(y, s=(n, n))
     return y[..., h:h + R, h:h + R].contiguous()
 

@@ -80,6 +80,20 @@ def test_input_maps_and_masked_decoding():
     assert np.array_equal(decode(scores, state, pick_mask=empty)[1], free[1])  # no allowed cell: unrestricted
 
 
+@pytest.mark.parametrize("shared", [True, False])
+@pytest.mark.parametrize("activation", ["softmax", "relu"])
+def test_an_individuals_maps_do_not_depend_on_the_rest_of_the_batch(shared, activation):
+    rng = np.random.default_rng(5)
+    kernels = random_kernels(rng, 6, ((3, 4), (4, 4), (4, 2)), 9)
+    obs = binary_obs(rng, (5, 3, 20, 20) if shared else (6, 5, 3, 20, 20))
+    whole = cnn_forward(kernels, obs, activation=activation)
+    for parts in ((1, 1, 1, 1, 1, 1), (2, 4), (1, 3, 2), (5, 1)):  # any split, singles included (executors' chunks)
+        bounds = np.cumsum((0,) + parts)
+        pieces = [cnn_forward([w[a:b] for w in kernels], obs if shared else obs[a:b], activation=activation)
+                  for a, b in zip(bounds[:-1], bounds[1:])]
+        assert torch.equal(torch.cat(pieces), whole)
+
+
 def test_table_one_network_decodes_like_the_reference():
     rng = np.random.default_rng(7)
     population = [Ensemble.random(rng) for _ in range(2)]
