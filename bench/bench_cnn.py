@@ -6,7 +6,8 @@ Prints: our batched FFT CNN beside a plain loop of
 `torch.nn.functional.conv2d` per individual (the faster of the default and channels-last
 layouts, measured on a subset of individuals in the same run); single-policy inference
 (P = 1 at 64, 128 and 512 tasks) against the population's per-forward rate, on a quiet
-machine and beside a process that keeps one core busy; where the time goes per layer; and
+machine and beside a process that keeps one core busy; the same for a population bred by
+the GA (its first layer computed once per distinct kernel row); where the time goes per layer; and
 painting time per generation with and without the genome cache. With `--device cuda`: the
 CNN part of a paper generation (painting by the torch painter, and the forwards) on the GPU,
 against conv2d per individual on the GPU.
@@ -173,6 +174,17 @@ def main() -> None:
     print(f"  batched FFT (cnn_forward)   {P * T / ours:8.0f} /s  ({ours:.2f} s)   ratio {baseline / ours:5.1f}x")
     print(f"  conv2d per individual       {P * T / baseline:8.0f} /s  ({baseline:.2f} s; default layout "
           f"{base[False]:.1f} s, channels-last {base[True]:.1f} s; {j} individuals timed)")
+
+    bred = population
+    for _ in range(40):  # a population as the GA leaves it: the elite's genomes spread over many slots
+        bred, _ = next_generation(bred, rng.random(P), rng, GAConfig(population=P))
+    bred_kernels = population_kernels(bred)
+    distinct = len({k.tobytes() for k in bred_kernels[0].reshape(P * 8, -1)})
+    bred_s = best_of(2, lambda: cnn_forward(bred_kernels, obs))
+    bred_base = best_of(1, lambda: conv2d_loop(bred_kernels, obs, j, False)) * P / j
+    print(f"  bred population (40 generations of random selection; {distinct} distinct of {P * 8} first-layer rows):")
+    print(f"  batched FFT (cnn_forward)   {P * T / bred_s:8.0f} /s  ({bred_s:.2f} s)   ratio {bred_base / bred_s:5.1f}x "
+          f"(conv2d {P * T / bred_base:.0f} /s)")
 
     rate = P * T / ours
     for busy in (False, True):

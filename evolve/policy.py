@@ -102,19 +102,26 @@ def cnn_forward(kernels: Sequence, observations, *, device: str | torch.device =
     n = _fft_size(R, k)
     step = max(1, int(CHUNK_BYTES // (T * max(w.shape[1] for w in weights) * n * (n // 2 + 1) * 8)))
     out = torch.empty((P, T, 2, R, R), dtype=torch.float32, device=device)
+    activate = [(lambda h: _softmax_maps(h)) if activation == "softmax" or layer == len(weights) - 1 else torch.relu
+                for layer in range(len(weights))]
     with torch.no_grad():
         shared_spectrum = torch.fft.rfft2(x, s=(n, n)) if use_fft and shared else None
+        first = _distinct_first_maps(weights[0], shared_spectrum, R, k, activate[0]) if shared_spectrum is not None else None
         for start in range(0, P, step):
             stop = min(P, start + step)
             h = x if shared else x[start:stop]
             for layer, w in enumerate(weights):
+                if layer == 0 and first is not None:
+                    maps, index = first
+                    h = maps[index[start:stop]].transpose(1, 2)  # (p, T, out, R, R)
+                    continue
                 if use_fft:
                     hf = shared_spectrum if layer == 0 and shared else torch.fft.rfft2(h, s=(n, n))
                     wf = torch.fft.rfft2(torch.flip(w[start:stop], dims=(-2, -1)), s=(n, n))
                     h = _fft_product(hf, wf, R, k)
                 else:
                     h = _direct_layer(h, w[start:stop])
-                h = _softmax_maps(h) if activation == "softmax" or layer == len(weights) - 1 else torch.relu(h)
+                h = activate[layer](h)
             out[start:stop] = h
     return out
 
@@ -182,6 +189,27 @@ def _fft_size(resolution: int, k: int) -> int:
         if m == 1:
             return n
         n += 1
+
+
+def _distinct_first_maps(w: torch.Tensor, spectrum: torch.Tensor, R: int, k: int, activate,
+                         budget: int = 2**28) -> tuple[torch.Tensor, torch.Tensor] | None:
+    """The first layer on shared inputs, once per distinct kernel row: w (P, out, in, k, k),
+    spectrum (T, in, n, m) -> maps (U, T, R, R) activated and index (P, out) into them.
+
+    A bred population holds few distinct CPPNs, so many (individual, map) pairs share all
+    their first-layer kernels and hence their maps. Each map is computed exactly as in the
+    population (same elementwise products), so this changes no number. None when the rows
+    are mostly distinct or their maps would not fit `budget` bytes.
+    """
+    P, out = w.shape[:2]
+    rows, index = torch.unique(w.reshape(P * out, -1), dim=0, return_inverse=True)
+    T, n = spectrum.shape[0], spectrum.shape[-2]
+    if rows.shape[0] > 0.75 * P * out or rows.shape[0] * T * R * R * 4 > budget:
+        return None
+    wf = torch.fft.rfft2(torch.flip(rows.view(-1, 1, *w.shape[2:]), dims=(-2, -1)), s=(n, n))
+    step = max(1, int(CHUNK_BYTES // (T * n * (n // 2 + 1) * 8)))
+    maps = torch.cat([activate(_fft_product(spectrum, wf[u:u + step], R, k))[:, :, 0] for u in range(0, len(rows), step)])
+    return maps, index.view(P, out)
 
 
 def _fft_product(xf: torch.Tensor, wf: torch.Tensor, R: int, k: int) -> torch.Tensor:

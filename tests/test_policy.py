@@ -94,6 +94,23 @@ def test_an_individuals_maps_do_not_depend_on_the_rest_of_the_batch(shared, acti
         assert torch.equal(torch.cat(pieces), whole)
 
 
+def test_shared_first_layer_maps_are_computed_once_per_distinct_kernel_row_without_changing_a_number(monkeypatch):
+    import evolve.policy as policy
+
+    rng = np.random.default_rng(9)
+    kernels = random_kernels(rng, 6, ((2, 3), (3, 2)), 9)
+    kernels[0][3:] = kernels[0][:3]  # a bred population: individuals share first-layer rows
+    kernels[0][:, 2] = kernels[0][:, 0]
+    obs = binary_obs(rng, (4, 2, 20, 20))
+    maps, index = policy._distinct_first_maps(torch.as_tensor(kernels[0]), torch.fft.rfft2(torch.as_tensor(obs, dtype=torch.float32), s=(24, 24)),
+                                              20, 9, policy._softmax_maps)
+    assert maps.shape == (6, 4, 20, 20) and index.shape == (6, 3)
+    deduplicated = cnn_forward(kernels, obs)
+    monkeypatch.setattr(policy, "_distinct_first_maps", lambda *args, **kwargs: None)
+    assert torch.equal(deduplicated, cnn_forward(kernels, obs))
+    assert torch.allclose(deduplicated, reference_forward(kernels, obs), rtol=1e-4, atol=1e-7)
+
+
 def test_table_one_network_decodes_like_the_reference():
     rng = np.random.default_rng(7)
     population = [Ensemble.random(rng) for _ in range(2)]
