@@ -1,6 +1,7 @@
 """Markdown tables of the committed result JSONs, for docs/results.md and the README.
 
-    .venv/bin/python results/report.py [main|setting|ablation-one-step|improved-search|paper-setting|supervised|sweep]
+    .venv/bin/python results/report.py [main|setting|ablation-one-step|improved-search|lamarck|paper-setting|supervised|sweep|
+                                        transfer|resolution|direct|scale]
 
 Every number in those documents comes from a table printed here, from the JSON files in
 results/ (written by the commands that the documents name).
@@ -98,8 +99,73 @@ def main_table(prefix: str = "", setting: str = "32-node thread") -> str:
     return "\n".join(rows)
 
 
+def transfer() -> str:
+    d = load("transfer.json")
+    rows = [f"| task | trained on | evaluated on kinematic | evaluated on mujoco | runs |", "|---|---|---|---|---|"]
+    cells = {(r["moves"], r["trained_on"], r["evaluated_on"]): r for r in d["table"] if "trained_on" in r}
+    base = {(r["moves"], r["evaluated_on"]): r["baselines"] for r in d["table"] if "baselines" in r}
+    for moves in sorted({m for m, _ in base}):
+        for trained in ("kinematic", "mujoco"):
+            got = [cells.get((moves, trained, on)) for on in ("kinematic", "mujoco")]
+            if not any(got):
+                continue
+            count = max(len(g["runs"]) for g in got if g)
+            rows.append(f"| {moves}-step | {trained} | " + " | ".join(pm(g) if g else "" for g in got) + f" | {count} |")
+        for name in ("heuristic", "random", "oracle_cells"):
+            rows.append(f"| {moves}-step | baseline: {name} | " + " | ".join(pm(base[(moves, on)][name]) for on in ("kinematic", "mujoco")) + " | |")
+    return "\n".join(rows)
+
+
+def resolution() -> str:
+    d = load("resolution.json")
+    groups = {}
+    for run in d["runs"]:
+        name = Path(run["run"]).name.rsplit("-s", 1)[0]
+        for row in run["rows"]:
+            groups.setdefault((name, row["raster"]), {}).setdefault(row["resolution"], []).append(row)
+    header = " | ".join(f"R = {r}" for r in d["resolutions"])
+    rows = [f"| runs (3 seeds x 512 tasks) | raster | {header} |", "|---|---|" + "---|" * len(d["resolutions"])]
+    for (name, raster), by_res in groups.items():
+        cells = []
+        for r in d["resolutions"]:
+            policy = np.concatenate([row["scores"]["policy"] for row in by_res[r]])
+            heur = np.concatenate([row["scores"]["heuristic"] for row in by_res[r]])
+            cells.append(f"{policy.mean():.3f} (heur. {heur.mean():.3f})")
+        rows.append(f"| {name} | {raster} | " + " | ".join(cells) + " |")
+    return "\n".join(rows)
+
+
+def direct() -> str:
+    rows = ["| encoding (paper-one-step budget: 64 x 200, 64 tasks) | policy (3 x 512 tasks) | per seed | after 50 / 100 generations "
+            "(best of the generation) | heuristic | minutes per run |", "|---|---|---|---|---|---|"]
+    for label, prefix, key in (("CPPN ensembles (the paper's)", "paper-one-step", "policy_scores"),
+                               ("direct: the raw kernels", "direct-paper-one-step", None)):
+        runs = [load(f.name) for f in sorted(HERE.glob(f"{prefix}-s*.json"))]
+        if not runs:
+            continue
+        scores = np.concatenate([r[key] if key else r["scores"]["policy"] for r in runs])
+        per_seed = ", ".join(f"{np.mean(r[key] if key else r['scores']['policy']):.3f}" for r in runs)
+        curve = lambda g: np.mean([r["curve"]["best"][g - 1] for r in runs])
+        heur = np.concatenate([r["heuristic_scores"] if key else r["scores"]["heuristic"] for r in runs])
+        minutes = np.mean([r["training_seconds"] for r in runs]) / 60
+        rows.append(f"| {label} | {scores.mean():.3f} +- {scores.std():.3f} | {per_seed} | {curve(50):.3f} / {curve(100):.3f} | "
+                    f"{heur.mean():.3f} | {minutes:.0f} |")
+    return "\n".join(rows)
+
+
+def scale() -> str:
+    d = load("scale.json")
+    rows = [f"| backend | executor | seconds per generation | against local, 1 thread | fitness identical |", "|---|---|---|---|---|"]
+    for r in d["rows"]:
+        base = next(b for b in d["rows"] if b["backend"] == r["backend"])
+        what = f"{r['executor']}, {r['count']} {'threads' if r['executor'] == 'local' else 'workers x 1 thread'}"
+        rows.append(f"| {r['backend']} | {what} | {r['seconds']:.2f} | {base['seconds'] / r['seconds']:.2f}x | {r['identical']} |")
+    return "\n".join(rows) + f"\n\n({d['cores']} cores, {d['cpu']})"
+
+
 if __name__ == "__main__":
     which = sys.argv[1] if len(sys.argv) > 1 else "main"
-    tables = {"supervised": supervised, "sweep": sweep, "main": main_table,
+    tables = {"supervised": supervised, "sweep": sweep, "main": main_table, "transfer": transfer, "resolution": resolution,
+              "direct": direct, "scale": scale,
               "setting": lambda: main_table("setting-", "16 extensible nodes, 60 degrees")}
     print(tables.get(which, lambda: study(which))())
