@@ -82,8 +82,8 @@ studies: $(STAMP)
 clean:
 	rm -rf $(VENV) out
 
-# The direct encoding: the paper's GA over raw kernels at the paper-one-step budget, 3 seeds
+# The direct encoding: the paper's GA over raw kernels, paper-one-step settings for 100 generations, 3 seeds
 # (compare with `make paper`'s runs: same tasks every generation, same final tasks).
 direct: $(STAMP)
 	for s in $(SEEDS); do out=results/direct-paper-one-step-s$$s.json; [ -f $$out ] || \
-	  $(PY) -m evolve.direct --preset paper-one-step --seed $$s --out $$out || exit 1; done
+	  $(PY) -m evolve.direct --preset paper-one-step --generations 100 --seed $$s --out $$out || exit 1; done
