@@ -80,6 +80,12 @@ STUDIES = {
                                     "policy.activation": "relu", "lamarck": {"steps": 10, "individuals": 1}},
         },
     ),
+    "transfer": dict(  # the improved presets on either backend at one reduced budget, for `python -m evolve.transfer`
+        base={**preset("improved-one-step"), "population": 32, "generations": 50, "tasks": 32},
+        seeds=(0, 1, 2),
+        variants={f"{backend}-{name}": {"backend": backend, **({"moves": 2} if name == "two-step" else {})}
+                  for name in ("one-step", "two-step") for backend in ("kinematic", "mujoco")},
+    ),
     "paper-setting": dict(  # the paper-faithful GA at a reduced budget where the sweep looks most like the paper
         base={**preset("paper-one-step"), "generations": 50},
         seeds=(0,),
