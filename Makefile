@@ -66,12 +66,16 @@ paper-setting: $(STAMP)
 	$(PY) results/collect.py runs/setting-paper-*
 	$(PY) results/collect.py runs/setting-improved-*
 
-# The supervised ceiling: the Table I CNN trained by backprop on the GA's task budget and on 10x it.
+# The supervised ceiling: the Table I CNN trained by backprop on the GA's task budget and on 10x it,
+# and the improved presets' network (and a three-layer one) over the four input maps with both masks.
+FOUR_MAPS := --inputs current goal current_only goal_only --pick-on-thread --place-on-goal
 supervised: $(STAMP)
 	for act in relu softmax; do \
 	  $(PY) -m evolve.supervised --tasks 12800 --epochs 4 --activation $$act --out results/supervised-12800-$$act.json && \
 	  $(PY) -m evolve.supervised --tasks 128000 --epochs 1 --activation $$act --out results/supervised-128000-$$act.json \
 	  || exit 1; done
+	$(PY) -m evolve.supervised --tasks 12800 --epochs 4 --layers 4,2 --kernel-size 33 $(FOUR_MAPS) --out results/supervised-12800-one-layer-33-masks.json
+	$(PY) -m evolve.supervised --tasks 12800 --epochs 4 --layers 4,4 4,4 4,2 --kernel-size 17 $(FOUR_MAPS) --out results/supervised-12800-three-layers-17-masks.json
 
 # The ablations, the search over the improved preset and the sweep of kinematic settings.
 studies: $(STAMP)

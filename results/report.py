@@ -47,12 +47,18 @@ def study(name: str) -> str:
 
 
 def supervised() -> str:
-    rows = ["| training | hidden activation | supervised CNN | same, pick on the thread | heuristic | training minutes |",
-            "|---|---|---|---|---|---|"]
+    rows = ["| network | training | hidden activation | supervised CNN | same, pick on the thread | heuristic | training minutes |",
+            "|---|---|---|---|---|---|---|"]
     for path in sorted(HERE.glob("supervised-*.json")):
         d = load(path.name)
         c = d["config"]
-        rows.append(f"| {c['tasks']} one-step tasks x {c['epochs']} epochs | {c['activation']} | {pm(d['supervised'])} | "
+        inputs = c.get("inputs", ["current", "goal"])
+        masks = [name for name in ("pick_on_thread", "place_on_goal") if c.get(name)]
+        network = (f"{len(c['layers'])} layer{'s' if len(c['layers']) > 1 else ''} of {c['kernel_size']} x {c['kernel_size']}, "
+                   f"{len(inputs)} inputs" + (", both masks" if len(masks) == 2 else ""))
+        if c["layers"] == [[2, 8], [8, 8], [8, 8], [8, 2]]:
+            network = "Table I"
+        rows.append(f"| {network} | {c['tasks']} one-step tasks x {c['epochs']} epochs | {c['activation']} | {pm(d['supervised'])} | "
                     f"{pm(d['supervised_pick_on_thread'])} | {pm(d['heuristic'])} | {d['training_seconds'] / 60:.0f} |")
     return "\n".join(rows)
 
