@@ -65,6 +65,8 @@ STUDIES = {
             "kernel_17": {"kernel_size": 17},
             "kernel_49": {"kernel_size": 49},
             "kernel_49_elite_memory": {"kernel_size": 49, "elite_memory": True},
+            "kernel_65": {"kernel_size": 65},
+            "kernel_95": {"kernel_size": 95},
             "two_layers": {"layers": [[4, 4], [4, 2]]},
             "two_layers_relu": {"layers": [[4, 4], [4, 2]], "policy.activation": "relu"},
         },
