@@ -1,7 +1,7 @@
 """Markdown tables of the committed result JSONs, for docs/results.md and the README.
 
     .venv/bin/python results/report.py [main|setting|ablation-one-step|improved-search|lamarck|paper-setting|supervised|sweep|
-                                        transfer|resolution|direct|scale]
+                                        transfer|transfer-full-budget|resolution|direct|scale]
 
 Every number in those documents comes from a table printed here, from the JSON files in
 results/ (written by the commands that the documents name).
@@ -105,8 +105,8 @@ def main_table(prefix: str = "", setting: str = "32-node thread") -> str:
     return "\n".join(rows)
 
 
-def transfer() -> str:
-    d = load("transfer.json")
+def transfer(name: str = "transfer") -> str:
+    d = load(f"{name}.json")
     rows = [f"| task | trained on | evaluated on kinematic | evaluated on mujoco | runs |", "|---|---|---|---|---|"]
     cells = {(r["moves"], r["trained_on"], r["evaluated_on"]): r for r in d["table"] if "trained_on" in r}
     base = {(r["moves"], r["evaluated_on"]): r["baselines"] for r in d["table"] if "baselines" in r}
@@ -173,6 +173,7 @@ def scale() -> str:
 if __name__ == "__main__":
     which = sys.argv[1] if len(sys.argv) > 1 else "main"
     tables = {"supervised": supervised, "sweep": sweep, "main": main_table, "transfer": transfer, "resolution": resolution,
+              "transfer-full-budget": lambda: transfer("transfer-full-budget"),
               "direct": direct, "scale": scale,
               "setting": lambda: main_table("setting-", "16 extensible nodes, 60 degrees")}
     print(tables.get(which, lambda: study(which))())
