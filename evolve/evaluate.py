@@ -3,9 +3,8 @@
 A policy plays an N-move task by looking at (current, goal) N times; only the final state
 is scored (score = D(final, goal) / D(start, goal), lower is better). Everything here is
 deterministic given its inputs and draws no random numbers (the random baseline seeds each
-task on its own), so an evaluation can be split into chunks of individuals x tasks and
-recombined: exactly for chunks of individuals, and up to float32 rounding in the FFT
-products for chunks of tasks (their matrix shapes change with the chunk).
+task on its own), so an evaluation can be split into chunks of individuals and recombined
+exactly (`evolve.executors` does).
 """
 
 from __future__ import annotations
