@@ -152,10 +152,10 @@ class TrainConfig:
             raise ConfigError(f"{where}: {exc}") from None
 
 
-IMPROVED = dict(layers=[[4, 2]], kernel_size=33,
+IMPROVED = dict(layers=[[4, 2]], kernel_size=95,
                 policy={"inputs": ["current", "goal", "current_only", "goal_only"], "pick_on_thread": True, "place_on_goal": True})
-"""What the improved presets change (docs/results.md): one layer of 33 x 33 CPPN-painted kernels
-over four input maps, picks on the thread, places on the goal."""
+"""What the improved presets change (docs/results.md): one layer of 95 x 95 CPPN-painted kernels
+(each reaches the whole field) over four input maps, picks on the thread, places on the goal."""
 
 PRESETS = {
     "paper-one-step": dict(backend="kinematic", moves=1, generations=200, population=64, tasks=64),

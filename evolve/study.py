@@ -51,7 +51,7 @@ STUDIES = {
         },
     ),
     "improved-search": dict(
-        base=preset("improved-one-step"),
+        base={**preset("improved-one-step"), "kernel_size": 33},  # the improved preset before its kernels grew to 95
         seeds=(0,),
         variants={
             "improved": {},
@@ -72,7 +72,7 @@ STUDIES = {
         },
     ),
     "lamarck": dict(  # Lamarckian tuning from labelled moves: reported apart from the GA-only results
-        base=preset("improved-one-step"),
+        base={**preset("improved-one-step"), "kernel_size": 33},
         seeds=(0,),
         variants={
             "tune_one_layer": {"lamarck": {"steps": 20, "individuals": 2}},
@@ -83,7 +83,7 @@ STUDIES = {
         },
     ),
     "transfer": dict(  # the improved presets on either backend at one reduced budget, for `python -m evolve.transfer`
-        base={**preset("improved-one-step"), "population": 32, "generations": 50, "tasks": 32},
+        base={**preset("improved-one-step"), "kernel_size": 33, "population": 32, "generations": 50, "tasks": 32},
         seeds=(0, 1, 2),
         variants={f"{backend}-{name}": {"backend": backend, **({"moves": 2} if name == "two-step" else {})}
                   for name in ("one-step", "two-step") for backend in ("kinematic", "mujoco")},
