@@ -4,7 +4,7 @@
 
 For each backend, one population of 64 random Table I ensembles plays 64 one-step tasks
 (a paper-scale generation; the GA's own bookkeeping takes milliseconds). Each executor is
-warmed up with one evaluation (workers started, backends built), then timed over
+warmed up with a small evaluation (workers started, backends built), then timed over
 `--repeats` evaluations: local with 1 thread (the baseline), local with `--workers` threads
 (torch and MuJoCo), and `processes` and `ray` with `--workers` workers of 1 thread each.
 Every executor's fitness is checked bit-identical to the baseline's.
@@ -30,19 +30,20 @@ OPTIONS = {"mujoco": {"observation": "raster"}, "kinematic": {}}
 """Backend options of the benchmark (the physics backend observes by rasterizing, as in training)."""
 
 
-def timed(executor, population, tasks, repeats: int) -> tuple[float, np.ndarray]:
-    """Mean seconds per evaluation after a warm-up one, and the fitness."""
-    fitness = executor.rollout(population, tasks).fitness
+def timed(executor, population, tasks, warm_up, repeats: int) -> tuple[float, np.ndarray]:
+    """Mean seconds per evaluation after a small warm-up one (workers started, backends built), and the fitness."""
+    executor.rollout(population[:8], warm_up)
     began = time.perf_counter()
     for _ in range(repeats):
-        executor.rollout(population, tasks)
+        fitness = executor.rollout(population, tasks).fitness
     return (time.perf_counter() - began) / repeats, fitness
 
 
 def bench_backend(name: str, workers: int, repeats: int) -> list[dict]:
     rng = np.random.default_rng(0)
     population = [Ensemble.random(rng) for _ in range(64)]
-    tasks = make_tasks(make_backend(name, **OPTIONS[name]), 64, moves=1, rng=rng)
+    backend = make_backend(name, **OPTIONS[name])
+    tasks, warm_up = make_tasks(backend, 64, moves=1, rng=rng), make_tasks(backend, 2, moves=1, rng=rng)
     rows, reference = [], None
 
     def local(threads: int):
@@ -60,7 +61,7 @@ def bench_backend(name: str, workers: int, repeats: int) -> list[dict]:
             print(f"  {executor_name}: skipped ({exc})")
             continue
         try:
-            seconds, fitness = timed(executor, population, tasks, repeats)
+            seconds, fitness = timed(executor, population, tasks, warm_up, repeats)
         finally:
             executor.close()
         reference = fitness if reference is None else reference

@@ -71,6 +71,15 @@ STUDIES = {
             "two_layers_relu": {"layers": [[4, 4], [4, 2]], "policy.activation": "relu"},
         },
     ),
+    "improved95-search": dict(  # the improved-one-step preset (95 x 95 kernels) with one change each, 3 seeds
+        base=preset("improved-one-step"),
+        seeds=(0, 1, 2),
+        variants={
+            "elite_memory": {"elite_memory": True},
+            "population_128_x_100": {"population": 128, "generations": 100},
+            "fitness_clip": {"fitness_clip": 1.0},
+        },
+    ),
     "lamarck": dict(  # Lamarckian tuning from labelled moves: reported apart from the GA-only results
         base={**preset("improved-one-step"), "kernel_size": 33},
         seeds=(0,),
