@@ -113,7 +113,7 @@ def cnn_forward(kernels: Sequence, observations, *, device: str | torch.device =
             for layer, w in enumerate(weights):
                 if layer == 0 and first is not None:
                     maps, index = first
-                    h = maps[index[start:stop]].transpose(1, 2)  # (p, T, out, R, R)
+                    h = maps[index[start:stop]].transpose(1, 2).contiguous()  # (p, T, out, R, R)
                     continue
                 if use_fft:
                     hf = shared_spectrum if layer == 0 and shared else torch.fft.rfft2(h, s=(n, n))
