@@ -165,7 +165,8 @@ def scale() -> str:
     rows = [f"| backend | executor | seconds per generation | against local, 1 thread | fitness identical |", "|---|---|---|---|---|"]
     for r in d["rows"]:
         base = next(b for b in d["rows"] if b["backend"] == r["backend"])
-        what = f"{r['executor']}, {r['count']} {'threads' if r['executor'] == 'local' else 'workers x 1 thread'}"
+        what = (f"{r['executor']}, {r['count']} thread{'s' if r['count'] > 1 else ''}" if r["executor"] == "local"
+                else f"{r['executor']}, {r['count']} workers x 1 thread")
         rows.append(f"| {r['backend']} | {what} | {r['seconds']:.2f} | {base['seconds'] / r['seconds']:.2f}x | {r['identical']} |")
     return "\n".join(rows) + f"\n\n({d['cores']} cores, {d['cpu']})"
 
