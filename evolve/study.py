@@ -51,7 +51,7 @@ STUDIES = {
         },
     ),
     "improved-search": dict(
-        base={**preset("improved-one-step"), "kernel_size": 33},  # the improved preset before its kernels grew to 95
+        base={**preset("improved-one-step"), "kernel_size": 33, "mutation_rate": 0.05},  # the first improved preset
         seeds=(0,),
         variants={
             "improved": {},
@@ -72,16 +72,23 @@ STUDIES = {
         },
     ),
     "improved95-search": dict(  # the improved-one-step preset (95 x 95 kernels) with one change each, 3 seeds
-        base=preset("improved-one-step"),
+        base={**preset("improved-one-step"), "mutation_rate": 0.05},  # as it was before mutation_rate_0.1 was adopted
         seeds=(0, 1, 2),
         variants={
             "elite_memory": {"elite_memory": True},
             "population_128_x_100": {"population": 128, "generations": 100},
             "fitness_clip": {"fitness_clip": 1.0},
+            "deeper_cppns": {"cppn.max_depth": 5, "cppn.grow": 0.7},
+            "mutation_rate_0.1": {"mutation_rate": 0.1},
         },
     ),
+    "improved-two-step-search": dict(  # the improved-two-step preset with one change each, 3 seeds
+        base=preset("improved-two-step"),
+        seeds=(0, 1, 2),
+        variants={"mutation_rate_0.1": {"mutation_rate": 0.1}},
+    ),
     "lamarck": dict(  # Lamarckian tuning from labelled moves: reported apart from the GA-only results
-        base={**preset("improved-one-step"), "kernel_size": 33},
+        base={**preset("improved-one-step"), "kernel_size": 33, "mutation_rate": 0.05},
         seeds=(0,),
         variants={
             "tune_one_layer": {"lamarck": {"steps": 20, "individuals": 2}},
@@ -92,7 +99,8 @@ STUDIES = {
         },
     ),
     "transfer": dict(  # the improved presets on either backend at one reduced budget, for `python -m evolve.transfer`
-        base={**preset("improved-one-step"), "kernel_size": 33, "population": 32, "generations": 50, "tasks": 32},
+        base={**preset("improved-one-step"), "kernel_size": 33, "mutation_rate": 0.05, "population": 32, "generations": 50,
+              "tasks": 32},
         seeds=(0, 1, 2),
         variants={f"{backend}-{name}": {"backend": backend, **({"moves": 2} if name == "two-step" else {})}
                   for name in ("one-step", "two-step") for backend in ("kinematic", "mujoco")},
