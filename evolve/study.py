@@ -82,11 +82,6 @@ STUDIES = {
             "mutation_rate_0.1": {"mutation_rate": 0.1},
         },
     ),
-    "improved-two-step-search": dict(  # the improved-two-step preset with one change each, 3 seeds
-        base=preset("improved-two-step"),
-        seeds=(0, 1, 2),
-        variants={"mutation_rate_0.1": {"mutation_rate": 0.1}},
-    ),
     "lamarck": dict(  # Lamarckian tuning from labelled moves: reported apart from the GA-only results
         base={**preset("improved-one-step"), "kernel_size": 33, "mutation_rate": 0.05},
         seeds=(0,),
