@@ -22,7 +22,7 @@ import torch
 from evolve.ensemble import Ensemble
 from evolve.paint import TorchPainter
 from evolve.policy import PolicyConfig
-from evolve.supervised import SupervisedConfig, batch_maps, loss, samples
+from evolve.supervised import batch_maps, loss, samples
 from mjthread import Backend, make_tasks
 
 
@@ -60,9 +60,7 @@ def tune(ensemble: Ensemble, rasters: np.ndarray, labels: np.ndarray, config: La
     arch = ensemble.architecture
     painter = TorchPainter(ensemble.cppns, dtype=torch.float64, requires_grad=True)
     optimiser = torch.optim.Adam(painter.parameters, lr=config.learning_rate)
-    maps = SupervisedConfig(layers=arch.layers, inputs=policy.inputs, pick_on_thread=policy.pick_on_thread,
-                            place_on_goal=policy.place_on_goal, activation=policy.activation, kernel_size=kernel_size)
-    x_all, mask_all = batch_maps(maps, torch.as_tensor(rasters))
+    x_all, mask_all = batch_maps(policy, torch.as_tensor(rasters))
     y_all = torch.as_tensor(labels)
 
     def objective(index) -> torch.Tensor:

@@ -102,7 +102,7 @@ def cnn_forward(kernels: Sequence, observations, *, device: str | torch.device =
     n = _fft_size(R, k)
     step = max(1, int(CHUNK_BYTES // (T * max(w.shape[1] for w in weights) * n * (n // 2 + 1) * 8)))
     out = torch.empty((P, T, 2, R, R), dtype=torch.float32, device=device)
-    activate = [(lambda h: _softmax_maps(h)) if activation == "softmax" or layer == len(weights) - 1 else torch.relu
+    activate = [_softmax_maps if activation == "softmax" or layer == len(weights) - 1 else torch.relu
                 for layer in range(len(weights))]
     with torch.no_grad():
         shared_spectrum = torch.fft.rfft2(x, s=(n, n)) if use_fft and shared else None

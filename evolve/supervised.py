@@ -130,15 +130,15 @@ def loss(weights: list[torch.Tensor], x: torch.Tensor, labels: torch.Tensor, act
     return F.cross_entropy(logits.reshape(-1, logits.shape[-1]), labels.reshape(-1))
 
 
-def batch_maps(config: SupervisedConfig, rasters: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor | None]:
-    """The CNN's input maps (B, C, R, R) float32 and the choice mask of `loss` from rasters (B, 2, R, R) uint8."""
+def batch_maps(policy: PolicyConfig, rasters: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor | None]:
+    """The policy's input maps (B, C, R, R) float32 and the choice mask of `loss` from rasters (B, 2, R, R) uint8."""
     current, goal = rasters[:, 0].numpy(), rasters[:, 1].numpy()
-    x = torch.as_tensor(input_maps(current, goal, config.inputs))
-    if not (config.pick_on_thread or config.place_on_goal):
+    x = torch.as_tensor(input_maps(current, goal, policy.inputs))
+    if not (policy.pick_on_thread or policy.place_on_goal):
         return x, None
     free = torch.ones(rasters.shape[0], rasters.shape[-1] ** 2, dtype=torch.bool)
-    pick = rasters[:, 0].flatten(1) > 0 if config.pick_on_thread else free
-    place = rasters[:, 1].flatten(1) > 0 if config.place_on_goal else free
+    pick = rasters[:, 0].flatten(1) > 0 if policy.pick_on_thread else free
+    place = rasters[:, 1].flatten(1) > 0 if policy.place_on_goal else free
     return x, torch.stack([pick, place], dim=1)
 
 
@@ -165,7 +165,7 @@ def train(config: SupervisedConfig, backend: Backend, *, out=sys.stderr) -> tupl
         for start in range(0, len(order), config.batch):
             index = order[start:start + config.batch]
             optimiser.zero_grad()
-            x, mask = batch_maps(config, x_all[index])
+            x, mask = batch_maps(config.policy_config, x_all[index])
             value = loss(weights, x, y_all[index], config.activation, mask)
             value.backward()
             optimiser.step()

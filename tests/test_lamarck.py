@@ -3,15 +3,13 @@ import json
 import numpy as np
 import pytest
 
-from evolve.cli import main
 from evolve.ensemble import Architecture, Ensemble
-from evolve.evaluate import Evaluator
 from evolve.lamarck import LamarckConfig, tune, tune_population
 from evolve.policy import PolicyConfig
 from evolve.run import Run
 from evolve.supervised import samples
 from mjthread import make_backend, make_tasks
-from test_run import assert_same_run, tiny
+from test_run import assert_same_run, kill_and_resume, tiny
 
 FOUR = PolicyConfig(inputs=("current", "goal", "current_only", "goal_only"), activation="relu",
                     pick_on_thread=True, place_on_goal=True)
@@ -53,19 +51,7 @@ def test_a_tuning_run_logs_its_losses_and_resumes_bit_identical(tmp_path, monkey
     log = [json.loads(line) for line in (straight.folder / "log.jsonl").read_text().splitlines()]
     assert all(entry["lamarck"]["loss_after"] > 0 for entry in log)
     killed = Run.create(tmp_path / "killed", tiny(generations=3, **settings))
-    original, calls = Evaluator.rollout, {"n": 0}
-
-    def dying(self, *args, **kwargs):
-        calls["n"] += 1
-        if calls["n"] == 3:
-            raise KeyboardInterrupt
-        return original(self, *args, **kwargs)
-
-    monkeypatch.setattr(Evaluator, "rollout", dying)
-    with pytest.raises(KeyboardInterrupt):
-        killed.train(out=None)
-    monkeypatch.setattr(Evaluator, "rollout", original)
-    assert main(["train", "--out", str(killed.folder), "--resume", "--quiet"]) == 0
+    kill_and_resume(monkeypatch, killed, 3)
     assert_same_run(straight, killed)
 
 

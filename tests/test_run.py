@@ -31,26 +31,32 @@ def assert_same_run(a, b):
     assert final[0]["policy"] == final[1]["policy"] and final[0]["random"] == final[1]["random"]
 
 
-@pytest.mark.parametrize("kill_during", [2, 3])
-def test_killed_and_resumed_run_ends_bit_identical(tmp_path, monkeypatch, kill_during):
-    straight = Run.create(tmp_path / "straight", tiny(generations=4))
-    straight.train(out=None)
-    killed = Run.create(tmp_path / "killed", tiny(generations=4))
-    calls = {"n": 0}
-    original = Evaluator.rollout
+def kill_and_resume(monkeypatch, run, kill_during):
+    """Train `run` until a KeyboardInterrupt in the middle of evaluation number `kill_during`, then resume it through the CLI."""
+    original, calls = Evaluator.rollout, {"n": 0}
 
     def dying(self, *args, **kwargs):
         calls["n"] += 1
-        if calls["n"] == kill_during:  # a kill in the middle of this generation
+        if calls["n"] == kill_during:
             raise KeyboardInterrupt
         return original(self, *args, **kwargs)
 
     monkeypatch.setattr(Evaluator, "rollout", dying)
     with pytest.raises(KeyboardInterrupt):
-        killed.train(out=None)
-    assert killed.checkpoint()["generation"] == kill_during - 1  # only the generation in progress is lost
+        run.train(out=None)
+    checkpoint = run.checkpoint()
     monkeypatch.setattr(Evaluator, "rollout", original)
-    assert main(["train", "--out", str(killed.folder), "--resume", "--quiet"]) == 0
+    assert main(["train", "--out", str(run.folder), "--resume", "--quiet"]) == 0
+    return checkpoint
+
+
+@pytest.mark.parametrize("kill_during", [2, 3])
+def test_killed_and_resumed_run_ends_bit_identical(tmp_path, monkeypatch, kill_during):
+    straight = Run.create(tmp_path / "straight", tiny(generations=4))
+    straight.train(out=None)
+    killed = Run.create(tmp_path / "killed", tiny(generations=4))
+    checkpoint = kill_and_resume(monkeypatch, killed, kill_during)  # a kill in the middle of this generation
+    assert checkpoint["generation"] == kill_during - 1  # only the generation in progress is lost
     assert_same_run(straight, killed)
 
 
@@ -205,20 +211,7 @@ def test_elite_memory_ranks_elites_by_their_mean_and_resumes_bit_identical(tmp_p
     assert memory.shape == (2, 4) and (memory[1, :elite] >= 1).all() and (memory[:, elite:] == 0).all()
     assert (memory[1, :elite] <= 4).all() and np.array_equal(memory[1], np.round(memory[1])) and (memory[0, :elite] > 0).all()
     killed = Run.create(tmp_path / "killed", tiny(generations=4, elite_memory=True))
-    original = Evaluator.rollout
-    calls = {"n": 0}
-
-    def dying(self, *args, **kwargs):
-        calls["n"] += 1
-        if calls["n"] == 3:
-            raise KeyboardInterrupt
-        return original(self, *args, **kwargs)
-
-    monkeypatch.setattr(Evaluator, "rollout", dying)
-    with pytest.raises(KeyboardInterrupt):
-        killed.train(out=None)
-    monkeypatch.setattr(Evaluator, "rollout", original)
-    assert main(["train", "--out", str(killed.folder), "--resume", "--quiet"]) == 0
+    kill_and_resume(monkeypatch, killed, 3)
     assert_same_run(straight, killed)
     plain = Run.create(tmp_path / "plain", tiny(generations=4))
     plain.train(out=None)

@@ -69,7 +69,7 @@ def test_masked_loss_is_cross_entropy_over_the_allowed_cells_only():
     rasters, labels = samples(backend, tasks, 16)
     config = SupervisedConfig(**{**SMALL, "layers": ((4, 3), (3, 2))}, inputs=("current", "goal", "current_only", "goal_only"),
                               pick_on_thread=True, place_on_goal=True)
-    x, mask = batch_maps(config, torch.as_tensor(rasters))
+    x, mask = batch_maps(config.policy_config, torch.as_tensor(rasters))
     assert x.shape == (6, 4, 16, 16) and mask.shape == (6, 2, 256)
     assert torch.equal(mask[:, 0], torch.as_tensor(rasters[:, 0]).flatten(1) > 0)
     weights = initial_weights(config, torch.Generator().manual_seed(0))
