@@ -67,11 +67,11 @@ def layer_breakdown(kernels, obs):
             t1 = time.perf_counter()
             parts = []
             t_in = t_conv = t_soft = 0.0
-            for start in range(0, w.shape[0], 4):
+            for start in range(w.shape[0]):  # one individual at a time, as cnn_forward chunks T = 64 tasks
                 a = time.perf_counter()
-                hf = xf if layer == 0 else torch.fft.rfft2(h[start:start + 4], s=(n, n))
+                hf = xf if layer == 0 else torch.fft.rfft2(h[start:start + 1], s=(n, n))
                 b = time.perf_counter()
-                y = _fft_product(hf, wf[start:start + 4], R, k)
+                y = _fft_product(hf, wf[start:start + 1], R, k)
                 c = time.perf_counter()
                 parts.append(_softmax_maps(y))
                 t_in, t_conv, t_soft = t_in + b - a, t_conv + c - b, t_soft + time.perf_counter() - c
@@ -166,9 +166,9 @@ def main() -> None:
         return
 
     cnn_forward([k[:2] for k in kernels], obs[:2])  # warm-up
-    ours = best_of(2, lambda: cnn_forward(kernels, obs))
+    ours = best_of(5, lambda: cnn_forward(kernels, obs))
     j = args.baseline_individuals
-    base = {cl: best_of(1, lambda cl=cl: conv2d_loop(kernels, obs, j, cl)) * P / j for cl in (False, True)}
+    base = {cl: best_of(2, lambda cl=cl: conv2d_loop(kernels, obs, j, cl)) * P / j for cl in (False, True)}
     baseline = min(base.values())
     print(f"\nCNN forwards, P={P} x T={T}:")
     print(f"  batched FFT (cnn_forward)   {P * T / ours:8.0f} /s  ({ours:.2f} s)   ratio {baseline / ours:5.1f}x")
@@ -180,8 +180,8 @@ def main() -> None:
         bred, _ = next_generation(bred, rng.random(P), rng, GAConfig(population=P))
     bred_kernels = population_kernels(bred)
     distinct = len({k.tobytes() for k in bred_kernels[0].reshape(P * 8, -1)})
-    bred_s = best_of(2, lambda: cnn_forward(bred_kernels, obs))
-    bred_base = best_of(1, lambda: conv2d_loop(bred_kernels, obs, j, False)) * P / j
+    bred_s = best_of(5, lambda: cnn_forward(bred_kernels, obs))
+    bred_base = best_of(2, lambda: conv2d_loop(bred_kernels, obs, j, base[True] < base[False])) * P / j
     print(f"  bred population (40 generations of random selection; {distinct} distinct of {P * 8} first-layer rows):")
     print(f"  batched FFT (cnn_forward)   {P * T / bred_s:8.0f} /s  ({bred_s:.2f} s)   ratio {bred_base / bred_s:5.1f}x "
           f"(conv2d {P * T / bred_base:.0f} /s)")

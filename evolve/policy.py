@@ -28,10 +28,10 @@ ACTIVATIONS = ("softmax", "relu")
 """What follows each hidden convolution layer."""
 DIRECT_BELOW = 7
 """Kernels smaller than this use direct convolution under method='auto'."""
-SINGLE_TASKS = 128
-"""A single policy runs its tasks in chunks of this many (each chunk's maps are computed alone)."""
-CHUNK_BYTES = 28 * 2**20
-"""Approximate size of the largest spectrum held at once; individuals are processed in chunks."""
+CHUNK_BYTES = 8 * 2**20
+"""Approximate size of the largest spectrum held at once: the population is processed in chunks of
+individuals, and tasks in blocks when one individual's spectra over all tasks would exceed it
+(small enough to stay in cache: 28 MiB chunks were 1.3x-2x slower)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -95,12 +95,13 @@ def cnn_forward(kernels: Sequence, observations, *, device: str | torch.device =
     if activation not in ACTIVATIONS:
         raise ValueError(f"activation must be one of {', '.join(ACTIVATIONS)}, got {activation!r}")
     P, T, R, k = weights[0].shape[0], x.shape[-4], x.shape[-1], weights[0].shape[-1]
-    if P == 1 and T > SINGLE_TASKS:  # one policy: tasks in cache-sized chunks (exactly the same numbers)
-        return torch.cat([cnn_forward(weights, x[..., t:t + SINGLE_TASKS, :, :, :], device=device, method=method,
-                                      activation=activation) for t in range(0, T, SINGLE_TASKS)], dim=1)
     use_fft = method == "fft" or (method == "auto" and k >= DIRECT_BELOW)
     n = _fft_size(R, k)
-    step = max(1, int(CHUNK_BYTES // (T * max(w.shape[1] for w in weights) * n * (n // 2 + 1) * 8)))
+    pairs = max(1, CHUNK_BYTES // (max(w.shape[1] for w in weights) * n * (n // 2 + 1) * 8))
+    if T > pairs:  # tasks in blocks, each computed alone (exactly the same numbers)
+        return torch.cat([cnn_forward(weights, x[..., t:t + pairs, :, :, :], device=device, method=method,
+                                      activation=activation) for t in range(0, T, pairs)], dim=1)
+    step = pairs // T
     out = torch.empty((P, T, 2, R, R), dtype=torch.float32, device=device)
     activate = [_softmax_maps if activation == "softmax" or layer == len(weights) - 1 else torch.relu
                 for layer in range(len(weights))]

@@ -44,8 +44,8 @@ def test_batched_cnn_matches_per_individual_conv2d(method, shared, R, k):
 def test_many_chunks_of_individuals_and_tasks_match_the_reference(monkeypatch, activation):
     import evolve.policy as policy
 
-    monkeypatch.setattr(policy, "CHUNK_BYTES", 1)  # one individual per chunk
-    monkeypatch.setattr(policy, "SINGLE_TASKS", 3)  # a single policy in task chunks of 3
+    one_task = 4 * 24 * 13 * 8  # bytes of one task's largest spectrum: 4 maps of 24 x 13 frequencies
+    monkeypatch.setattr(policy, "CHUNK_BYTES", 3 * one_task)  # one individual per chunk, tasks in blocks of 3
     rng = np.random.default_rng(11)
     kernels = random_kernels(rng, 5, ((3, 4), (4, 2)), 9)
     obs = binary_obs(rng, (7, 3, 20, 20))
@@ -54,8 +54,8 @@ def test_many_chunks_of_individuals_and_tasks_match_the_reference(monkeypatch, a
     one = [k[:1] for k in kernels]
     chunked = cnn_forward(one, obs, activation=activation)
     assert torch.allclose(chunked, expected[:1], rtol=1e-4, atol=1e-7)
-    monkeypatch.setattr(policy, "SINGLE_TASKS", 10**6)
-    assert torch.equal(chunked, cnn_forward(one, obs, activation=activation))  # task chunks change no number
+    monkeypatch.setattr(policy, "CHUNK_BYTES", 2**30)
+    assert torch.equal(chunked, cnn_forward(one, obs, activation=activation))  # task blocks change no number
 
 
 def test_input_maps_and_masked_decoding():
