@@ -82,6 +82,14 @@ STUDIES = {
             "mutation_rate_0.1": {"mutation_rate": 0.1},
         },
     ),
+    "two-step-search": dict(  # the improved-two-step preset (33 x 33 kernels) with one change each, 3 seeds
+        base=preset("improved-two-step"),
+        seeds=(0, 1, 2),
+        variants={
+            "mutation_rate_0.1": {"mutation_rate": 0.1},
+            "tasks_64": {"tasks": 64},
+        },
+    ),
     "lamarck": dict(  # Lamarckian tuning from labelled moves: reported apart from the GA-only results
         base={**preset("improved-one-step"), "kernel_size": 33, "mutation_rate": 0.05},
         seeds=(0,),
