@@ -24,7 +24,7 @@ import numpy as np
 from evolve.baselines import DESCRIPTIONS, baselines
 from evolve.config import ConfigError, TrainConfig, preset
 from evolve.evaluate import Evaluator
-from evolve.ga import GAConfig, _two_parents, rank
+from evolve.ga import GAConfig, two_parents, rank
 from evolve.run import stream
 from mjthread import make_backend, make_tasks
 from mjthread.files import write_json
@@ -43,7 +43,7 @@ def next_generation(population: np.ndarray, fitness: np.ndarray, rng: np.random.
     children = np.empty((P - len(elite), *population.shape[1:]), np.float32)
     counts = dict(modified=0, replaced=0, copied=0)
     for c in range(len(children)):
-        a, b = _two_parents(rng, len(elite))
+        a, b = two_parents(rng, len(elite))
         child = np.where((rng.random(slots) < 0.5)[:, None, None], elite[b], elite[a])
         mutate, kind = rng.random(slots) < config.mutation_rate, rng.random(slots)
         for s in np.flatnonzero(mutate):

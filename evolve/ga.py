@@ -84,13 +84,14 @@ def next_generation(population: Sequence[Ensemble], fitness: np.ndarray, rng: np
     record = Breeding(parents=np.zeros((children, 2), dtype=np.int64))
     offspring = []
     for c in range(children):
-        a, b = _two_parents(rng, len(elite))
+        a, b = two_parents(rng, len(elite))
         record.parents[c] = (a, b)
         offspring.append(_child(elite[a], elite[b], rng, config, cppn_config, record))
     return elite + offspring, record
 
 
-def _two_parents(rng: np.random.Generator, count: int) -> tuple[int, int]:
+def two_parents(rng: np.random.Generator, count: int) -> tuple[int, int]:
+    """Two distinct elite indices in [0, count), drawn uniformly (0, 0 when the elite is one)."""
     if count == 1:
         return 0, 0
     a, b = rng.choice(count, size=2, replace=False)

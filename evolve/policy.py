@@ -87,7 +87,7 @@ def cnn_forward(kernels: Sequence, observations, *, device: str | torch.device =
     method: "auto", "fft" or "direct". activation: after the hidden layers, "softmax"
     (per map) or "relu".
     """
-    device = _device(device)
+    device = torch_device(device)
     weights = _check_kernels(kernels, device)
     x, shared = _check_observations(observations, weights[0].shape[0], weights[0].shape[2], device)
     if method not in ("auto", "fft", "direct"):
@@ -265,7 +265,9 @@ def _check_kernels(kernels: Sequence, device: torch.device) -> list[torch.Tensor
     return weights
 
 
-def _device(device) -> torch.device:
+def torch_device(device) -> torch.device:
+    """The torch device named by `device` ("cpu", "cuda", "cuda:1", a torch.device); ValueError, in one
+    line, for any other name or for CUDA on a machine without it."""
     try:
         device = torch.device(device)
     except (RuntimeError, TypeError) as exc:

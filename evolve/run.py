@@ -301,14 +301,14 @@ def check_runnable(config: TrainConfig) -> None:
 
     Raises RunError naming the option; writes nothing.
     """
-    from evolve.policy import _device
+    from evolve.policy import torch_device
 
     try:
         make_backend(config.backend, **config.backend_options).close()
     except (ValueError, TypeError) as exc:
         raise RunError(f"backend_options: {exc}") from None
     try:
-        _device(config.device)
+        torch_device(config.device)
     except ValueError as exc:
         raise RunError(f"device: {exc}") from None
 
