@@ -11,7 +11,7 @@ STAMP := $(VENV)/.installed
 SEEDS ?= 0 1 2
 STAMP_TIME := $(shell date +%Y%m%d-%H%M%S)
 
-.PHONY: run test bench paper improved paper-setting supervised studies direct clean
+.PHONY: run test bench paper improved physics paper-setting supervised studies direct clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -53,6 +53,16 @@ improved: $(STAMP)
 	done; done
 	$(PY) results/collect.py runs/improved-one-step-s* runs/improved-two-step-s*
 
+# The improved one-step preset trained on the physics backend (64 x 100 x 64), 3 seeds, collected the same way.
+physics: $(STAMP)
+	for s in $(SEEDS); do \
+	  out=runs/mujoco-improved-one-step-s$$s; \
+	  if [ -f $$out/final.json ]; then continue; \
+	  elif [ -f $$out/config.json ]; then $(VENV)/bin/evolve train --out $$out --resume; \
+	  else $(VENV)/bin/evolve train --preset improved-one-step --backend mujoco --generations 100 --seed $$s --out $$out; fi || exit 1; \
+	done
+	$(PY) results/collect.py runs/mujoco-improved-one-step-s*
+
 # The paper presets and the improved presets at the thread setting the sweep and the
 # paper-setting study found closest to the paper's (docs/results.md), 3 seeds each.
 SETTING ?= --set backend_options.n_nodes=16 --set backend_options.extensible=true --set backend_options.max_angle=60.0
@@ -86,8 +96,8 @@ studies: $(STAMP)
 clean:
 	rm -rf $(VENV) out
 
-# The direct encoding: the paper's GA over raw kernels, paper-one-step settings for 100 generations, 3 seeds
+# The direct encoding: the paper's GA over raw kernels at the paper-one-step budget (200 generations), 3 seeds
 # (compare with `make paper`'s runs: same tasks every generation, same final tasks).
 direct: $(STAMP)
 	for s in $(SEEDS); do out=results/direct-paper-one-step-s$$s.json; [ -f $$out ] || \
-	  $(PY) -m evolve.direct --preset paper-one-step --generations 100 --seed $$s --out $$out || exit 1; done
+	  $(PY) -m evolve.direct --preset paper-one-step --seed $$s --out $$out || exit 1; done
