@@ -54,12 +54,14 @@ improved: $(STAMP)
 	$(PY) results/collect.py runs/improved-one-step-s* runs/improved-two-step-s*
 
 # The improved one-step preset trained on the physics backend (64 x 100 x 64), 3 seeds, collected the same way.
+# Executors change no number: e.g. make physics EXECUTOR="--executor processes --workers 2".
+EXECUTOR ?=
 physics: $(STAMP)
 	for s in $(SEEDS); do \
 	  out=runs/mujoco-improved-one-step-s$$s; \
 	  if [ -f $$out/final.json ]; then continue; \
-	  elif [ -f $$out/config.json ]; then $(VENV)/bin/evolve train --out $$out --resume; \
-	  else $(VENV)/bin/evolve train --preset improved-one-step --backend mujoco --generations 100 --seed $$s --out $$out; fi || exit 1; \
+	  elif [ -f $$out/config.json ]; then $(VENV)/bin/evolve train --out $$out --resume $(EXECUTOR); \
+	  else $(VENV)/bin/evolve train --preset improved-one-step --backend mujoco --generations 100 --seed $$s --out $$out $(EXECUTOR); fi || exit 1; \
 	done
 	$(PY) results/collect.py runs/mujoco-improved-one-step-s*
 
