@@ -20,10 +20,13 @@ import torch
 import torch.nn.functional as F
 
 from mjthread.geometry import SNAP_RADIUS, cell_to_point, snap_pick
+from mjthread.raster import distance_map
 
-INPUT_MAPS = ("current", "goal", "current_only", "goal_only", "x", "y")
+INPUT_MAPS = ("current", "goal", "current_only", "goal_only", "x", "y", "current_distance", "goal_distance")
 """Input maps a CNN can be given: the two rasters, each without the other (current and not
-goal, goal and not current), and the cell centres' x and y coordinates."""
+goal, goal and not current), the cell centres' x and y coordinates, and each cell's distance
+(field units) to the nearest thread cell and to the nearest goal cell (the features the
+heuristic ranks by)."""
 ACTIVATIONS = ("softmax", "relu")
 """What follows each hidden convolution layer."""
 DIRECT_BELOW = 7
@@ -72,8 +75,17 @@ def input_maps(current: np.ndarray, goal: np.ndarray, names: Sequence[str] = ("c
         "current": lambda: current, "goal": lambda: goal,
         "current_only": lambda: current * (1 - goal), "goal_only": lambda: goal * (1 - current),
         "x": lambda: centres[..., 0], "y": lambda: centres[..., 1],
+        "current_distance": lambda: _distances(current), "goal_distance": lambda: _distances(goal),
     }
     return np.stack([np.broadcast_to(make[name](), shape) for name in names], axis=-3)
+
+
+def _distances(rasters: np.ndarray) -> np.ndarray:
+    """distance_map of (..., R, R) rasters, computed once per distinct raster."""
+    R = rasters.shape[-1]
+    flat = rasters.reshape(-1, R * R)
+    distinct, index = np.unique(flat, axis=0, return_inverse=True)
+    return distance_map(distinct.reshape(-1, R, R))[index.reshape(-1)].reshape(rasters.shape)
 
 
 def cnn_forward(kernels: Sequence, observations, *, device: str | torch.device = "cpu", method: str = "auto",

@@ -31,6 +31,10 @@ DIFF_INPUTS = {"policy.inputs": ["current", "goal", "current_only", "goal_only"]
 MASKS_AND_DIFF = {"policy.pick_on_thread": True, "policy.place_on_goal": True, **DIFF_INPUTS}
 """Both action masks and the four-map input, on the Table I network."""
 
+DISTANCE_INPUTS = {"policy.inputs": ["current", "goal", "current_only", "goal_only", "current_distance", "goal_distance"],
+                   "layers": [[6, 2]]}
+"""The improved presets' four maps and each cell's distance to the thread and to the goal."""
+
 THREE_LAYERS_RELU = {"layers": [[4, 4], [4, 4], [4, 2]], "kernel_size": 17, "policy.activation": "relu"}
 """Three layers of 17 x 17 kernels with ReLU between them, over the improved preset's four maps."""
 
@@ -88,6 +92,7 @@ STUDIES = {
         variants={
             "mutation_rate_0.1": {"mutation_rate": 0.1},
             "tasks_64": {"tasks": 64},
+            "distance_inputs": DISTANCE_INPUTS,
         },
     ),
     "lamarck": dict(  # Lamarckian tuning from labelled moves: reported apart from the GA-only results

@@ -34,3 +34,24 @@ def rasterize(states: np.ndarray, resolution: int = RESOLUTION, *, segments: boo
     images = np.zeros((flat.shape[0], resolution * resolution), dtype=np.uint8)
     images[np.arange(flat.shape[0])[:, None], row * resolution + col] = 1
     return images.reshape(*lead, resolution, resolution)
+
+
+def distance_map(rasters: np.ndarray, chunk: int = 256) -> np.ndarray:
+    """Distance from every cell's centre to the nearest occupied cell's centre, in field units.
+
+    rasters (..., R, R), nonzero = occupied -> (..., R, R) float32; 0 on occupied cells, and
+    the field's diagonal (2 sqrt 2) everywhere for a raster with no occupied cell. Exact, by
+    the separable squared-distance transform (rows, then columns), `chunk` rasters at a time.
+    """
+    rasters = np.asarray(rasters)
+    R = rasters.shape[-1]
+    flat = rasters.reshape(-1, R, R) != 0
+    offsets = (np.arange(R)[:, None] - np.arange(R)[None, :]).astype(np.float32) ** 2  # (R, R): (i - a)^2
+    out = np.empty(flat.shape, np.float32)
+    for start in range(0, len(flat), chunk):
+        occupied = flat[start:start + chunk]
+        rows = np.where(occupied[:, :, None, :], offsets[None, None], np.inf).min(axis=-1)  # (c, a, j): min_b (j - b)^2
+        out[start:start + chunk] = (offsets[None, :, :, None] + rows[:, None, :, :]).min(axis=2)  # min_a (i - a)^2 + rows
+    out = np.sqrt(out) * (2.0 / R)
+    out[~np.isfinite(out)] = 2.0 * np.sqrt(2.0)
+    return out.reshape(rasters.shape)

@@ -67,6 +67,9 @@ def test_input_maps_and_masked_decoding():
     goal[0, 1, 2:4] = 1
     maps = input_maps(current, goal, ("current", "goal", "current_only", "goal_only", "x", "y"))
     assert maps.shape == (1, 6, 4, 4) and maps.dtype == np.float32
+    distances = input_maps(current, goal, ("current_distance", "goal_distance"))  # field units: a cell is 0.5
+    assert distances.shape == (1, 2, 4, 4) and distances[0, 0, 1, 1] == 0 and distances[0, 0, 1, 0] == 0.5
+    assert distances[0, 1, 1, 0] == 1.0 and np.isclose(distances[0, 1, 3, 3], 2 * 0.5)
     assert maps[0, 2].sum() == 1 and maps[0, 2, 1, 1] == 1 and maps[0, 3].sum() == 1 and maps[0, 3, 1, 3] == 1
     assert np.allclose(maps[0, 4, 0], [-0.75, -0.25, 0.25, 0.75]) and np.allclose(maps[0, 5, :, 0], [0.75, 0.25, -0.25, -0.75])
     scores = np.zeros((1, 2, 4, 4))

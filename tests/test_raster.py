@@ -75,3 +75,21 @@ def test_raster_rejects_bad_states(bad):
 def test_raster_rejects_bad_resolution():
     with pytest.raises(ValueError, match="resolution"):
         rasterize(np.zeros((4, 2)), 0)
+
+
+@settings(max_examples=30, deadline=None)
+@given(seed=st.integers(0, 2**31), resolution=st.sampled_from([5, 12, 48]), density=st.floats(0.0, 0.3))
+def test_distance_map_matches_brute_force(seed, resolution, density):
+    from mjthread.raster import distance_map
+
+    rasters = np.random.default_rng(seed).random((3, resolution, resolution)) < density
+    got = distance_map(rasters, chunk=2)
+    rows, cols = np.meshgrid(np.arange(resolution), np.arange(resolution), indexing="ij")
+    for raster, distances in zip(rasters, got):
+        occupied = np.argwhere(raster)
+        if len(occupied) == 0:
+            assert np.all(distances == np.float32(2 * np.sqrt(2)))
+            continue
+        d2 = (rows[..., None] - occupied[:, 0]) ** 2 + (cols[..., None] - occupied[:, 1]) ** 2
+        np.testing.assert_allclose(distances, np.sqrt(d2.min(-1)) * 2 / resolution, rtol=1e-6, atol=1e-6)
+        assert np.all(distances[raster] == 0)
