@@ -93,6 +93,7 @@ STUDIES = {
             "mutation_rate_0.1": {"mutation_rate": 0.1},
             "tasks_64": {"tasks": 64},
             "distance_inputs": DISTANCE_INPUTS,
+            "tasks_128": {"tasks": 128},
         },
     ),
     "lamarck": dict(  # Lamarckian tuning from labelled moves: reported apart from the GA-only results
