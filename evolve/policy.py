@@ -35,6 +35,8 @@ CHUNK_BYTES = 8 * 2**20
 """Approximate size of the largest spectrum held at once: the population is processed in chunks of
 individuals, and tasks in blocks when one individual's spectra over all tasks would exceed it
 (small enough to stay in cache: 28 MiB chunks were 1.3x-2x slower)."""
+GPU_CHUNK_BYTES = 2**30
+"""The same on a GPU, where fewer and larger kernel launches are what is fast."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -109,7 +111,8 @@ def cnn_forward(kernels: Sequence, observations, *, device: str | torch.device =
     P, T, R, k = weights[0].shape[0], x.shape[-4], x.shape[-1], weights[0].shape[-1]
     use_fft = method == "fft" or (method == "auto" and k >= DIRECT_BELOW)
     n = _fft_size(R, k)
-    pairs = max(1, CHUNK_BYTES // (max(w.shape[1] for w in weights) * n * (n // 2 + 1) * 8))
+    budget = CHUNK_BYTES if device.type == "cpu" else GPU_CHUNK_BYTES
+    pairs = max(1, budget // (max(w.shape[1] for w in weights) * n * (n // 2 + 1) * 8))
     if T > pairs:  # tasks in blocks, each computed alone (exactly the same numbers)
         return torch.cat([cnn_forward(weights, x[..., t:t + pairs, :, :, :], device=device, method=method,
                                       activation=activation) for t in range(0, T, pairs)], dim=1)
