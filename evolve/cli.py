@@ -1,7 +1,7 @@
 """The `evolve` command line (also `python -m evolve`).
 
     evolve train [--preset quick] [--backend mujoco|kinematic] [--moves 1] [--generations 200] ...
-    evolve evaluate RUN [--tasks 512] [--backend ...] [--json]
+    evolve evaluate RUN [--tasks 512] [--backend ...] [--moves N] [--json]
     evolve video RUN [--tasks 3] [--out policy.mp4|.gif] [--backend ...] [--seed 0]
     evolve figures RUN [--out RUN/figures]
 """
@@ -90,7 +90,8 @@ def _executor(args: argparse.Namespace, config: TrainConfig):
 def evaluate(args: argparse.Namespace) -> None:
     run = Run.open(args.run)
     backend = run.backend(args.backend)
-    result = run.evaluate(run.best(), backend, tasks=args.tasks, seed=run.config.seed if args.seed is None else args.seed)
+    result = run.evaluate(run.best(), backend, tasks=args.tasks, seed=run.config.seed if args.seed is None else args.seed,
+                          moves=args.moves)
     print(json.dumps(result, indent=2) if args.json else format_evaluation(result))
 
 
@@ -240,6 +241,7 @@ def parser() -> argparse.ArgumentParser:
     e.add_argument("--tasks", type=positive, default=512, help="fresh tasks (default 512)")
     e.add_argument("--backend", choices=sorted(BACKENDS), help="evaluate on this backend (default: the run's)")
     e.add_argument("--seed", type=non_negative, help="seed of the tasks (default: the run's, as in final.json)")
+    e.add_argument("--moves", type=positive, help="moves per task (default: the run's; e.g. a one-step policy on two-step tasks)")
     e.add_argument("--json", action="store_true", help="print JSON instead of a table")
     e.set_defaults(handler=evaluate)
     v = sub.add_parser("video", help="MP4 or GIF of a run's best policy solving tasks")

@@ -279,15 +279,17 @@ class Run:
 
     # ---- evaluation --------------------------------------------------------------------
 
-    def evaluate(self, ensemble: Ensemble, backend: Backend, *, tasks: int, seed: int) -> dict:
-        """Score `ensemble` on `tasks` fresh tasks (seeded) beside the baselines: a JSON-ready dict."""
+    def evaluate(self, ensemble: Ensemble, backend: Backend, *, tasks: int, seed: int, moves: int | None = None) -> dict:
+        """Score `ensemble` on `tasks` fresh tasks (seeded; `moves` each, default the run's) beside the
+        baselines: a JSON-ready dict."""
         cfg = self.config
         began = time.perf_counter()
-        batch = make_tasks(backend, tasks, moves=cfg.moves, rng=stream(seed, "final"), threshold=cfg.threshold)
+        moves = cfg.moves if moves is None else moves
+        batch = make_tasks(backend, tasks, moves=moves, rng=stream(seed, "final"), threshold=cfg.threshold)
         rollout = self.evaluator(backend).rollout([ensemble], batch)
         every = {"policy": rollout.scores[0], **baselines(backend, batch, seed=seed, resolution=cfg.resolution)}
         return {
-            "backend": backend.name, "moves": cfg.moves, "tasks": tasks, "seed": seed,
+            "backend": backend.name, "moves": moves, "tasks": tasks, "seed": seed,
             **{name: _summary(s) for name, s in every.items()},
             "no_manipulation": float((rollout.nodes[0] < 0).mean()),
             "seconds": round(time.perf_counter() - began, 2),

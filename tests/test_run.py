@@ -119,6 +119,9 @@ def test_quick_preset_end_to_end_through_the_cli(tmp_path, capsys):
     for name in ("policy", "heuristic", "random", "oracle", "oracle_cells"):  # the same tasks give the same scores
         assert result["scores"][name] == final["scores"][name]
     assert final["policy"]["mean"] < final["random"]["mean"] and final["oracle"]["mean"] <= final["oracle_cells"]["mean"]
+    assert main(["evaluate", str(out), "--tasks", "8", "--moves", "2", "--json"]) == 0  # a one-step policy on two-step tasks
+    two = json.loads(capsys.readouterr().out)
+    assert two["moves"] == 2 and len(two["scores"]["policy"]) == 8 and two["scores"]["policy"] != result["scores"]["policy"][:8]
 
 
 def test_settings_precedence_is_preset_then_file_then_flags_then_set(tmp_path, capsys):
