@@ -156,15 +156,15 @@ IMPROVED = dict(layers=[[4, 2]],
                 policy={"inputs": ["current", "goal", "current_only", "goal_only"], "pick_on_thread": True, "place_on_goal": True})
 """What the improved presets change (docs/results.md): one layer of CPPN-painted kernels over four
 input maps, picks on the thread, places on the goal; 95 x 95 kernels (each reaches the whole
-field) and a mutation rate of 0.1 for one-step tasks, 33 x 33 kernels for two-step ones (95 x 95
-measured worse there)."""
+field) and a mutation rate of 0.1 for one-step tasks; 33 x 33 kernels for two-step ones (95 x 95
+measured worse there) and 128 tasks per generation, 4x the paper's 32."""
 
 PRESETS = {
     "paper-one-step": dict(backend="kinematic", moves=1, generations=200, population=64, tasks=64),
     "paper-two-step": dict(backend="kinematic", moves=2, generations=200, population=64, tasks=32),
     "improved-one-step": dict(backend="kinematic", moves=1, generations=200, population=64, tasks=64, kernel_size=95,
                               mutation_rate=0.1, **IMPROVED),
-    "improved-two-step": dict(backend="kinematic", moves=2, generations=200, population=64, tasks=32, kernel_size=33, **IMPROVED),
+    "improved-two-step": dict(backend="kinematic", moves=2, generations=200, population=64, tasks=128, kernel_size=33, **IMPROVED),
     "quick": dict(backend="mujoco", moves=1, generations=12, population=16, tasks=16, eval_tasks=128, kernel_size=95, **IMPROVED),
 }
 """Named starting points; command-line options and config files override them."""

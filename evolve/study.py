@@ -87,7 +87,7 @@ STUDIES = {
         },
     ),
     "two-step-search": dict(  # the improved-two-step preset (33 x 33 kernels) with one change each, 3 seeds
-        base=preset("improved-two-step"),
+        base={**preset("improved-two-step"), "tasks": 32},  # as it was before tasks_128 was adopted
         seeds=(0, 1, 2),
         variants={
             "mutation_rate_0.1": {"mutation_rate": 0.1},
