@@ -143,7 +143,7 @@ def resolution() -> str:
 
 def direct() -> str:
     rows = ["| encoding (paper-one-step settings: population 64, 64 tasks) | generations | final policy (3 x 512 tasks) | per seed | "
-            "best of generation 25 / 50 / 100 (same tasks) | heuristic | minutes per run |", "|---|---|---|---|---|---|---|"]
+            "best of generation 25 / 50 / 100 / 200 (same tasks) | heuristic | minutes per run |", "|---|---|---|---|---|---|---|"]
     for label, prefix, key in (("CPPN ensembles (the paper's)", "paper-one-step", "policy_scores"),
                                ("direct: the raw kernels", "direct-paper-one-step", None)):
         runs = [load(f.name) for f in sorted(HERE.glob(f"{prefix}-s*.json"))]
@@ -155,8 +155,9 @@ def direct() -> str:
         heur = np.concatenate([r["heuristic_scores"] if key else r["scores"]["heuristic"] for r in runs])
         minutes = np.mean([r["training_seconds"] for r in runs]) / 60
         generations = len(runs[0]["curve"]["best"])
+        bests = " / ".join(f"{curve(g):.3f}" if g <= generations else "-" for g in (25, 50, 100, 200))
         rows.append(f"| {label} | {generations} | {scores.mean():.3f} +- {scores.std():.3f} | {per_seed} | "
-                    f"{curve(25):.3f} / {curve(50):.3f} / {curve(100):.3f} | {heur.mean():.3f} | {minutes:.0f} |")
+                    f"{bests} | {heur.mean():.3f} | {minutes:.0f} |")
     return "\n".join(rows)
 
 
