@@ -122,7 +122,8 @@ def cnn_forward(kernels: Sequence, observations, *, device: str | torch.device =
                 for layer in range(len(weights))]
     with torch.no_grad():
         shared_spectrum = torch.fft.rfft2(x, s=(n, n)) if use_fft and shared else None
-        first = _distinct_first_maps(weights[0], shared_spectrum, R, k, activate[0]) if shared_spectrum is not None else None
+        first = (_distinct_first_maps(weights[0], shared_spectrum, R, k, activate[0], chunk=budget)
+                 if shared_spectrum is not None else None)
         for start in range(0, P, step):
             stop = min(P, start + step)
             h = x if shared else x[start:stop]
@@ -208,7 +209,7 @@ def _fft_size(resolution: int, k: int) -> int:
 
 
 def _distinct_first_maps(w: torch.Tensor, spectrum: torch.Tensor, R: int, k: int, activate,
-                         budget: int = 2**28) -> tuple[torch.Tensor, torch.Tensor] | None:
+                         budget: int = 2**28, chunk: int = CHUNK_BYTES) -> tuple[torch.Tensor, torch.Tensor] | None:
     """The first layer on shared inputs, once per distinct kernel row: w (P, out, in, k, k),
     spectrum (T, in, n, m) -> maps (U, T, R, R) activated and index (P, out) into them.
 
@@ -223,7 +224,7 @@ def _distinct_first_maps(w: torch.Tensor, spectrum: torch.Tensor, R: int, k: int
     if rows.shape[0] > 0.75 * P * out or rows.shape[0] * T * R * R * 4 > budget:
         return None
     wf = torch.fft.rfft2(torch.flip(rows.view(-1, 1, *w.shape[2:]), dims=(-2, -1)), s=(n, n))
-    step = max(1, int(CHUNK_BYTES // (T * n * (n // 2 + 1) * 8)))
+    step = max(1, int(chunk // (T * n * (n // 2 + 1) * 8)))
     maps = torch.cat([activate(_fft_product(spectrum, wf[u:u + step], R, k))[:, :, 0] for u in range(0, len(rows), step)])
     return maps, index.view(P, out)
 
