@@ -32,36 +32,33 @@ bench: $(STAMP)
 	$(PY) bench/bench_mujoco.py
 	$(PY) bench/bench_placement.py
 
+# $(call train-or-resume,FOLDER,TRAIN OPTIONS): keep a finished run, resume an interrupted one, else start it.
+# EXECUTOR picks where generations are evaluated; executors change no number,
+# e.g. make physics EXECUTOR="--executor processes --workers 2".
+EXECUTOR ?=
+train-or-resume = if [ -f $(1)/final.json ]; then :; \
+	  elif [ -f $(1)/config.json ]; then $(VENV)/bin/evolve train --out $(1) --resume $(EXECUTOR); \
+	  else $(VENV)/bin/evolve train $(2) --out $(1) $(EXECUTOR); fi
+
 # Table II of the paper on the kinematic backend: 3 seeds x (one-step, two-step), then the table.
 # An interrupted `make paper` picks up where it stopped (finished runs are kept as they are).
 paper: $(STAMP)
 	for task in one-step two-step; do for s in $(SEEDS); do \
-	  out=runs/paper-$$task-s$$s; \
-	  if [ -f $$out/final.json ]; then continue; \
-	  elif [ -f $$out/config.json ]; then $(VENV)/bin/evolve train --out $$out --resume; \
-	  else $(VENV)/bin/evolve train --preset paper-$$task --seed $$s --out $$out; fi || exit 1; \
+	  $(call train-or-resume,runs/paper-$$task-s$$s,--preset paper-$$task --seed $$s) || exit 1; \
 	done; done
 	$(PY) results/collect.py runs/paper-one-step-s* runs/paper-two-step-s*
 
 # The improved presets on the kinematic backend, 3 seeds each, collected the same way.
 improved: $(STAMP)
 	for task in one-step two-step; do for s in $(SEEDS); do \
-	  out=runs/improved-$$task-s$$s; \
-	  if [ -f $$out/final.json ]; then continue; \
-	  elif [ -f $$out/config.json ]; then $(VENV)/bin/evolve train --out $$out --resume; \
-	  else $(VENV)/bin/evolve train --preset improved-$$task --seed $$s --out $$out; fi || exit 1; \
+	  $(call train-or-resume,runs/improved-$$task-s$$s,--preset improved-$$task --seed $$s) || exit 1; \
 	done; done
 	$(PY) results/collect.py runs/improved-one-step-s* runs/improved-two-step-s*
 
 # The improved one-step preset trained on the physics backend (64 x 100 x 64), 3 seeds, collected the same way.
-# Executors change no number: e.g. make physics EXECUTOR="--executor processes --workers 2".
-EXECUTOR ?=
 physics: $(STAMP)
 	for s in $(SEEDS); do \
-	  out=runs/mujoco-improved-one-step-s$$s; \
-	  if [ -f $$out/final.json ]; then continue; \
-	  elif [ -f $$out/config.json ]; then $(VENV)/bin/evolve train --out $$out --resume $(EXECUTOR); \
-	  else $(VENV)/bin/evolve train --preset improved-one-step --backend mujoco --generations 100 --seed $$s --out $$out $(EXECUTOR); fi || exit 1; \
+	  $(call train-or-resume,runs/mujoco-improved-one-step-s$$s,--preset improved-one-step --backend mujoco --generations 100 --seed $$s) || exit 1; \
 	done
 	$(PY) results/collect.py runs/mujoco-improved-one-step-s*
 
@@ -70,10 +67,7 @@ physics: $(STAMP)
 SETTING ?= --set backend_options.n_nodes=16 --set backend_options.extensible=true --set backend_options.max_angle=60.0
 paper-setting: $(STAMP)
 	for preset in paper-one-step paper-two-step improved-one-step improved-two-step; do for s in $(SEEDS); do \
-	  out=runs/setting-$$preset-s$$s; \
-	  if [ -f $$out/final.json ]; then continue; \
-	  elif [ -f $$out/config.json ]; then $(VENV)/bin/evolve train --out $$out --resume; \
-	  else $(VENV)/bin/evolve train --preset $$preset $(SETTING) --seed $$s --out $$out; fi || exit 1; \
+	  $(call train-or-resume,runs/setting-$$preset-s$$s,--preset $$preset $(SETTING) --seed $$s) || exit 1; \
 	done; done
 	$(PY) results/collect.py runs/setting-paper-*
 	$(PY) results/collect.py runs/setting-improved-*

@@ -26,7 +26,7 @@ import torch.nn.functional as F
 
 from evolve import Ensemble, PaintCache, cnn_forward, paint, population_kernels
 from evolve.ga import GAConfig, next_generation
-from evolve.policy import _fft_product, _fft_size, _softmax_maps
+from evolve.policy import fft_product, fft_size, _softmax_maps
 from mjthread import make_backend, make_tasks, rasterize
 
 
@@ -56,7 +56,7 @@ def layer_breakdown(kernels, obs):
     weights = [torch.as_tensor(w) for w in kernels]
     x = torch.as_tensor(obs, dtype=torch.float32)
     R, k = x.shape[-1], weights[0].shape[-1]
-    n = _fft_size(R, k)
+    n = fft_size(R, k)
     rows = []
     with torch.no_grad():
         xf = torch.fft.rfft2(x, s=(n, n))
@@ -71,7 +71,7 @@ def layer_breakdown(kernels, obs):
                 a = time.perf_counter()
                 hf = xf if layer == 0 else torch.fft.rfft2(h[start:start + 1], s=(n, n))
                 b = time.perf_counter()
-                y = _fft_product(hf, wf[start:start + 1], R, k)
+                y = fft_product(hf, wf[start:start + 1], R, k)
                 c = time.perf_counter()
                 parts.append(_softmax_maps(y))
                 t_in, t_conv, t_soft = t_in + b - a, t_conv + c - b, t_soft + time.perf_counter() - c

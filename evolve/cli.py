@@ -12,12 +12,11 @@ import argparse
 import json
 import os
 import sys
-import tomllib
 from pathlib import Path
 
 import numpy as np
 
-from evolve.config import PRESETS, ConfigError, TrainConfig, load_toml, preset
+from evolve.config import PRESETS, ConfigError, TrainConfig, assign, load_toml, preset
 from evolve.executors import EXECUTORS, EvaluatorSpec, make_executor
 from evolve.run import Run, RunError, check_runnable, format_evaluation
 from mjthread import BACKENDS
@@ -55,7 +54,7 @@ def train(args: argparse.Namespace) -> None:
             settings.update(load_toml(args.config))
         settings.update({name: getattr(args, name) for name in TRAIN_FLAGS if getattr(args, name) is not None})
         for assignment in args.set or ():
-            _assign(settings, assignment)
+            assign(settings, assignment)
         config = TrainConfig.from_dict(settings, where=str(args.config) if args.config else "options")
         check_runnable(config)
         out = args.out or Path("runs") / f"{args.preset or 'train'}-{config.backend}-{config.moves}move-seed{config.seed}"
@@ -149,23 +148,6 @@ def figures(args: argparse.Namespace) -> None:
     else:
         print(f"note: {run.folder / 'final.json'} does not exist yet (finish training first); skipped scores.png", file=sys.stderr)
     print(f"wrote {', '.join(written)} to {out}")
-
-
-def _assign(settings: dict, assignment: str) -> None:
-    """Apply one `--set key=value`: a TOML value (a bare word is a string), dotted keys into tables."""
-    key, sep, text = assignment.partition("=")
-    if not sep or not key.strip():
-        raise ConfigError(f"--set {assignment!r}: expected KEY=VALUE, e.g. --set mutation_rate=0.1")
-    try:
-        value = tomllib.loads(f"value = {text.strip()}")["value"]
-    except tomllib.TOMLDecodeError:
-        value = text.strip()
-    *tables, last = key.strip().split(".")
-    target = settings
-    for name in tables:
-        target[name] = dict(target.get(name) or {}) if isinstance(target.get(name, {}), dict) else {}
-        target = target[name]
-    target[last] = value
 
 
 def _writable(folder: Path) -> None:

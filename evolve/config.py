@@ -59,6 +59,8 @@ class TrainConfig:
     """Share of mutations that modify a CPPN."""
     replace_share: float = GAConfig().replace_share
     """Share of mutations that replace a CPPN (the rest copy another slot)."""
+    distinct_elite: bool = GAConfig().distinct_elite
+    """Keep only distinct ensembles in the elite (off: clones may fill it, as in the paper)."""
     cppn: dict = dataclasses.field(default_factory=dict)
     """Overrides of evolve.cppn.CPPNConfig fields (grow, max_depth, ...)."""
     elite_memory: bool = False
@@ -116,7 +118,8 @@ class TrainConfig:
 
     @property
     def ga(self) -> GAConfig:
-        return GAConfig(self.population, self.elite, self.mutation_rate, self.modify_share, self.replace_share)
+        return GAConfig(self.population, self.elite, self.mutation_rate, self.modify_share, self.replace_share,
+                        self.distinct_elite)
 
     @property
     def cppn_config(self) -> CPPNConfig:
@@ -175,6 +178,24 @@ def preset(name: str) -> dict:
     if name not in PRESETS:
         raise ConfigError(f"unknown preset {name!r}; valid presets: {', '.join(PRESETS)}")
     return dict(PRESETS[name])
+
+
+def assign(settings: dict, assignment: str, flag: str = "--set") -> None:
+    """Apply one `KEY=VALUE` (of `flag`, for the error line): a TOML value (a bare word is a
+    string), dotted keys into tables."""
+    key, sep, text = assignment.partition("=")
+    if not sep or not key.strip():
+        raise ConfigError(f"{flag} {assignment!r}: expected KEY=VALUE (a TOML value)")
+    try:
+        value = tomllib.loads(f"value = {text.strip()}")["value"]
+    except tomllib.TOMLDecodeError:
+        value = text.strip()
+    *tables, last = key.strip().split(".")
+    target = settings
+    for name in tables:
+        target[name] = dict(target.get(name) or {}) if isinstance(target.get(name, {}), dict) else {}
+        target = target[name]
+    target[last] = value
 
 
 def load_toml(path: str | Path) -> dict:

@@ -110,7 +110,7 @@ def cnn_forward(kernels: Sequence, observations, *, device: str | torch.device =
         raise ValueError(f"activation must be one of {', '.join(ACTIVATIONS)}, got {activation!r}")
     P, T, R, k = weights[0].shape[0], x.shape[-4], x.shape[-1], weights[0].shape[-1]
     use_fft = method == "fft" or (method == "auto" and k >= DIRECT_BELOW)
-    n = _fft_size(R, k)
+    n = fft_size(R, k)
     budget = CHUNK_BYTES if device.type == "cpu" else GPU_CHUNK_BYTES
     pairs = max(1, budget // (max(w.shape[1] for w in weights) * n * (n // 2 + 1) * 8))
     if T > pairs:  # tasks in blocks, each computed alone (exactly the same numbers)
@@ -135,7 +135,7 @@ def cnn_forward(kernels: Sequence, observations, *, device: str | torch.device =
                 if use_fft:
                     hf = shared_spectrum if layer == 0 and shared else torch.fft.rfft2(h, s=(n, n))
                     wf = torch.fft.rfft2(torch.flip(w[start:stop], dims=(-2, -1)), s=(n, n))
-                    h = _fft_product(hf, wf, R, k)
+                    h = fft_product(hf, wf, R, k)
                 else:
                     h = _direct_layer(h, w[start:stop])
                 h = activate[layer](h)
@@ -195,7 +195,7 @@ def _softmax_maps(x: torch.Tensor) -> torch.Tensor:
     return torch.softmax(x.reshape(*shape[:-2], -1), dim=-1).reshape(shape)
 
 
-def _fft_size(resolution: int, k: int) -> int:
+def fft_size(resolution: int, k: int) -> int:
     """Smallest 7-smooth N >= resolution + k // 2."""
     n = resolution + k // 2
     while True:
@@ -225,11 +225,11 @@ def _distinct_first_maps(w: torch.Tensor, spectrum: torch.Tensor, R: int, k: int
         return None
     wf = torch.fft.rfft2(torch.flip(rows.view(-1, 1, *w.shape[2:]), dims=(-2, -1)), s=(n, n))
     step = max(1, int(chunk // (T * n * (n // 2 + 1) * 8)))
-    maps = torch.cat([activate(_fft_product(spectrum, wf[u:u + step], R, k))[:, :, 0] for u in range(0, len(rows), step)])
+    maps = torch.cat([activate(fft_product(spectrum, wf[u:u + step], R, k))[:, :, 0] for u in range(0, len(rows), step)])
     return maps, index.view(P, out)
 
 
-def _fft_product(xf: torch.Tensor, wf: torch.Tensor, R: int, k: int) -> torch.Tensor:
+def fft_product(xf: torch.Tensor, wf: torch.Tensor, R: int, k: int) -> torch.Tensor:
     """'Same' cross-correlation from spectra: xf (T, in, n, m) shared or (p, T, in, n, m), wf (p, out, in, n, m).
 
     Returns (p, T, out, R, R). The per-frequency sums over input maps run as elementwise

@@ -18,7 +18,6 @@ import argparse
 import dataclasses
 import sys
 import time
-import tomllib
 
 import numpy as np
 import torch
@@ -26,7 +25,7 @@ import torch.nn.functional as F
 
 from evolve.baselines import DESCRIPTIONS, baselines
 from evolve.evaluate import Evaluator
-from evolve.policy import ACTIVATIONS, INPUT_MAPS, PolicyConfig, _fft_product, _fft_size, input_maps
+from evolve.policy import ACTIVATIONS, INPUT_MAPS, PolicyConfig, fft_product, fft_size, input_maps
 from mjthread import Backend, Tasks, make_backend, make_tasks
 from mjthread.files import write_json
 from mjthread.geometry import point_to_cell
@@ -108,9 +107,9 @@ def forward(weights: list[torch.Tensor], x: torch.Tensor, activation: str) -> to
     R = x.shape[-1]
     for layer, w in enumerate(weights):
         k = w.shape[-1]
-        n = _fft_size(R, k)
+        n = fft_size(R, k)
         wf = torch.fft.rfft2(torch.flip(w, dims=(-2, -1)), s=(n, n))
-        x = _fft_product(torch.fft.rfft2(x, s=(n, n)), wf[None], R, k)[0]
+        x = fft_product(torch.fft.rfft2(x, s=(n, n)), wf[None], R, k)[0]
         if layer < len(weights) - 1:
             x = torch.relu(x) if activation == "relu" else torch.softmax(x.flatten(-2), dim=-1).view_as(x)
     return x
@@ -211,19 +210,18 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--place-on-goal", action="store_true", help="place only among the goal's cells")
     p.add_argument("--out", help="JSON output")
     args = p.parse_args(argv)
+    from evolve.config import assign  # config imports lamarck, which imports this module
+
     try:
         options = {}
         for item in args.backend_option:
-            key, sep, value = item.partition("=")
-            if not sep:
-                raise ValueError(f"--backend-option {item!r}: expected KEY=VALUE")
-            options[key] = tomllib.loads(f"v = {value}")["v"]
+            assign(options, item, flag="--backend-option")
         layers = tuple(tuple(int(v) for v in pair.split(",")) for pair in args.layers)
         config = SupervisedConfig(tasks=args.tasks, moves=args.moves, epochs=args.epochs, activation=args.activation,
                                   seed=args.seed, layers=layers, kernel_size=args.kernel_size, inputs=tuple(args.inputs),
                                   pick_on_thread=args.pick_on_thread, place_on_goal=args.place_on_goal)
         backend = make_backend("kinematic", **options)
-    except (ValueError, tomllib.TOMLDecodeError) as exc:
+    except ValueError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     began = time.perf_counter()
