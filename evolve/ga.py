@@ -33,6 +33,8 @@ class GAConfig:
     """Share of mutations that modify the CPPN."""
     replace_share: float = 0.25
     """Share of mutations that replace it by a new random CPPN (the rest copy another slot)."""
+    distinct_elite: bool = False
+    """Keep only distinct ensembles in the elite: a clone of a kept one yields its place to the next best (off: the paper's)."""
 
     def __post_init__(self):
         if isinstance(self.population, bool) or not isinstance(self.population, int) or self.population < 2:
@@ -43,6 +45,8 @@ class GAConfig:
                 raise ValueError(f"{name} must be in [0, 1], got {value!r}")
         if self.modify_share + self.replace_share > 1.0 + 1e-12:
             raise ValueError("modify_share + replace_share must not exceed 1")
+        if not isinstance(self.distinct_elite, bool):
+            raise ValueError(f"distinct_elite must be true or false, got {self.distinct_elite!r}")
         if self.elite <= 0.0:
             raise ValueError(f"elite must be > 0 (at least one individual is kept), got {self.elite}")
 
@@ -79,7 +83,7 @@ def next_generation(population: Sequence[Ensemble], fitness: np.ndarray, rng: np
     """The next population: the elite (best first), then the children. Also returns the `Breeding` record."""
     if len(population) != config.population or np.shape(fitness) != (config.population,):
         raise ValueError(f"need {config.population} individuals and fitness values, got {len(population)} and {np.shape(fitness)}")
-    elite = [population[i] for i in rank(fitness)[: config.elite_count]]
+    elite = [population[i] for i in elite_indices(population, fitness, config)]
     children = config.population - len(elite)
     record = Breeding(parents=np.zeros((children, 2), dtype=np.int64))
     offspring = []
@@ -88,6 +92,17 @@ def next_generation(population: Sequence[Ensemble], fitness: np.ndarray, rng: np
         record.parents[c] = (a, b)
         offspring.append(_child(elite[a], elite[b], rng, config, cppn_config, record))
     return elite + offspring, record
+
+
+def elite_indices(population: Sequence[Ensemble], fitness: np.ndarray, config: GAConfig) -> np.ndarray:
+    """Indices of the elite, best first, (elite_count,). With `distinct_elite`, clones of a better
+    individual come last, kept only where there are fewer distinct ensembles than elite places."""
+    order = rank(fitness)
+    if config.distinct_elite:
+        seen = set()
+        first = np.array([not (population[i] in seen or seen.add(population[i])) for i in order])
+        order = np.concatenate([order[first], order[~first]])
+    return order[: config.elite_count]
 
 
 def two_parents(rng: np.random.Generator, count: int) -> tuple[int, int]:

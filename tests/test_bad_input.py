@@ -60,6 +60,7 @@ CLI = [
     ("threshold a string", lambda w, r: ["train", "--set", "threshold=high"], "evolve", "threshold"),
     ("mutation rate above 1", lambda w, r: ["train", "--set", "mutation_rate=2"], "evolve", "mutation_rate"),
     ("fitness clip nan", lambda w, r: ["train", "--set", "fitness_clip=nan"], "evolve", "fitness_clip"),
+    ("distinct elite not a bool", lambda w, r: ["train", "--set", "distinct_elite=3"], "evolve", "distinct_elite"),
     ("huge population", lambda w, r: ["train", "--set", "population=1000000000"], "evolve", "population"),
     ("generations a float", lambda w, r: ["train", "--set", "generations=1.5"], "evolve", "generations"),
     ("even kernel size", lambda w, r: ["train", "--set", "kernel_size=4"], "evolve", "kernel_size"),

@@ -1,8 +1,10 @@
+import dataclasses
+
 import numpy as np
 import pytest
 
 from evolve import Architecture, Ensemble
-from evolve.ga import GAConfig, next_generation, rank
+from evolve.ga import GAConfig, elite_indices, next_generation, rank
 
 ARCH = Architecture(((2, 2), (2, 2)), kernel_size=3)
 
@@ -22,6 +24,19 @@ def test_elite_is_kept_unchanged_and_best_first():
     fitness = np.array([0.9, 0.2, 0.5, 0.1, 0.7, 0.3, 0.8, 0.6])
     new, _ = next_generation(pop, fitness, rng, config)
     assert len(new) == 8 and new[0] is pop[3] and new[1] is pop[1]
+
+
+def test_distinct_elite_passes_clones_over_unless_too_few_are_distinct():
+    rng = np.random.default_rng(4)
+    a, b, c = population(rng, 3)
+    pop = [a, a, b, a, c, b, a, a]  # clones score alike: the first a is best
+    fitness = np.array([0.1, 0.1, 0.3, 0.1, 0.5, 0.3, 0.1, 0.1])
+    plain = GAConfig(population=8, elite=0.5)
+    assert [pop[i] for i in elite_indices(pop, fitness, plain)] == [a, a, a, a]
+    distinct = dataclasses.replace(plain, distinct_elite=True)
+    assert list(elite_indices(pop, fitness, distinct)) == [0, 2, 4, 1]  # a, b, c, then the best clone
+    new, _ = next_generation(pop, fitness, rng, distinct)
+    assert new[:3] == [a, b, c]
 
 
 def test_children_only_come_from_the_elite():
