@@ -122,6 +122,22 @@ STUDIES = {
             **({"moves": 2, "tasks": 32} if kind == "two" else {})}
             for n, ext, angle in ((12, True, 30), (16, True, 30), (16, True, 60), (24, True, 60)) for kind in ("one", "two")},
     ),
+    "one-step-search": dict(  # the improved-one-step preset (95 x 95, mutation rate 0.1) with one change each, 3 seeds
+        base=preset("improved-one-step"),
+        seeds=(0, 1, 2),
+        variants={
+            "distinct_elite": {"distinct_elite": True},
+            "mutation_rate_0.2": {"mutation_rate": 0.2},
+            "tasks_128": {"tasks": 128},
+        },
+    ),
+    "physics-search": dict(  # the improved-one-step preset trained on the cable as `make physics` does, one change each
+        base={**preset("improved-one-step"), "backend": "mujoco", "generations": 100},
+        seeds=(0, 1, 2),
+        variants={
+            "tasks_128": {"tasks": 128},
+        },
+    ),
     "tiny": dict(  # the tests' study: seconds
         base=dict(backend="kinematic", population=4, generations=2, tasks=3, eval_tasks=8, kernel_size=5,
                   layers=[[2, 2], [2, 2]], backend_options={"n_nodes": 10}),

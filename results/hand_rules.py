@@ -1,6 +1,7 @@
-"""How far one linear filter can go: hand-written pick and place rules on the 32-node thread.
+"""How far one linear filter can go: hand-written pick and place rules on the 32-node thread or the cable.
 
-    .venv/bin/python results/hand_rules.py        # writes results/hand-rules.json
+    .venv/bin/python results/hand_rules.py                    # writes results/hand-rules.json
+    .venv/bin/python results/hand_rules.py --backend mujoco   # the cable: results/hand-rules-mujoco.json
 
 The improved presets' CNN is one layer of 33 x 33 kernels: its pick is the argmax over the
 thread's cells of a linear filter of the input maps, its place the argmax over the goal's
@@ -13,6 +14,7 @@ and the best node of the thread found by simulating every one (the ceiling of th
 
 from __future__ import annotations
 
+import argparse
 from pathlib import Path
 
 import numpy as np
@@ -25,7 +27,7 @@ from mjthread.files import write_json
 from mjthread.geometry import cell_to_point
 
 R = 48
-OUT = Path(__file__).resolve().parent / "hand-rules.json"
+HERE = Path(__file__).resolve().parent
 
 
 def gaussian_density(masks: np.ndarray, sources: np.ndarray, sigma: float, reach: float | None) -> np.ndarray:
@@ -42,7 +44,11 @@ def gaussian_density(masks: np.ndarray, sources: np.ndarray, sigma: float, reach
 
 
 def main() -> None:
-    backend = make_backend("kinematic")
+    p = argparse.ArgumentParser(description="hand-written pick and place rules on seed 0's 512 final tasks")
+    p.add_argument("--backend", choices=("kinematic", "mujoco"), default="kinematic", help="the thread (default kinematic)")
+    args = p.parse_args()
+    out = HERE / ("hand-rules.json" if args.backend == "kinematic" else f"hand-rules-{args.backend}.json")
+    backend = make_backend(args.backend)
     tasks = make_tasks(backend, 512, moves=1, rng=stream(0, "final"))
     current, goal = backend.observe(tasks.start, R) > 0, backend.observe(tasks.goal, R) > 0
     goal_only = goal & ~current
@@ -72,7 +78,8 @@ def main() -> None:
     for node in range(backend.n_nodes):
         best = np.minimum(best, task_score(backend.apply(tasks.start, np.full(T, node), target), tasks.start, tasks.goal))
     rows["best node by simulation, heuristic place"] = float(best.mean())
-    write_json(OUT, {"tasks": T, "seed": 0, "command": "python results/hand_rules.py", "mean_scores": rows})
+    command = "python results/hand_rules.py" + ("" if args.backend == "kinematic" else f" --backend {args.backend}")
+    write_json(out, {"tasks": T, "seed": 0, "backend": args.backend, "command": command, "mean_scores": rows})
     for name, value in rows.items():
         print(f"{value:.3f}  {name}")
 

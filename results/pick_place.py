@@ -1,0 +1,67 @@
+"""Where a one-step policy loses its score: its pick and place against the generating move's.
+
+    .venv/bin/python results/pick_place.py runs/mujoco-improved-one-step-s1   # writes results/pick-place-RUN.json
+
+On the run's own 512 final tasks (the same as its final.json), the run's best policy and the
+heuristic: how often each picks the moved node (exactly, within 2 nodes, an end of the
+thread), how far each place lands from the move's target, and the scores of every pairing
+of {policy, heuristic, true} picks with {policy, heuristic, true} places.
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+from pathlib import Path
+
+import numpy as np
+
+from evolve.baselines import heuristic_action
+from evolve.policy import decode
+from evolve.run import Run, stream
+from mjthread import make_tasks, task_score
+from mjthread.files import write_json
+
+HERE = Path(__file__).resolve().parent
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("run", type=Path, help="a finished one-step run folder")
+    p.add_argument("--tasks", type=int, default=512, help="final tasks (default 512, as final.json)")
+    args = p.parse_args()
+    run = Run.open(args.run)
+    cfg, backend = run.config, run.backend()
+    tasks = make_tasks(backend, args.tasks, moves=1, rng=stream(cfg.seed, "final"), threshold=cfg.threshold)
+    rollout = run.evaluator(backend).rollout([run.best()], tasks)
+    R = cfg.resolution
+    current, goal = backend.observe(tasks.start, R) > 0, backend.observe(tasks.goal, R) > 0
+    pick, place = heuristic_action(current, goal)
+    T = len(tasks)
+    maps = np.zeros((T, 2, R * R))
+    maps[np.arange(T), 0, pick] = maps[np.arange(T), 1, place] = 1.0
+    heuristic_node, heuristic_target = decode(maps.reshape(T, 2, R, R), tasks.start)
+    nodes = {"policy": rollout.nodes[0, :, 0], "heuristic": heuristic_node, "true": tasks.nodes[:, 0]}
+    targets = {"policy": rollout.targets[0, :, 0], "heuristic": heuristic_target, "true": tasks.targets[:, 0]}
+    ends = [0, backend.n_nodes - 1]
+    picks = {name: {"exact": float((n == nodes["true"]).mean()), "within_2_nodes": float((abs(n - nodes["true"]) <= 2).mean()),
+                    "an_end": float(np.isin(n, ends).mean())} for name, n in nodes.items()}
+    places = {name: float(np.linalg.norm(t - targets["true"], axis=1).mean()) for name, t in targets.items()}
+    pairs = {}
+    for a, b in itertools.product(nodes, targets):
+        after = backend.apply(tasks.start, nodes[a], targets[b])
+        pairs[f"{a} pick, {b} place"] = float(task_score(after, tasks.start, tasks.goal).mean())
+    out = HERE / f"pick-place-{args.run.name}.json"
+    write_json(out, {"run": args.run.name, "backend": backend.name, "tasks": T, "seed": cfg.seed,
+                     "command": f"python results/pick_place.py {args.run}", "picks": picks,
+                     "place_distance_to_target": places, "mean_scores": pairs})
+    for name, value in pairs.items():
+        print(f"{value:.3f}  {name}")
+    for name in nodes:
+        print(f"{name:9s} picks the moved node {100 * picks[name]['exact']:.0f}% (within 2: {100 * picks[name]['within_2_nodes']:.0f}%, "
+              f"an end: {100 * picks[name]['an_end']:.0f}%), places {places[name]:.3f} from its target")
+    print(f"wrote {out}")
+
+
+if __name__ == "__main__":
+    main()
