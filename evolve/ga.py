@@ -99,9 +99,11 @@ def elite_indices(population: Sequence[Ensemble], fitness: np.ndarray, config: G
     individual come last, kept only where there are fewer distinct ensembles than elite places."""
     order = rank(fitness)
     if config.distinct_elite:
-        seen = set()
-        first = np.array([not (population[i] in seen or seen.add(population[i])) for i in order])
-        order = np.concatenate([order[first], order[~first]])
+        seen, firsts, clones = set(), [], []
+        for i in order:
+            (clones if population[i] in seen else firsts).append(i)
+            seen.add(population[i])
+        order = np.array(firsts + clones, dtype=np.int64)
     return order[: config.elite_count]
 
 
