@@ -62,17 +62,24 @@ def heuristic_action(current: np.ndarray, goal: np.ndarray) -> tuple[np.ndarray,
     return pick, place
 
 
+def heuristic_move(current: np.ndarray, goal: np.ndarray, states: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The heuristic's move as a CNN's would be decoded: rasters current, goal (B, R, R) and
+    states (B, n, 2) -> node (B,) (-1: nothing to pick) and target (B, 2)."""
+    pick, place = heuristic_action(current, goal)
+    B, R = len(states), np.shape(current)[-1]
+    maps = np.zeros((B, 2, R * R))
+    rows = np.flatnonzero(pick >= 0)
+    maps[rows, 0, pick[rows]] = maps[rows, 1, place[rows]] = 1.0
+    node, target = decode(maps.reshape(B, 2, R, R), states)
+    node[pick < 0] = -1
+    return node, target
+
+
 def heuristic(backend: Backend, tasks: Tasks, *, resolution: int = 48) -> np.ndarray:
-    """Scores (T,) of the heuristic (`heuristic_action`) playing every move on the backend's views."""
+    """Scores (T,) of the heuristic (`heuristic_move`) playing every move on the backend's views."""
     state, goal_view = tasks.start, backend.observe(tasks.goal, resolution)
     for _ in range(tasks.moves):
-        pick, place = heuristic_action(backend.observe(state, resolution), goal_view)
-        maps = np.zeros((len(tasks), 2, resolution * resolution))
-        rows = np.flatnonzero(pick >= 0)
-        maps[rows, 0, pick[rows]] = maps[rows, 1, place[rows]] = 1.0
-        node, target = decode(maps.reshape(len(tasks), 2, resolution, resolution), state)
-        node[pick < 0] = -1
-        state = backend.apply(state, node, target)
+        state = backend.apply(state, *heuristic_move(backend.observe(state, resolution), goal_view, state))
     return task_score(state, tasks.start, tasks.goal)
 
 

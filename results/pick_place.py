@@ -16,8 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from evolve.baselines import heuristic_action
-from evolve.policy import decode
+from evolve.baselines import heuristic_move
 from evolve.run import Run, stream
 from mjthread import make_tasks, task_score
 from mjthread.files import write_json
@@ -34,13 +33,9 @@ def main() -> None:
     cfg, backend = run.config, run.backend()
     tasks = make_tasks(backend, args.tasks, moves=1, rng=stream(cfg.seed, "final"), threshold=cfg.threshold)
     rollout = run.evaluator(backend).rollout([run.best()], tasks)
-    R = cfg.resolution
-    current, goal = backend.observe(tasks.start, R) > 0, backend.observe(tasks.goal, R) > 0
-    pick, place = heuristic_action(current, goal)
-    T = len(tasks)
-    maps = np.zeros((T, 2, R * R))
-    maps[np.arange(T), 0, pick] = maps[np.arange(T), 1, place] = 1.0
-    heuristic_node, heuristic_target = decode(maps.reshape(T, 2, R, R), tasks.start)
+    R, T = cfg.resolution, len(tasks)
+    heuristic_node, heuristic_target = heuristic_move(backend.observe(tasks.start, R), backend.observe(tasks.goal, R),
+                                                      tasks.start)
     nodes = {"policy": rollout.nodes[0, :, 0], "heuristic": heuristic_node, "true": tasks.nodes[:, 0]}
     targets = {"policy": rollout.targets[0, :, 0], "heuristic": heuristic_target, "true": tasks.targets[:, 0]}
     ends = [0, backend.n_nodes - 1]
