@@ -3,7 +3,9 @@ into one JSON file (`python -m evolve.study NAME`).
 
 A study is a base config plus variants (each a dict of overrides) and seeds. Every run
 goes to RUNS/NAME/VARIANT-sSEED; finished runs are kept, interrupted ones resume, so the
-command can be re-run until it completes. Runs go `--jobs` at a time, each in its own
+command can be re-run until it completes. A variant that only runs longer than another
+(`continues`) starts from that variant's finished run of the same seed when there is one:
+a run does not depend on its generation count, so this is the run it would be from scratch. Runs go `--jobs` at a time, each in its own
 process with one torch thread (the same numbers as a run alone: results do not depend on
 threads). The JSON holds, per variant, each seed's final evaluation summary (policy and
 baselines on the same 512 fresh tasks per seed) and learning curve, and the pooled
@@ -16,6 +18,7 @@ import argparse
 import concurrent.futures
 import json
 import os
+import shutil
 import sys
 import time
 from pathlib import Path
@@ -136,17 +139,22 @@ STUDIES = {
         seeds=(0, 1, 2),
         variants={
             "tasks_128": {"tasks": 128},
+            "tasks_128_x_150": {"tasks": 128, "generations": 150},
         },
+        continues={"tasks_128_x_150": "tasks_128"},
     ),
     "tiny": dict(  # the tests' study: seconds
         base=dict(backend="kinematic", population=4, generations=2, tasks=3, eval_tasks=8, kernel_size=5,
                   layers=[[2, 2], [2, 2]], backend_options={"n_nodes": 10}),
         seeds=(0, 1),
         variants={"paper": {}, "pick_on_thread": {"policy.pick_on_thread": True},
-                  "diff_inputs": {"policy.inputs": ["current", "goal", "goal_only"], "layers": [[3, 2], [2, 2]]}},
+                  "diff_inputs": {"policy.inputs": ["current", "goal", "goal_only"], "layers": [[3, 2], [2, 2]]},
+                  "paper_x_3": {"generations": 3}},
+        continues={"paper_x_3": "paper"},
     ),
 }
-"""Study name -> base settings, seeds and variants (overrides with dotted keys into tables)."""
+"""Study name -> base settings, seeds, variants (overrides with dotted keys into tables) and
+optionally `continues`: variant -> the variant whose runs it extends (differing in generations only)."""
 
 
 def settings(study: dict, variant: str, seed: int) -> dict:
@@ -162,8 +170,9 @@ def settings(study: dict, variant: str, seed: int) -> dict:
     return data
 
 
-def train_one(folder: str, data: dict) -> str:
-    """Train (or resume, or keep) the run in `folder`; returns the folder."""
+def train_one(folder: str, data: dict, source: str | None = None) -> str:
+    """Train (or resume, or keep) the run in `folder`, starting from a copy of the shorter finished
+    run in `source` when `folder` is new and `source` holds one; returns the folder."""
     import torch
 
     from evolve.run import Run
@@ -172,9 +181,32 @@ def train_one(folder: str, data: dict) -> str:
     path = Path(folder)
     if (path / "final.json").is_file():
         return folder
+    if source is not None and not (path / "config.json").is_file() and (Path(source) / "final.json").is_file():
+        extend(Path(source), path, data["generations"])
     run = Run.open(path) if (path / "config.json").is_file() else Run.create(path, TrainConfig.from_dict(data))
     run.train(out=None)
     return folder
+
+
+def extend(source: Path, folder: Path, generations: int) -> None:
+    """Copy the finished run in `source` to the new `folder` (all of it but final.json), set to
+    run `generations` in all; the copy appears whole or not at all."""
+    config = json.loads((source / "config.json").read_text())
+    if config["generations"] > generations:
+        raise ValueError(f"{source} ran {config['generations']} generations, more than the {generations} of {folder}")
+    partial = folder.with_name(folder.name + ".partial")
+    shutil.rmtree(partial, ignore_errors=True)
+    shutil.copytree(source, partial, ignore=shutil.ignore_patterns("final.json"))
+    write_json(partial / "config.json", {**config, "generations": generations})
+    partial.rename(folder)
+
+
+def check_continues(study: dict) -> None:
+    """Each `continues` pair names two variants whose settings differ in generations only."""
+    for variant, source in study.get("continues", {}).items():
+        mine, theirs = (settings(study, v, 0) for v in (variant, source))
+        if {k: v for k, v in mine.items() if k != "generations"} != {k: v for k, v in theirs.items() if k != "generations"}:
+            raise ValueError(f"variant {variant} continues {source} but differs from it in more than generations")
 
 
 def collect(name: str, study: dict, runs: Path) -> dict:
@@ -214,14 +246,18 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--collect", action="store_true", help="train nothing: collect the runs that have finished")
     args = p.parse_args(argv)
     study = STUDIES[args.name]
-    jobs = [(str(args.runs / args.name / f"{v}-s{s}"), settings(study, v, s)) for v in study["variants"] for s in study["seeds"]]
-    for _, data in jobs:  # every config is checked before the first run starts
+    continues = study.get("continues", {})
+    jobs = [(str(args.runs / args.name / f"{v}-s{s}"), settings(study, v, s),
+             str(args.runs / args.name / f"{continues[v]}-s{s}") if v in continues else None)
+            for v in study["variants"] for s in study["seeds"]]
+    for _, data, _ in jobs:  # every config is checked before the first run starts
         TrainConfig.from_dict(data)
+    check_continues(study)
     began = time.time()
     if args.collect:
         jobs = []
     with concurrent.futures.ProcessPoolExecutor(max(1, args.jobs)) as pool:
-        for done in concurrent.futures.as_completed([pool.submit(train_one, folder, data) for folder, data in jobs]):
+        for done in concurrent.futures.as_completed([pool.submit(train_one, *job) for job in jobs]):
             print(f"finished {done.result()} ({time.time() - began:.0f} s)", file=sys.stderr, flush=True)
     result = collect(args.name, study, args.runs)
     out = args.out or Path("results") / f"{args.name}.json"

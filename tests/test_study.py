@@ -12,12 +12,40 @@ def test_tiny_study_trains_every_variant_and_collects_them(tmp_path, capsys):
     for name, variant in result["variants"].items():
         assert [s["seed"] for s in variant["per_seed"]] == [0, 1]
         pooled = variant["pooled"]["policy"]
-        assert pooled["tasks"] == 16 and len(variant["per_seed"][0]["curve"]["best"]) == 2
+        assert pooled["tasks"] == 16 and len(variant["per_seed"][0]["curve"]["best"]) == settings(study, name, 0)["generations"]
         config = json.loads((tmp_path / "runs" / "tiny" / f"{name}-s1" / "config.json").read_text())
         assert config == {**config, **{k: v for k, v in settings(study, name, 1).items() if "." not in k}}
     first = out.read_text()
     assert main(["tiny", "--runs", str(tmp_path / "runs"), "--out", str(out), "--jobs", "1"]) == 0  # finished runs are kept
     assert json.loads(out.read_text())["variants"] == json.loads(first)["variants"]
+
+
+def test_a_longer_variant_continues_the_shorter_run_and_matches_a_run_from_scratch(tmp_path):
+    from evolve.config import TrainConfig
+    from evolve.run import Run
+
+    runs = tmp_path / "runs"
+    assert main(["tiny", "--runs", str(runs), "--out", str(tmp_path / "tiny.json"), "--jobs", "1"]) == 0  # sources first
+    short, longer = (runs / "tiny" / f"{v}-s1" for v in ("paper", "paper_x_3"))
+    read = lambda folder, name: [json.loads(line) for line in (folder / name).read_text().splitlines()]
+    assert read(longer, "log.jsonl")[:2] == read(short, "log.jsonl")  # copied, timings and all
+    assert len(read(longer, "log.jsonl")) == 3 and not (runs / "tiny" / "paper_x_3-s1.partial").exists()
+    scratch = Run.create(tmp_path / "scratch", TrainConfig.from_dict(settings(STUDIES["tiny"], "paper_x_3", 1)))
+    scratch.train(out=None)
+    ours, theirs = (json.loads((folder / "final.json").read_text()) for folder in (longer, scratch.folder))
+    assert ours["scores"] == theirs["scores"]
+    assert [e["best"] for e in read(longer, "log.jsonl")] == [e["best"] for e in read(scratch.folder, "log.jsonl")]
+
+
+def test_continues_pairs_differ_in_generations_only():
+    import pytest
+
+    from evolve.study import check_continues
+
+    study = {**STUDIES["tiny"], "continues": {"pick_on_thread": "paper"}}
+    with pytest.raises(ValueError, match="pick_on_thread continues paper"):
+        check_continues(study)
+    check_continues(STUDIES["tiny"])
 
 
 def test_variant_overrides_reach_nested_tables():
