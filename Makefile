@@ -83,10 +83,12 @@ supervised: $(STAMP)
 	$(PY) -m evolve.supervised --tasks 12800 --epochs 4 --layers 4,2 --kernel-size 33 $(FOUR_MAPS) --out results/supervised-12800-one-layer-33-masks.json
 	$(PY) -m evolve.supervised --tasks 12800 --epochs 4 --layers 4,4 4,4 4,2 --kernel-size 17 $(FOUR_MAPS) --out results/supervised-12800-three-layers-17-masks.json
 
-# The ablations, the search over the improved preset and the sweep of kinematic settings.
+# Every study of docs/results.md and docs/beyond.md (evolve/study.py; finished runs are kept),
+# then the sweep of kinematic settings. Many hours: physics-search alone is about 8 h on 2 cores.
+STUDIES := ablation-one-step improved-search improved95-search two-step-search one-step-search lamarck \
+           transfer paper-setting physics-search
 studies: $(STAMP)
-	$(PY) -m evolve.study ablation-one-step
-	$(PY) -m evolve.study improved-search
+	for name in $(STUDIES); do $(PY) -m evolve.study $$name || exit 1; done
 	$(PY) -m evolve.sweep
 
 clean:

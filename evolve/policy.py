@@ -208,8 +208,8 @@ def fft_size(resolution: int, k: int) -> int:
         n += 1
 
 
-def _distinct_first_maps(w: torch.Tensor, spectrum: torch.Tensor, R: int, k: int, activate,
-                         budget: int = 2**28, chunk: int = CHUNK_BYTES) -> tuple[torch.Tensor, torch.Tensor] | None:
+def _distinct_first_maps(w: torch.Tensor, spectrum: torch.Tensor, R: int, k: int, activate, *,
+                         chunk: int, budget: int = 2**28) -> tuple[torch.Tensor, torch.Tensor] | None:
     """The first layer on shared inputs, once per distinct kernel row: w (P, out, in, k, k),
     spectrum (T, in, n, m) -> maps (U, T, R, R) activated and index (P, out) into them.
 

@@ -106,7 +106,7 @@ def test_shared_first_layer_maps_are_computed_once_per_distinct_kernel_row_witho
     kernels[0][:, 2] = kernels[0][:, 0]
     obs = binary_obs(rng, (4, 2, 20, 20))
     maps, index = policy._distinct_first_maps(torch.as_tensor(kernels[0]), torch.fft.rfft2(torch.as_tensor(obs, dtype=torch.float32), s=(24, 24)),
-                                              20, 9, policy._softmax_maps)
+                                              20, 9, policy._softmax_maps, chunk=policy.CHUNK_BYTES)
     assert maps.shape == (6, 4, 20, 20) and index.shape == (6, 3)
     deduplicated = cnn_forward(kernels, obs)
     monkeypatch.setattr(policy, "_distinct_first_maps", lambda *args, **kwargs: None)
