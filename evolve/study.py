@@ -134,14 +134,16 @@ STUDIES = {
             "tasks_128": {"tasks": 128},
         },
     ),
-    "physics-search": dict(  # the improved-one-step preset trained on the cable as `make physics` does, one change each
+    "physics-search": dict(  # the improved-one-step preset trained on the cable as `make physics` does, with more tasks or generations
         base={**preset("improved-one-step"), "backend": "mujoco", "generations": 100},
         seeds=(0, 1, 2),
         variants={
             "tasks_128": {"tasks": 128},
             "tasks_128_x_150": {"tasks": 128, "generations": 150},
+            "tasks_128_x_200": {"tasks": 128, "generations": 200},
+            "tasks_256": {"tasks": 256},
         },
-        continues={"tasks_128_x_150": "tasks_128"},
+        continues={"tasks_128_x_150": "tasks_128", "tasks_128_x_200": "tasks_128_x_150"},
     ),
     "tiny": dict(  # the tests' study: seconds
         base=dict(backend="kinematic", population=4, generations=2, tasks=3, eval_tasks=8, kernel_size=5,
