@@ -2,6 +2,7 @@
 weights, trained by backprop on the moves that made each task's goal.
 
     python -m evolve.supervised --tasks 12800 --epochs 4 --activation relu --out results/supervised.json
+    python -m evolve.supervised --backend mujoco --tasks 6400 ...   # on the cable
 
 Each training sample is one generating move: the CNN sees (state before the move, goal) and
 is trained with cross-entropy of its pick map (logits over the R x R cells) against the
@@ -26,7 +27,7 @@ import torch.nn.functional as F
 from evolve.baselines import DESCRIPTIONS, baselines
 from evolve.evaluate import Evaluator
 from evolve.policy import ACTIVATIONS, INPUT_MAPS, PolicyConfig, fft_product, fft_size, input_maps
-from mjthread import Backend, Tasks, make_backend, make_tasks
+from mjthread import BACKENDS, Backend, Tasks, make_backend, make_tasks
 from mjthread.files import write_json
 from mjthread.geometry import point_to_cell
 
@@ -199,8 +200,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--seed", type=int, default=0, help="training seed (default 0)")
     p.add_argument("--eval-tasks", type=int, default=512, help="fresh evaluation tasks (default 512)")
     p.add_argument("--eval-seed", type=int, default=0, help="seed of the evaluation tasks, as a run's final.json (default 0)")
+    p.add_argument("--backend", choices=sorted(BACKENDS), default="kinematic",
+                   help="the thread the tasks are made and scored on (default kinematic)")
     p.add_argument("--backend-option", action="append", default=[], metavar="KEY=VALUE",
-                   help="kinematic backend option as TOML, e.g. n_nodes=16 or extensible=true (repeatable)")
+                   help="backend option as TOML, e.g. n_nodes=16 or extensible=true (repeatable)")
     p.add_argument("--layers", nargs="+", default=["2,8", "8,8", "8,8", "8,2"], metavar="IN,OUT",
                    help="maps per convolution (default Table I: 2,8 8,8 8,8 8,2)")
     p.add_argument("--kernel-size", type=int, default=17, help="kernel side (default 17)")
@@ -220,7 +223,7 @@ def main(argv: list[str] | None = None) -> int:
         config = SupervisedConfig(tasks=args.tasks, moves=args.moves, epochs=args.epochs, activation=args.activation,
                                   seed=args.seed, layers=layers, kernel_size=args.kernel_size, inputs=tuple(args.inputs),
                                   pick_on_thread=args.pick_on_thread, place_on_goal=args.place_on_goal)
-        backend = make_backend("kinematic", **options)
+        backend = make_backend(args.backend, **options)
     except ValueError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
@@ -231,7 +234,7 @@ def main(argv: list[str] | None = None) -> int:
                       moves=config.moves, resolution=config.resolution)
     result = {"config": {**dataclasses.asdict(config), "layers": [list(layer) for layer in config.layers],
                          "inputs": list(config.inputs),
-                         "backend_options": options}, "losses": losses,
+                         "backend": args.backend, "backend_options": options}, "losses": losses,
               "training_seconds": round(seconds, 1), "eval_tasks": args.eval_tasks, "eval_seed": args.eval_seed,
               **{name: {"mean": float(s.mean()), "std": float(s.std())} for name, s in scores.items()},
               "baselines": DESCRIPTIONS, "scores": {name: s.tolist() for name, s in scores.items()}}

@@ -93,5 +93,16 @@ def test_command_line_writes_json(tmp_path):
     result = json.loads(out.read_text())
     assert result["eval_tasks"] == 4 and len(result["scores"]["supervised"]) == 4 and len(result["losses"]) == 1
     assert result["config"]["layers"] == [[2, 2], [2, 2]] and result["config"]["backend_options"] == {"n_nodes": 10}
+    assert result["config"]["backend"] == "kinematic"
     assert main(["--tasks", "0"]) == 2 and not list(tmp_path.glob("*.tmp"))
+    assert main(["--tasks", "8", "--backend-option", "n_nodes=10", "--backend-option", "render_scale=2"]) == 2  # a mujoco option
     assert main(["--tasks", "8", "--inputs", "current", "goal", "goal_only"]) == 2  # layers take 2 maps
+
+
+def test_command_line_trains_on_the_cable(tmp_path):
+    out = tmp_path / "s.json"
+    assert main(["--backend", "mujoco", "--tasks", "3", "--epochs", "1", "--eval-tasks", "3", "--backend-option", "n_nodes=12",
+                 "--layers", "2,2", "--kernel-size", "3", "--out", str(out)]) == 0
+    result = json.loads(out.read_text())
+    assert result["config"]["backend"] == "mujoco" and len(result["scores"]["supervised"]) == 3
+    assert result["oracle"]["mean"] < result["random"]["mean"]
