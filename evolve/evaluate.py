@@ -14,11 +14,13 @@ import time
 from typing import Sequence
 
 import numpy as np
+import torch
 
 from evolve.ensemble import Ensemble, population_kernels
 from evolve.paint import PaintCache
-from evolve.policy import PolicyConfig, cnn_forward, decode, input_maps
+from evolve.policy import PolicyConfig, cnn_forward, decode, input_maps, pick_term
 from mjthread import Backend, Tasks, task_score
+from mjthread.geometry import point_to_cell
 
 
 @dataclasses.dataclass
@@ -86,6 +88,9 @@ class Evaluator:
             clock = now
 
         policy = self.policy
+        pick_input = policy.inputs.index("pick") if "pick" in policy.inputs else None
+        if pick_input is not None and len(kernels) != 1:
+            raise ValueError(f"the pick input map needs a one-layer CNN, got {len(kernels)} layers")
         failures = backend.failures
         goal_view = backend.observe(tasks.goal, R)
         current = np.broadcast_to(tasks.start, (P, T, n, 2))
@@ -102,13 +107,19 @@ class Evaluator:
                 views = observe_unique(backend, current.reshape(P * T, n, 2), R).reshape(P, T, R, R)
                 observations = input_maps(views, goal_view, policy.inputs)
             lap("observe")
-            maps = cnn_forward(kernels, observations, device=self.device, activation=policy.activation)
+            maps = cnn_forward(kernels, observations, device=self.device, activation=policy.activation,
+                               logits=pick_input is not None)
             lap("cnn")
             flat_maps = maps.reshape(P * T, 2, R, R)
-            node, target = decode(flat_maps, current.reshape(P * T, n, 2),
-                                  pick_mask=views.reshape(P * T, R, R) if policy.pick_on_thread else None,
-                                  place_mask=np.broadcast_to(goal_view, (P, T, R, R)).reshape(P * T, R, R)
-                                  if policy.place_on_goal else None)
+            masks = dict(pick_mask=views.reshape(P * T, R, R) if policy.pick_on_thread else None,
+                         place_mask=np.broadcast_to(goal_view, (P, T, R, R)).reshape(P * T, R, R)
+                         if policy.place_on_goal else None)
+            node, target = decode(flat_maps, current.reshape(P * T, n, 2), **masks)
+            if pick_input is not None:  # the place map again, now seeing the grasped node's cell
+                flat_maps = self._place_after_pick(flat_maps.cpu().numpy(), kernels[0][:, 1, pick_input],
+                                                   current.reshape(P * T, n, 2), node)
+                node, target = decode(flat_maps, current.reshape(P * T, n, 2), **masks)
+                maps = torch.softmax(torch.as_tensor(flat_maps).reshape(P, T, 2, R * R), dim=-1).reshape(P, T, 2, R, R)
             if keep_maps:
                 maps_kept.append(maps.cpu().numpy())
             lap("decode")
@@ -121,6 +132,19 @@ class Evaluator:
             states.append(current)
         scores = task_score(current, tasks.start[None], tasks.goal[None])
         return Rollout(scores, states, nodes, targets, maps_kept, simulated, timings, backend.failures - failures)
+
+
+    def _place_after_pick(self, logits: np.ndarray, kernels: np.ndarray, states: np.ndarray, node: np.ndarray) -> np.ndarray:
+        """logits (B, 2, R, R) with the grasped node's one-hot cell added to the place map's input
+        through each individual's place kernel on the pick map, kernels (P, k, k); B = P x T."""
+        B, R = logits.shape[0], logits.shape[-1]
+        grasped = states[np.arange(B), np.maximum(node, 0)]
+        rows, cols = point_to_cell(grasped, R)
+        individual = np.repeat(np.arange(kernels.shape[0]), B // kernels.shape[0])
+        term = pick_term(np.asarray(kernels, np.float32)[individual], rows, cols, R)
+        out = logits.copy()
+        out[:, 1] += np.where((node >= 0)[:, None, None], term, 0.0)
+        return out
 
 
 def apply_unique(backend: Backend, states: np.ndarray, node: np.ndarray, target: np.ndarray) -> tuple[np.ndarray, int]:

@@ -22,11 +22,13 @@ import torch.nn.functional as F
 from mjthread.geometry import SNAP_RADIUS, cell_to_point, snap_pick
 from mjthread.raster import distance_map
 
-INPUT_MAPS = ("current", "goal", "current_only", "goal_only", "x", "y", "current_distance", "goal_distance")
+INPUT_MAPS = ("current", "goal", "current_only", "goal_only", "x", "y", "current_distance", "goal_distance", "pick")
 """Input maps a CNN can be given: the two rasters, each without the other (current and not
-goal, goal and not current), the cell centres' x and y coordinates, and each cell's distance
+goal, goal and not current), the cell centres' x and y coordinates, each cell's distance
 (field units) to the nearest thread cell and to the nearest goal cell (the features the
-heuristic ranks by)."""
+heuristic ranks by), and `pick`: the cell of the node the pick grasped, one-hot (zeros while
+the pick map is computed; one-layer CNNs only, see `pick_term`), so that the place map can
+depend on the pick."""
 ACTIVATIONS = ("softmax", "relu")
 """What follows each hidden convolution layer."""
 DIRECT_BELOW = 7
@@ -78,6 +80,7 @@ def input_maps(current: np.ndarray, goal: np.ndarray, names: Sequence[str] = ("c
         "current_only": lambda: current * (1 - goal), "goal_only": lambda: goal * (1 - current),
         "x": lambda: centres[..., 0], "y": lambda: centres[..., 1],
         "current_distance": lambda: _distances(current), "goal_distance": lambda: _distances(goal),
+        "pick": lambda: np.zeros(shape, np.float32),
     }
     return np.stack([np.broadcast_to(make[name](), shape) for name in names], axis=-3)
 
@@ -91,7 +94,7 @@ def _distances(rasters: np.ndarray) -> np.ndarray:
 
 
 def cnn_forward(kernels: Sequence, observations, *, device: str | torch.device = "cpu", method: str = "auto",
-                activation: str = "softmax") -> torch.Tensor:
+                activation: str = "softmax", logits: bool = False) -> torch.Tensor:
     """Run P CNNs on T tasks each.
 
     kernels: per layer (P, out, in, k, k), last out = 2, layers chained. observations:
@@ -99,7 +102,7 @@ def cnn_forward(kernels: Sequence, observations, *, device: str | torch.device =
     (2 for the paper: current, goal); binary or float. Returns float32 maps (P, T, 2, R, R)
     on `device`, each map softmaxed over its R * R cells (channel 0 = pick, 1 = place).
     method: "auto", "fft" or "direct". activation: after the hidden layers, "softmax"
-    (per map) or "relu".
+    (per map) or "relu". logits: return the last layer's maps before their softmax.
     """
     device = torch_device(device)
     weights = _check_kernels(kernels, device)
@@ -115,11 +118,13 @@ def cnn_forward(kernels: Sequence, observations, *, device: str | torch.device =
     pairs = max(1, budget // (max(w.shape[1] for w in weights) * n * (n // 2 + 1) * 8))
     if T > pairs:  # tasks in blocks, each computed alone (exactly the same numbers)
         return torch.cat([cnn_forward(weights, x[..., t:t + pairs, :, :, :], device=device, method=method,
-                                      activation=activation) for t in range(0, T, pairs)], dim=1)
+                                      activation=activation, logits=logits) for t in range(0, T, pairs)], dim=1)
     step = pairs // T
     out = torch.empty((P, T, 2, R, R), dtype=torch.float32, device=device)
     activate = [_softmax_maps if activation == "softmax" or layer == len(weights) - 1 else torch.relu
                 for layer in range(len(weights))]
+    if logits:
+        activate[-1] = _identity
     with torch.no_grad():
         shared_spectrum = torch.fft.rfft2(x, s=(n, n)) if use_fft and shared else None
         first = (_distinct_first_maps(weights[0], shared_spectrum, R, k, activate[0], chunk=budget)
@@ -188,6 +193,22 @@ def reference_forward(kernels: Sequence, observations, *, activation: str = "sof
                 h = _softmax_maps(h) if activation == "softmax" or layer == len(weights) - 1 else torch.relu(h)
             maps.append(h)
     return torch.stack(maps)
+
+
+def pick_term(kernels: np.ndarray, rows: np.ndarray, cols: np.ndarray, resolution: int) -> np.ndarray:
+    """What a one-hot input map at cell (rows, cols) adds to a 'same' cross-correlation: the
+    kernel, flipped, centred on the cell. kernels (B, k, k), rows and cols (B,) -> (B, R, R)."""
+    B, k, R = kernels.shape[0], kernels.shape[-1], resolution
+    h = k // 2
+    padded = np.zeros((B, k + 2 * R, k + 2 * R), np.float32)  # zeros where the kernel does not reach
+    padded[:, R:R + k, R:R + k] = kernels[:, ::-1, ::-1]
+    r = (R + h - rows)[:, None] + np.arange(R)
+    c = (R + h - cols)[:, None] + np.arange(R)
+    return padded[np.arange(B)[:, None, None], r[:, :, None], c[:, None, :]]
+
+
+def _identity(x: torch.Tensor) -> torch.Tensor:
+    return x
 
 
 def _softmax_maps(x: torch.Tensor) -> torch.Tensor:

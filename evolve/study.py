@@ -38,6 +38,9 @@ DISTANCE_INPUTS = {"policy.inputs": ["current", "goal", "current_only", "goal_on
                    "layers": [[6, 2]]}
 """The improved presets' four maps and each cell's distance to the thread and to the goal."""
 
+PICK_INPUT = {"policy.inputs": ["current", "goal", "current_only", "goal_only", "pick"], "layers": [[5, 2]]}
+"""The improved presets' four maps and the grasped node's cell: the place map depends on the pick."""
+
 THREE_LAYERS_RELU = {"layers": [[4, 4], [4, 4], [4, 2]], "kernel_size": 17, "policy.activation": "relu"}
 """Three layers of 17 x 17 kernels with ReLU between them, over the improved preset's four maps."""
 
@@ -142,6 +145,7 @@ STUDIES = {
             "tasks_128_x_150": {"tasks": 128, "generations": 150},
             "tasks_128_x_200": {"tasks": 128, "generations": 200},
             "tasks_256": {"tasks": 256},
+            "pick_input": PICK_INPUT,
         },
         continues={"tasks_128_x_150": "tasks_128", "tasks_128_x_200": "tasks_128_x_150"},
     ),

@@ -73,6 +73,8 @@ class SupervisedConfig:
         if not 0 < self.learning_rate < 1:
             raise ValueError(f"learning_rate must be in (0, 1), got {self.learning_rate!r}")
         object.__setattr__(self, "inputs", self.policy_config.inputs)
+        if "pick" in self.inputs:
+            raise ValueError("inputs: the pick map is not a supervised input (it holds the policy's own pick)")
         if self.layers[0][0] != len(self.inputs):
             raise ValueError(f"layers: the first layer takes {self.layers[0][0]} maps but there are "
                              f"{len(self.inputs)} inputs ({', '.join(self.inputs)})")

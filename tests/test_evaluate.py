@@ -73,3 +73,38 @@ def test_oracle_solves_kinematic_tasks_and_beats_the_random_policy():
         rand = random_policy(backend, tasks, seed=0)
         assert cells.mean() < 0.3 < rand.mean()
         assert np.array_equal(rand[5:], random_policy(backend, tasks.subset(slice(5, None)), seed=0, index=range(5, 16)))
+
+
+def test_the_pick_map_shows_the_place_map_the_grasped_node_as_a_second_pass_would():
+    import torch
+
+    from evolve.policy import PolicyConfig, decode, input_maps, reference_forward
+    from mjthread.geometry import point_to_cell
+
+    rng = np.random.default_rng(3)
+    backend = make_backend("kinematic", n_nodes=12)
+    tasks = make_tasks(backend, 5, moves=2, rng=rng)
+    R, P, names = 16, 3, ("current", "goal", "pick")
+    kernels = rng.normal(size=(P, 2, 3, 9, 9)).astype(np.float32)
+    kernels[:, 1, 2] *= 20  # a strong pick kernel: the place must move with the pick
+    policy = PolicyConfig(inputs=names, pick_on_thread=True)
+    rollout = Evaluator(backend, resolution=R, policy=policy).rollout_kernels([kernels], tasks)
+    for p in range(P):  # the slow reference: each move, the CNN twice, the pick map one-hot on the grasped node
+        state = tasks.start
+        for move in range(2):
+            view = backend.observe(state, R)
+            x = input_maps(view, backend.observe(tasks.goal, R), names)
+            first = reference_forward([kernels[p:p + 1]], x)[0]
+            node, _ = decode(first, state, pick_mask=view)
+            rows, cols = point_to_cell(state[np.arange(5), node], R)
+            x[np.arange(5), 2, rows, cols] = 1.0
+            second = reference_forward([kernels[p:p + 1]], x)[0]
+            again, target = decode(torch.stack([first[:, 0], second[:, 1]], dim=1), state, pick_mask=view)
+            assert np.array_equal(again, node) and np.array_equal(rollout.nodes[p, :, move], node)
+            assert np.allclose(rollout.targets[p, :, move], target)
+            state = backend.apply(state, node, target)
+    plain = Evaluator(backend, resolution=R, policy=PolicyConfig(inputs=names, pick_on_thread=True))
+    kernels[:, 1, 2] = 0  # without its pick kernel the place map is the one-pass map
+    no_pick = plain.rollout_kernels([kernels], tasks)
+    one_pass = Evaluator(backend, resolution=R, policy=PolicyConfig(inputs=names[:2], pick_on_thread=True))
+    assert np.array_equal(no_pick.targets, one_pass.rollout_kernels([kernels[:, :, :2]], tasks).targets)

@@ -192,3 +192,19 @@ def test_bad_kernel_shapes_and_methods():
         cnn_forward([np.zeros((1, 2, 2, 3, 3), np.float32)], np.zeros((1, 2, 8, 8), np.uint8), method="winograd")
     with pytest.raises(ValueError, match="decode|maps"):
         decode(np.zeros((2, 3, 8, 8)), np.zeros((2, 4, 2)))
+
+
+def test_pick_term_is_the_convolution_of_a_one_hot_map():
+    from evolve.policy import pick_term
+
+    rng = np.random.default_rng(5)
+    R, k, B = 12, 7, 6
+    w = rng.normal(size=(B, k, k)).astype(np.float32)
+    rows, cols = rng.integers(0, R, B), rng.integers(0, R, B)
+    rows[0], cols[0] = 0, R - 1  # a corner: the kernel reaches past the field
+    term = pick_term(w, rows, cols, R)
+    for b in range(B):
+        x = torch.zeros((1, 1, R, R))
+        x[0, 0, rows[b], cols[b]] = 1
+        expected = torch.nn.functional.conv2d(x, torch.as_tensor(w[b])[None, None], padding=k // 2)[0, 0]
+        assert np.allclose(term[b], expected.numpy(), atol=1e-6)
