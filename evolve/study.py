@@ -135,6 +135,7 @@ STUDIES = {
             "distinct_elite": {"distinct_elite": True},
             "mutation_rate_0.2": {"mutation_rate": 0.2},
             "tasks_128": {"tasks": 128},
+            "pick_input": PICK_INPUT,
         },
     ),
     "physics-search": dict(  # the improved-one-step preset trained on the cable as `make physics` does, with more tasks or generations
