@@ -116,8 +116,8 @@ class Evaluator:
                          if policy.place_on_goal else None)
             node, target = decode(flat_maps, current.reshape(P * T, n, 2), **masks)
             if pick_input is not None:  # the place map again, now seeing the grasped node's cell
-                flat_maps = self._place_after_pick(flat_maps.cpu().numpy(), kernels[0][:, 1, pick_input],
-                                                   current.reshape(P * T, n, 2), node)
+                flat_maps = _place_after_pick(flat_maps.cpu().numpy(), kernels[0][:, 1, pick_input],
+                                              current.reshape(P * T, n, 2), node)
                 node, target = decode(flat_maps, current.reshape(P * T, n, 2), **masks)
                 maps = torch.softmax(torch.as_tensor(flat_maps).reshape(P, T, 2, R * R), dim=-1).reshape(P, T, 2, R, R)
             if keep_maps:
@@ -134,17 +134,17 @@ class Evaluator:
         return Rollout(scores, states, nodes, targets, maps_kept, simulated, timings, backend.failures - failures)
 
 
-    def _place_after_pick(self, logits: np.ndarray, kernels: np.ndarray, states: np.ndarray, node: np.ndarray) -> np.ndarray:
-        """logits (B, 2, R, R) with the grasped node's one-hot cell added to the place map's input
-        through each individual's place kernel on the pick map, kernels (P, k, k); B = P x T."""
-        B, R = logits.shape[0], logits.shape[-1]
-        grasped = states[np.arange(B), np.maximum(node, 0)]
-        rows, cols = point_to_cell(grasped, R)
-        individual = np.repeat(np.arange(kernels.shape[0]), B // kernels.shape[0])
-        term = pick_term(np.asarray(kernels, np.float32)[individual], rows, cols, R)
-        out = logits.copy()
-        out[:, 1] += np.where((node >= 0)[:, None, None], term, 0.0)
-        return out
+def _place_after_pick(logits: np.ndarray, kernels: np.ndarray, states: np.ndarray, node: np.ndarray) -> np.ndarray:
+    """logits (B, 2, R, R) with the grasped node's one-hot cell added to the place map's input
+    through each individual's place kernel on the pick map, kernels (P, k, k); B = P x T."""
+    B, R = logits.shape[0], logits.shape[-1]
+    grasped = states[np.arange(B), np.maximum(node, 0)]
+    rows, cols = point_to_cell(grasped, R)
+    individual = np.repeat(np.arange(kernels.shape[0]), B // kernels.shape[0])
+    term = pick_term(np.asarray(kernels, np.float32)[individual], rows, cols, R)
+    out = logits.copy()
+    out[:, 1] += np.where((node >= 0)[:, None, None], term, 0.0)
+    return out
 
 
 def apply_unique(backend: Backend, states: np.ndarray, node: np.ndarray, target: np.ndarray) -> tuple[np.ndarray, int]:
