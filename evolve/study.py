@@ -7,9 +7,9 @@ command can be re-run until it completes. A variant that only runs longer than a
 (`continues`) starts from that variant's finished run of the same seed when there is one:
 a run does not depend on its generation count, so this is the run it would be from
 scratch. Runs go `--jobs` at a time, each in its own process with one torch thread (the
-same numbers as a run alone: results do not depend on threads). The JSON holds, per variant, each seed's final evaluation summary (policy and
-baselines on the same 512 fresh tasks per seed) and learning curve, and the pooled
-mean +- std over all seeds' tasks.
+same numbers as a run alone: results do not depend on threads). The JSON holds, per
+variant, each seed's final evaluation summary (policy and baselines on the same 512 fresh
+tasks per seed) and learning curve, and the pooled mean +- std over all seeds' tasks.
 """
 
 from __future__ import annotations
