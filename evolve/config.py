@@ -106,10 +106,11 @@ class TrainConfig:
         if self.layers[0][0] != len(self.policy_config.inputs):
             raise ConfigError(f"layers: the first layer takes {self.layers[0][0]} maps but the policy has "
                               f"{len(self.policy_config.inputs)} inputs ({', '.join(self.policy_config.inputs)})")
-        if "pick" in self.policy_config.inputs and len(self.layers) != 1:
-            raise ConfigError(f"policy.inputs: the pick map needs a one-layer CNN, but layers has {len(self.layers)}")
-        if "pick" in self.policy_config.inputs and self.lamarck_config.steps:
-            raise ConfigError("policy.inputs: Lamarckian tuning does not train the pick map's kernels; drop one of them")
+        if "pick" in self.policy_config.inputs:
+            if len(self.layers) != 1:
+                raise ConfigError(f"policy.inputs: the pick map needs a one-layer CNN, but layers has {len(self.layers)}")
+            if self.lamarck_config.steps:
+                raise ConfigError("policy.inputs: Lamarckian tuning does not train the pick map's kernels; drop one of them")
 
     @property
     def tasks_per_generation(self) -> int:

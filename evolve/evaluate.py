@@ -119,7 +119,8 @@ class Evaluator:
                 flat_maps = _place_after_pick(flat_maps.cpu().numpy(), kernels[0][:, 1, pick_input],
                                               current.reshape(P * T, n, 2), node)
                 node, target = decode(flat_maps, current.reshape(P * T, n, 2), **masks)
-                maps = torch.softmax(torch.as_tensor(flat_maps).reshape(P, T, 2, R * R), dim=-1).reshape(P, T, 2, R, R)
+                if keep_maps:  # maps as without the pick map: softmaxed
+                    maps = torch.softmax(torch.as_tensor(flat_maps).reshape(P, T, 2, R * R), dim=-1).reshape(P, T, 2, R, R)
             if keep_maps:
                 maps_kept.append(maps.cpu().numpy())
             lap("decode")
