@@ -21,7 +21,7 @@ class ConfigError(ValueError):
 
 
 LIMITS = {"moves": (1, 100), "generations": (1, 10**7), "population": (2, 100_000), "tasks": (0, 10**6),
-          "resolution": (8, 1024), "eval_tasks": (1, 10**6), "kernel_size": (1, 255), "seed": (0, 2**63 - 1)}
+          "resolution": (8, 1024), "eval_tasks": (1, 10**6), "select_tasks": (0, 10**6), "kernel_size": (1, 255), "seed": (0, 2**63 - 1)}
 """Allowed range of each integer setting (beyond them a run would not fit any machine)."""
 
 
@@ -73,6 +73,8 @@ class TrainConfig:
     """Overrides of evolve.lamarck.LamarckConfig fields (steps, individuals, ...): Lamarckian tuning from labelled moves; off by default."""
     eval_tasks: int = 512
     """Fresh tasks of the final evaluation of the best individual."""
+    select_tasks: int = 0
+    """Held-out tasks on which the distinct champions of the run's second half are scored to choose the final policy (0: the last generation's best, the paper's)."""
     device: str = "cpu"
     """Torch device for the CNN ("cpu", "cuda")."""
 

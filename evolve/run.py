@@ -6,7 +6,8 @@
     RUN/checkpoint.json    population, RNG states and the next generation (every generation)
     RUN/best.json          the best ensemble so far (genomes: resolution-free)
     RUN/best_kernels.npz   its kernels at the run's resolution, one array per layer
-    RUN/final.json         the final evaluation on fresh tasks, with the baselines
+    RUN/final.json         the final evaluation on fresh tasks, with the baselines (and, with
+                           select_tasks, how the final policy was chosen)
 
 Everything is JSON or .npz without pickles, written atomically. A killed run resumes from
 its checkpoint, losing at most the generation in progress, and ends bit-identical to a run
@@ -38,7 +39,7 @@ LOG_KEYS = ("generation", "best", "mean", "median", "worst", "seconds")
 """Numeric fields every log.jsonl line holds."""
 CHECKPOINT_FORMAT = "evolve.checkpoint/1"
 """Tag of checkpoint.json."""
-STREAMS = {"init": 0, "tasks": 1, "ga": 2, "final": 3, "lamarck": 4}
+STREAMS = {"init": 0, "tasks": 1, "ga": 2, "final": 3, "lamarck": 4, "select": 5}
 """Independent random streams of a run, spawned from its seed."""
 
 
@@ -102,11 +103,8 @@ class Run:
             raise RunError(f"{path} belongs to another run: its config differs from {self.folder / 'config.json'}")
         try:
             cppns = [CPPN.from_dict(c, f"{path}: cppns[{k}]") for k, c in enumerate(data["cppns"])]
-            population = []
-            for slots in data["population"]:
-                if not isinstance(slots, list) or any(isinstance(i, bool) or not isinstance(i, int) or not 0 <= i < len(cppns) for i in slots):
-                    raise ValueError(f"a population row must list CPPN indices in 0..{len(cppns) - 1}")
-                population.append(Ensemble(tuple(cppns[i] for i in slots), self.config.architecture))
+            population = [self._ensemble(slots, cppns) for slots in data["population"]]
+            champions = [(int(c["generation"]), self._ensemble(c["slots"], cppns)) for c in data.get("champions", [])]
             generators = {name: _generator(state) for name, state in data["rng"].items()}
             generation = data["generation"]
         except (KeyError, TypeError, IndexError, ValueError, AttributeError) as exc:
@@ -122,7 +120,14 @@ class Run:
             memory = None
         if memory is None or memory.shape != (2, self.config.population) or not np.isfinite(memory).all():
             raise RunError(f"{path} is corrupt: memory must be 2 rows of {self.config.population} finite numbers")
-        return {"generation": generation, "population": population, "rng": generators, "memory": memory}
+        return {"generation": generation, "population": population, "rng": generators, "memory": memory,
+                "champions": champions}
+
+    def _ensemble(self, slots, cppns: list[CPPN]) -> Ensemble:
+        """The ensemble of one checkpoint row (CPPN indices)."""
+        if not isinstance(slots, list) or any(isinstance(i, bool) or not isinstance(i, int) or not 0 <= i < len(cppns) for i in slots):
+            raise ValueError(f"an ensemble row must list CPPN indices in 0..{len(cppns) - 1}")
+        return Ensemble(tuple(cppns[i] for i in slots), self.config.architecture)
 
     def best(self) -> Ensemble:
         """The best ensemble saved so far (best.json, else the checkpoint's elite)."""
@@ -202,9 +207,10 @@ class Run:
             generators, start = {"tasks": stream(cfg.seed, "tasks"), "ga": stream(cfg.seed, "ga")}, 0
             if cfg.lamarck_config.steps:
                 generators["lamarck"] = stream(cfg.seed, "lamarck")
-            memory = np.zeros((2, cfg.population))
+            memory, champions = np.zeros((2, cfg.population)), []
         else:
             population, generators, start, memory = state["population"], state["rng"], state["generation"], state["memory"]
+            champions = [c for c in state["champions"] if c[0] < start]
         log = [entry for entry in self.log() if entry["generation"] < start]
         _progress(out, f"run {self.folder}: {cfg.backend} backend, {cfg.moves}-move tasks, population {cfg.population}, "
                        f"{cfg.tasks_per_generation} tasks/generation, seed {cfg.seed}"
@@ -225,6 +231,8 @@ class Run:
                 kept = rank(selection)[: cfg.ga.elite_count]
                 memory = np.concatenate([memory[:, kept], np.zeros((2, cfg.population - kept.size))], axis=1)
             population, breeding = next_generation(population, selection, generators["ga"], cfg.ga, cfg.cppn_config)
+            if cfg.select_tasks and (not champions or champions[-1][1] != population[0]):
+                champions.append((generation, population[0]))
             tuning = None
             if cfg.lamarck_config.steps:
                 population, tuning = tune_population(population, backend, generators["lamarck"], cfg.lamarck_config,
@@ -241,53 +249,93 @@ class Run:
                 **({"lamarck": tuning} if tuning else {}),
             }
             log.append(entry)
-            self._save(generation + 1, population, generators, log, memory)
+            self._save(generation + 1, population, generators, log, memory, champions)
             _progress(out, f"{_bar(generation + 1, cfg.generations)} gen {generation + 1:4d}/{cfg.generations}  best {entry['best']:.3f}  median {entry['median']:.3f}  "
                            f"mean {entry['mean']:.3f}  worst {entry['worst']:.3f}  {seconds:5.1f} s "
                            f"(cnn {rollout.timings['cnn']:.1f}, sim {rollout.timings['simulate']:.1f})")
-        final = self.evaluate(population[0], backend, tasks=cfg.eval_tasks, seed=cfg.seed)
+        chosen, selection = population[0], None
+        if cfg.select_tasks:
+            chosen, selection = self._select(champions, population[0], backend, executor)
+            self._write_best(chosen)
+            _progress(out, f"chose the champion of generation {selection['chosen_generation']} of "
+                           f"{len(selection['candidates'])} on {cfg.select_tasks} held-out tasks")
+        final = self.evaluate(chosen, backend, tasks=cfg.eval_tasks, seed=cfg.seed,
+                              compare=population[0] if selection else None)
+        if selection:
+            final["selection"] = {**selection, "last_best": final.pop("compare")}
         final["training_seconds"] = round(sum(e["seconds"] for e in log), 1)
         write_json(self.folder / "final.json", final)
         _progress(out, format_evaluation(final))
         return final
 
+    def _select(self, champions: list[tuple[int, Ensemble]], last: Ensemble, backend: Backend,
+                executor) -> tuple[Ensemble, dict]:
+        """The distinct champion of generations >= generations // 2 that scores best on
+        `select_tasks` held-out tasks (stream "select", apart from the training and final tasks),
+        and the record of the choice. `champions`: (generation, the best after it) where the best
+        changed, in order; a champion counts from where it first led."""
+        cfg = self.config
+        since = cfg.generations // 2
+        candidates, seen = [], set()
+        ends = [g - 1 for g, _ in champions[1:]] + [cfg.generations - 1]
+        for (generation, ensemble), end in zip(champions, ends):
+            if end >= since and ensemble not in seen:
+                candidates.append((generation, ensemble))
+                seen.add(ensemble)
+        if last not in seen:  # a checkpoint from before select_tasks recorded champions
+            candidates.append((cfg.generations - 1, last))
+        tasks = make_tasks(backend, cfg.select_tasks, moves=cfg.moves, rng=stream(cfg.seed, "select"), threshold=cfg.threshold)
+        fitness = executor.rollout([e for _, e in candidates], tasks).fitness
+        best = int(rank(fitness)[0])
+        return candidates[best][1], {
+            "tasks": cfg.select_tasks, "since_generation": since, "chosen_generation": candidates[best][0],
+            "candidates": [{"generation": g, "score": float(f)} for (g, _), f in zip(candidates, fitness)],
+        }
+
+    def _write_best(self, best: Ensemble) -> None:
+        write_text(self.folder / "best.json", best.to_json())
+        kernels = best.kernels(best.architecture.kernel_size_at(self.config.resolution))
+        write_npz(self.folder / "best_kernels.npz", **{f"layer{k}": w for k, w in enumerate(kernels)})
+
     def _save(self, generation: int, population: list[Ensemble], generators: dict, log: list[dict],
-              memory: np.ndarray) -> None:
+              memory: np.ndarray, champions: list[tuple[int, Ensemble]]) -> None:
         """Write the state after `generation` generations. checkpoint.json goes last: it is the
         commit point. A kill before it leaves the previous checkpoint, and resuming from it
         redoes the generation, rewriting the log's last line and the best files identically."""
         cppns, index = [], {}
-        slots = []
-        for ensemble in population:
-            row = []
+
+        def row(ensemble: Ensemble) -> list[int]:
             for cppn in ensemble.cppns:
                 if cppn not in index:
                     index[cppn] = len(cppns)
                     cppns.append(cppn.to_dict())
-                row.append(index[cppn])
-            slots.append(row)
+            return [index[cppn] for cppn in ensemble.cppns]
+
+        slots = [row(ensemble) for ensemble in population]
+        hall = [{"generation": g, "slots": row(ensemble)} for g, ensemble in champions]
         write_text(self.folder / "log.jsonl", "".join(json.dumps(entry) + "\n" for entry in log))
-        best = population[0]
-        write_text(self.folder / "best.json", best.to_json())
-        kernels = best.kernels(best.architecture.kernel_size_at(self.config.resolution))
-        write_npz(self.folder / "best_kernels.npz", **{f"layer{k}": w for k, w in enumerate(kernels)})
+        self._write_best(population[0])
         write_json(self.folder / "checkpoint.json", {
             "format": CHECKPOINT_FORMAT, "generation": generation, "config": self.config.to_dict(),
             "rng": {name: g.bit_generator.state for name, g in generators.items()},
             "cppns": cppns, "population": slots, "memory": memory.tolist(),
+            **({"champions": hall} if champions else {}),
         })
 
     # ---- evaluation --------------------------------------------------------------------
 
-    def evaluate(self, ensemble: Ensemble, backend: Backend, *, tasks: int, seed: int, moves: int | None = None) -> dict:
+    def evaluate(self, ensemble: Ensemble, backend: Backend, *, tasks: int, seed: int, moves: int | None = None,
+                 compare: Ensemble | None = None) -> dict:
         """Score `ensemble` on `tasks` fresh tasks (seeded; `moves` each, default the run's) beside the
-        baselines: a JSON-ready dict."""
+        baselines: a JSON-ready dict. `compare`: another ensemble scored on the same tasks ("compare")."""
         cfg = self.config
         began = time.perf_counter()
         moves = cfg.moves if moves is None else moves
         batch = make_tasks(backend, tasks, moves=moves, rng=stream(seed, "final"), threshold=cfg.threshold)
-        rollout = self.evaluator(backend).rollout([ensemble], batch)
+        rollout = self.evaluator(backend).rollout([ensemble] + ([compare] if compare is not None else []), batch)
         every = {"policy": rollout.scores[0], **baselines(backend, batch, seed=seed, resolution=cfg.resolution)}
+        extra = {} if compare is None else {"compare": {**_summary(rollout.scores[1]),
+                                                       "scores": [float(v) for v in rollout.scores[1]]}}
         return {
             "backend": backend.name, "moves": moves, "tasks": tasks, "seed": seed,
             **{name: _summary(s) for name, s in every.items()},
@@ -295,6 +343,7 @@ class Run:
             "seconds": round(time.perf_counter() - began, 2),
             "baselines": DESCRIPTIONS,
             "scores": {name: [float(v) for v in s] for name, s in every.items()},
+            **extra,
         }
 
 

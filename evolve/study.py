@@ -136,6 +136,7 @@ STUDIES = {
             "mutation_rate_0.2": {"mutation_rate": 0.2},
             "tasks_128": {"tasks": 128},
             "pick_input": PICK_INPUT,
+            "select_256": {"select_tasks": 256},
         },
     ),
     "physics-search": dict(  # the improved-one-step preset trained on the cable as `make physics` does, one change each
@@ -147,6 +148,7 @@ STUDIES = {
             "tasks_128_x_200": {"tasks": 128, "generations": 200},
             "tasks_256": {"tasks": 256},
             "pick_input": PICK_INPUT,
+            "select_256": {"select_tasks": 256},
         },
         continues={"tasks_128_x_150": "tasks_128", "tasks_128_x_200": "tasks_128_x_150"},
     ),

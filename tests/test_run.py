@@ -183,7 +183,8 @@ def test_existing_run_is_not_overwritten(tmp_path):
 
 
 @pytest.mark.parametrize("changes, match", [({"generations": 0}, "generations"), ({"colour": 1}, "unknown setting"),
-                                            ({"layers": [[2, 3], [2, 2]]}, "architecture"), ({"cppn": {"grow": 2}}, "grow")])
+                                            ({"layers": [[2, 3], [2, 2]]}, "architecture"), ({"cppn": {"grow": 2}}, "grow"),
+                                            ({"select_tasks": -1}, "select_tasks")])
 def test_bad_config_values(changes, match):
     with pytest.raises(ConfigError, match=match):
         tiny(**changes)
@@ -232,3 +233,42 @@ def test_a_run_from_before_a_config_field_existed_still_resumes(tmp_path):
         path.write_text(json.dumps(data))
     assert main(["train", "--out", str(run.folder), "--resume", "--generations", "3", "--quiet"]) == 0
     assert Run.open(run.folder).checkpoint()["generation"] == 3
+
+
+def test_select_tasks_picks_the_champion_best_on_held_out_tasks_without_changing_the_search(tmp_path, monkeypatch):
+    from evolve.run import stream
+    from mjthread import make_tasks
+
+    config = tiny(generations=6, population=6, select_tasks=8, mutation_rate=0.5)
+    run = Run.create(tmp_path / "select", config)
+    run.train(out=None)
+    plain = Run.create(tmp_path / "plain", tiny(generations=6, population=6, mutation_rate=0.5))
+    plain.train(out=None)
+    checkpoint, plain_checkpoint = run.checkpoint(), plain.checkpoint()
+    assert checkpoint["population"] == plain_checkpoint["population"] and plain_checkpoint["champions"] == []
+    champions = checkpoint["champions"]
+    assert champions[-1][1] == checkpoint["population"][0]
+    assert all(a[0] < b[0] and a[1] != b[1] for a, b in zip(champions, champions[1:]))
+
+    final = json.loads((run.folder / "final.json").read_text())
+    selection = final["selection"]
+    # the candidates: every champion still leading at generation 3 or later, each scored alone
+    ends = [g - 1 for g, _ in champions[1:]] + [5]
+    candidates = [(g, e) for (g, e), end in zip(champions, ends) if end >= 3]
+    assert [c["generation"] for c in selection["candidates"]] == [g for g, _ in candidates]
+    backend = run.backend()
+    held_out = make_tasks(backend, 8, moves=1, rng=stream(0, "select"), threshold=0.1)
+    scores = [float(run.evaluator(backend).rollout([e], held_out).fitness[0]) for _, e in candidates]
+    assert [c["score"] for c in selection["candidates"]] == pytest.approx(scores, abs=1e-12)
+    best = int(np.argmin(scores))
+    assert selection["chosen_generation"] == candidates[best][0] and run.best() == candidates[best][1]
+    final_tasks = make_tasks(backend, 8, moves=1, rng=stream(0, "final"), threshold=0.1)
+    last = run.evaluator(backend).rollout([checkpoint["population"][0]], final_tasks)
+    assert selection["last_best"]["scores"] == pytest.approx(last.scores[0].tolist(), abs=1e-12)
+    assert plain.final()["scores"]["policy"] == selection["last_best"]["scores"]
+
+    for kill_during in (4, 7):  # in a generation, in the selection
+        killed = Run.create(tmp_path / f"killed{kill_during}", config)
+        kill_and_resume(monkeypatch, killed, kill_during)
+        assert_same_run(run, killed)
+        assert killed.final()["selection"] == selection and killed.checkpoint()["champions"] == champions
