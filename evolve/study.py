@@ -149,6 +149,7 @@ STUDIES = {
             "tasks_256": {"tasks": 256},
             "pick_input": PICK_INPUT,
             "select_256": {"select_tasks": 256},
+            "elite_memory_select_256": {"elite_memory": True, "select_tasks": 256},
         },
         continues={"tasks_128_x_150": "tasks_128", "tasks_128_x_200": "tasks_128_x_150"},
     ),
@@ -158,7 +159,7 @@ STUDIES = {
         seeds=(0, 1),
         variants={"paper": {}, "pick_on_thread": {"policy.pick_on_thread": True},
                   "diff_inputs": {"policy.inputs": ["current", "goal", "goal_only"], "layers": [[3, 2], [2, 2]]},
-                  "paper_x_3": {"generations": 3}},
+                  "paper_x_3": {"generations": 3}, "select": {"select_tasks": 4}},
         continues={"paper_x_3": "paper"},
     ),
 }
@@ -218,24 +219,37 @@ def check_continues(study: dict) -> None:
             raise ValueError(f"variant {variant} continues {source} but differs from it in more than generations")
 
 
-def collect(name: str, study: dict, runs: Path) -> dict:
-    """The study's JSON: per variant, per seed summaries and curves, pooled over seeds."""
+def collect(name: str, study: dict, runs: Path, previous: dict | None = None) -> dict:
+    """The study's JSON: per variant, per seed summaries and curves, pooled over seeds. A variant
+    none of whose run folders exist keeps its entry in `previous` (the JSON collected before:
+    run folders are not committed, results are). With `select_tasks`, `last_best` is the last
+    generation's best on the same final tasks."""
     variants = {}
     for variant in study["variants"]:
+        folders = [runs / name / f"{variant}-s{seed}" for seed in study["seeds"]]
+        if previous and variant in previous.get("variants", {}) and not any(f.exists() for f in folders):
+            variants[variant] = previous["variants"][variant]
+            continue
         per_seed, pooled = [], {}
-        for seed in study["seeds"]:
-            folder = runs / name / f"{variant}-s{seed}"
+        for seed, folder in zip(study["seeds"], folders):
             if not (folder / "final.json").is_file():
                 per_seed.append({"seed": seed, "folder": str(folder), "unfinished": True})
                 continue
             final = json.loads((folder / "final.json").read_text())
             log = [json.loads(line) for line in (folder / "log.jsonl").read_text().splitlines() if line.strip()]
+            scores = dict(final["scores"])
+            selection = final.get("selection")
+            if selection:
+                scores["last_best"] = selection["last_best"]["scores"]
             per_seed.append({"seed": seed, "folder": str(folder), "training_seconds": final.get("training_seconds"),
                              "no_manipulation": final.get("no_manipulation"),
                              **{k: final[k] for k in final["scores"]},
+                             **({"last_best": {k: v for k, v in selection["last_best"].items() if k != "scores"},
+                                 "chosen_generation": selection["chosen_generation"],
+                                 "candidates": len(selection["candidates"])} if selection else {}),
                              "curve": {"best": [e["best"] for e in log], "median": [e["median"] for e in log]}})
-            for k, scores in final["scores"].items():
-                pooled.setdefault(k, []).extend(scores)
+            for k, values in scores.items():
+                pooled.setdefault(k, []).extend(values)
         variants[variant] = {
             "overrides": study["variants"][variant],
             "pooled": {k: {"mean": float(np.mean(v)), "std": float(np.std(v)), "tasks": len(v)} for k, v in pooled.items()},
@@ -268,8 +282,8 @@ def main(argv: list[str] | None = None) -> int:
     with concurrent.futures.ProcessPoolExecutor(max(1, args.jobs)) as pool:
         for done in concurrent.futures.as_completed([pool.submit(train_one, *job) for job in jobs]):
             print(f"finished {done.result()} ({time.time() - began:.0f} s)", file=sys.stderr, flush=True)
-    result = collect(args.name, study, args.runs)
     out = args.out or Path("results") / f"{args.name}.json"
+    result = collect(args.name, study, args.runs, json.loads(out.read_text()) if out.is_file() else None)
     write_json(out, result)
     for variant, v in result["variants"].items():
         s = v["pooled"]

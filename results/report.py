@@ -43,6 +43,9 @@ def study(name: str) -> str:
         note = "" if v["finished"] else f" ({len(done)} of {len(v['per_seed'])} seeds)"
         rows.append(f"| {variant} | {pm(p['policy'])}{note} | {seeds} | {pm(p['heuristic'])} | {pm(p['oracle_cells'])} | "
                     f"{100 * share:.0f}% | {minutes:.1f} |")
+        if "last_best" in p:  # the same runs' last best, before the choice on held-out tasks
+            last = ", ".join(f"{s['last_best']['mean']:.3f}" for s in done)
+            rows.append(f"| {variant}, the last best instead | {pm(p['last_best'])}{note} | {last} | | | | |")
     return "\n".join(rows)
 
 

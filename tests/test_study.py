@@ -1,4 +1,5 @@
 import json
+import shutil
 
 from evolve.study import STUDIES, main, settings
 
@@ -15,9 +16,19 @@ def test_tiny_study_trains_every_variant_and_collects_them(tmp_path, capsys):
         assert pooled["tasks"] == 16 and len(variant["per_seed"][0]["curve"]["best"]) == settings(study, name, 0)["generations"]
         config = json.loads((tmp_path / "runs" / "tiny" / f"{name}-s1" / "config.json").read_text())
         assert config == {**config, **{k: v for k, v in settings(study, name, 1).items() if "." not in k}}
+    chosen = result["variants"]["select"]
+    assert chosen["pooled"]["last_best"]["tasks"] == 16 and all(s["candidates"] >= 1 for s in chosen["per_seed"])
+    assert chosen["pooled"]["last_best"] == result["variants"]["paper"]["pooled"]["policy"]  # the same search
     first = out.read_text()
     assert main(["tiny", "--runs", str(tmp_path / "runs"), "--out", str(out), "--jobs", "1"]) == 0  # finished runs are kept
     assert json.loads(out.read_text())["variants"] == json.loads(first)["variants"]
+    for seed in (0, 1):  # runs deleted, results kept: a re-collection keeps the committed rows
+        shutil.rmtree(tmp_path / "runs" / "tiny" / f"select-s{seed}")
+    assert main(["tiny", "--runs", str(tmp_path / "runs"), "--out", str(out), "--collect"]) == 0
+    assert json.loads(out.read_text())["variants"] == json.loads(first)["variants"]
+    shutil.rmtree(tmp_path / "runs" / "tiny" / "paper-s1")  # one seed gone: that run is unfinished now
+    assert main(["tiny", "--runs", str(tmp_path / "runs"), "--out", str(out), "--collect"]) == 0
+    assert json.loads(out.read_text())["variants"]["paper"]["per_seed"][1]["unfinished"]
 
 
 def test_a_longer_variant_continues_the_shorter_run_and_matches_a_run_from_scratch(tmp_path):
