@@ -255,7 +255,7 @@ class Run:
                            f"(cnn {rollout.timings['cnn']:.1f}, sim {rollout.timings['simulate']:.1f})")
         chosen, selection = population[0], None
         if cfg.select_tasks:
-            chosen, selection = self._select(champions, population[0], backend, executor)
+            chosen, selection = self._select(champions, backend, executor)
             self._write_best(chosen)
             _progress(out, f"chose the champion of generation {selection['chosen_generation']} of "
                            f"{len(selection['candidates'])} on {cfg.select_tasks} held-out tasks")
@@ -268,8 +268,7 @@ class Run:
         _progress(out, format_evaluation(final))
         return final
 
-    def _select(self, champions: list[tuple[int, Ensemble]], last: Ensemble, backend: Backend,
-                executor) -> tuple[Ensemble, dict]:
+    def _select(self, champions: list[tuple[int, Ensemble]], backend: Backend, executor) -> tuple[Ensemble, dict]:
         """The distinct champion of generations >= generations // 2 that scores best on
         `select_tasks` held-out tasks (stream "select", apart from the training and final tasks),
         and the record of the choice. `champions`: (generation, the best after it) where the best
@@ -282,8 +281,6 @@ class Run:
             if end >= since and ensemble not in seen:
                 candidates.append((generation, ensemble))
                 seen.add(ensemble)
-        if last not in seen:  # a checkpoint from before select_tasks recorded champions
-            candidates.append((cfg.generations - 1, last))
         tasks = make_tasks(backend, cfg.select_tasks, moves=cfg.moves, rng=stream(cfg.seed, "select"), threshold=cfg.threshold)
         fitness = executor.rollout([e for _, e in candidates], tasks).fitness
         best = int(rank(fitness)[0])
