@@ -21,7 +21,7 @@ class ConfigError(ValueError):
 
 
 LIMITS = {"moves": (1, 100), "generations": (1, 10**7), "population": (2, 100_000), "tasks": (0, 10**6),
-          "resolution": (8, 1024), "eval_tasks": (1, 10**6), "select_tasks": (0, 10**6), "kernel_size": (1, 255), "seed": (0, 2**63 - 1)}
+          "resolution": (8, 1024), "eval_tasks": (1, 10**6), "select_tasks": (0, 10**6), "islands": (1, 100_000), "migration_every": (0, 10**7), "kernel_size": (1, 255), "seed": (0, 2**63 - 1)}
 """Allowed range of each integer setting (beyond them a run would not fit any machine)."""
 
 
@@ -61,6 +61,10 @@ class TrainConfig:
     """Share of mutations that replace a CPPN (the rest copy another slot)."""
     distinct_elite: bool = GAConfig().distinct_elite
     """Keep only distinct ensembles in the elite (off: clones may fill it, as in the paper)."""
+    islands: int = GAConfig().islands
+    """Sub-populations bred apart (docs/policy.md); 1: one population, the paper's."""
+    migration_every: int = 0
+    """With islands: every this many generations each island's best joins the next island in a ring (0: never)."""
     cppn: dict = dataclasses.field(default_factory=dict)
     """Overrides of evolve.cppn.CPPNConfig fields (grow, max_depth, ...)."""
     elite_memory: bool = False
@@ -92,6 +96,8 @@ class TrainConfig:
             raise ConfigError(f"fitness_clip must be a finite number >= 0 (0: off), got {self.fitness_clip!r}")
         if not isinstance(self.elite_memory, bool):
             raise ConfigError(f"elite_memory must be true or false, got {self.elite_memory!r}")
+        if self.elite_memory and self.islands > 1:
+            raise ConfigError("elite_memory ranks one population's elite and does not combine with islands; drop one of them")
         for name in ("backend_options", "cppn", "policy", "lamarck"):
             if not isinstance(getattr(self, name), dict):
                 raise ConfigError(f"{name} must be a table of settings, got {getattr(self, name)!r}")
@@ -126,7 +132,7 @@ class TrainConfig:
     @property
     def ga(self) -> GAConfig:
         return GAConfig(self.population, self.elite, self.mutation_rate, self.modify_share, self.replace_share,
-                        self.distinct_elite)
+                        self.distinct_elite, self.islands)
 
     @property
     def cppn_config(self) -> CPPNConfig:

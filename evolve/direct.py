@@ -68,6 +68,8 @@ def per_layer(kernels: np.ndarray, config: TrainConfig) -> list[np.ndarray]:
 
 def evolve_direct(config: TrainConfig, *, sigma: float = 0.1, out=sys.stderr) -> dict:
     """Run the direct-encoding GA; returns the result (learning curve and final evaluation)."""
+    if config.islands > 1:
+        raise ConfigError("islands: the direct-encoding GA breeds one population; set islands = 1")
     backend = make_backend(config.backend, **config.backend_options)
     evaluator = Evaluator(backend, resolution=config.resolution, device=config.device, policy=config.policy_config)
     size = config.architecture.kernel_size_at(config.resolution)

@@ -6,6 +6,12 @@ from one of two distinct random elite parents with probability 1/2 each (crossov
 each of its CPPNs mutates with probability 0.05: half of the mutations modify the CPPN
 (`evolve.cppn.modify`), a quarter replace it by a new random CPPN, a quarter copy the CPPN
 of another slot of the same child.
+
+With `islands` > 1 the population is that many sub-populations of equal size (contiguous
+blocks), each bred from its own elite only; on a migration generation each island's best
+replaces the last child of the next island in a ring. The blocks are then rotated (which
+keeps the ring) so that the island holding the generation's best comes first: index 0 is
+always the best, as without islands.
 """
 
 from __future__ import annotations
@@ -35,6 +41,8 @@ class GAConfig:
     """Share of mutations that replace it by a new random CPPN (the rest copy another slot)."""
     distinct_elite: bool = False
     """Keep only distinct ensembles in the elite: a clone of a kept one yields its place to the next best (off: the paper's)."""
+    islands: int = 1
+    """Sub-populations of population / islands individuals, each bred from its own elite (1: one population, the paper's)."""
 
     def __post_init__(self):
         if isinstance(self.population, bool) or not isinstance(self.population, int) or self.population < 2:
@@ -49,11 +57,21 @@ class GAConfig:
             raise ValueError(f"distinct_elite must be true or false, got {self.distinct_elite!r}")
         if self.elite <= 0.0:
             raise ValueError(f"elite must be > 0 (at least one individual is kept), got {self.elite}")
+        if isinstance(self.islands, bool) or not isinstance(self.islands, int) or self.islands < 1:
+            raise ValueError(f"islands must be an integer >= 1, got {self.islands!r}")
+        if self.population % self.islands or self.population // self.islands < 2:
+            raise ValueError(f"islands must divide the population into islands of at least 2, "
+                             f"got {self.islands} islands of a population of {self.population}")
+
+    @property
+    def island_size(self) -> int:
+        """Individuals per island."""
+        return self.population // self.islands
 
     @property
     def elite_count(self) -> int:
-        """Number of individuals kept: round(population * elite), at least 1."""
-        return max(1, int(round(self.population * self.elite)))
+        """Number of individuals kept per island: round(island_size * elite), at least 1."""
+        return max(1, int(round(self.island_size * self.elite)))
 
 
 @dataclasses.dataclass
@@ -79,23 +97,36 @@ def rank(fitness: np.ndarray) -> np.ndarray:
 
 
 def next_generation(population: Sequence[Ensemble], fitness: np.ndarray, rng: np.random.Generator,
-                    config: GAConfig = GAConfig(), cppn_config: CPPNConfig = CPPNConfig()) -> tuple[list[Ensemble], Breeding]:
-    """The next population: the elite (best first), then the children. Also returns the `Breeding` record."""
+                    config: GAConfig = GAConfig(), cppn_config: CPPNConfig = CPPNConfig(), *,
+                    migrate: bool = False) -> tuple[list[Ensemble], Breeding]:
+    """The next population: per island the elite (best first), then the children; the best
+    island first. `migrate`: each island's best replaces the next island's last child. Also
+    returns the `Breeding` record (parents index the island's elite)."""
     if len(population) != config.population or np.shape(fitness) != (config.population,):
         raise ValueError(f"need {config.population} individuals and fitness values, got {len(population)} and {np.shape(fitness)}")
-    elite = [population[i] for i in elite_indices(population, fitness, config)]
-    children = config.population - len(elite)
-    record = Breeding(parents=np.zeros((children, 2), dtype=np.int64))
-    offspring = []
-    for c in range(children):
-        a, b = two_parents(rng, len(elite))
-        record.parents[c] = (a, b)
-        offspring.append(_child(elite[a], elite[b], rng, config, cppn_config, record))
-    return elite + offspring, record
+    size, fitness = config.island_size, np.asarray(fitness, dtype=np.float64)
+    children = size - config.elite_count
+    record = Breeding(parents=np.zeros((config.islands * children, 2), dtype=np.int64))
+    blocks, heads = [], []
+    for i in range(config.islands):
+        members, scores = population[i * size:(i + 1) * size], fitness[i * size:(i + 1) * size]
+        kept = elite_indices(members, scores, config)
+        elite, offspring = [members[k] for k in kept], []
+        for c in range(i * children, (i + 1) * children):
+            a, b = two_parents(rng, len(elite))
+            record.parents[c] = (a, b)
+            offspring.append(_child(elite[a], elite[b], rng, config, cppn_config, record))
+        blocks.append(elite + offspring)
+        heads.append(scores[kept[0]])
+    if migrate and config.islands > 1:
+        for i in range(config.islands):
+            blocks[(i + 1) % config.islands][-1] = blocks[i][0]
+    first = int(rank(np.array(heads))[0])
+    return [e for block in blocks[first:] + blocks[:first] for e in block], record
 
 
 def elite_indices(population: Sequence[Ensemble], fitness: np.ndarray, config: GAConfig) -> np.ndarray:
-    """Indices of the elite, best first, (elite_count,). With `distinct_elite`, clones of a better
+    """Indices of the elite of one island (or of the population), best first, (elite_count,). With `distinct_elite`, clones of a better
     individual come last, kept only where there are fewer distinct ensembles than elite places."""
     order = rank(fitness)
     if config.distinct_elite:

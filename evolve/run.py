@@ -230,7 +230,9 @@ class Run:
                 selection = memory[0] / memory[1]
                 kept = rank(selection)[: cfg.ga.elite_count]
                 memory = np.concatenate([memory[:, kept], np.zeros((2, cfg.population - kept.size))], axis=1)
-            population, breeding = next_generation(population, selection, generators["ga"], cfg.ga, cfg.cppn_config)
+            migrate = cfg.migration_every > 0 and (generation + 1) % cfg.migration_every == 0
+            population, breeding = next_generation(population, selection, generators["ga"], cfg.ga, cfg.cppn_config,
+                                                   migrate=migrate)
             if cfg.select_tasks and (not champions or champions[-1][1] != population[0]):
                 champions.append((generation, population[0]))
             tuning = None

@@ -91,6 +91,7 @@ def test_same_seed_same_generation():
 @pytest.mark.parametrize("kwargs, match", [
     ({"population": 1}, "population"), ({"population": -4}, "population"), ({"mutation_rate": 1.5}, "mutation_rate"),
     ({"modify_share": 0.8, "replace_share": 0.5}, "exceed"), ({"population": 4, "elite": 0.0}, "elite"),
+    ({"population": 8, "islands": 3}, "islands"), ({"population": 8, "islands": 8}, "islands"), ({"islands": 0}, "islands"),
 ])
 def test_bad_ga_config(kwargs, match):
     with pytest.raises(ValueError, match=match):
@@ -101,3 +102,41 @@ def test_population_size_must_match():
     rng = np.random.default_rng(0)
     with pytest.raises(ValueError, match="individuals"):
         next_generation(population(rng, 3), np.zeros(3), rng, GAConfig(population=4))
+
+
+def island_of(new, old, size):
+    """The island (block of `size` in `old`) of each CPPN of each individual of `new`."""
+    home = {id(c): i // size for i, e in enumerate(old) for c in e.cppns}
+    return [{home[id(c)] for c in e.cppns} for e in new]
+
+
+def test_islands_breed_apart_and_the_best_island_comes_first():
+    rng = np.random.default_rng(7)
+    config = GAConfig(population=12, elite=0.5, mutation_rate=0.0, islands=3)
+    pop = population(rng, 12)
+    fitness = rng.random(12)
+    new, record = next_generation(pop, fitness, rng, config)
+    assert new[0] is pop[int(np.argmin(fitness))] and record.parents.shape == (6, 2)
+    homes = island_of(new, pop, 4)
+    for block in range(3):  # every member of a block descends from one island only, its elite first
+        origins = set().union(*homes[block * 4:(block + 1) * 4])
+        assert len(origins) == 1
+        island = origins.pop()
+        scores = fitness[island * 4:(island + 1) * 4]
+        assert [new[block * 4 + k] for k in range(2)] == [pop[island * 4 + j] for j in np.argsort(scores)[:2]]
+    order = [homes[block * 4].copy().pop() for block in range(3)]
+    assert order in ([0, 1, 2], [1, 2, 0], [2, 0, 1])  # rotated, the ring kept
+
+
+def test_migration_sends_each_islands_best_to_the_next_one_in_the_ring():
+    rng = np.random.default_rng(8)
+    config = GAConfig(population=12, elite=0.5, islands=3)
+    pop, fitness = population(rng, 12), rng.random(12)
+    stay, _ = next_generation(pop, fitness, np.random.default_rng(9), config)
+    moved, _ = next_generation(pop, fitness, np.random.default_rng(9), config, migrate=True)
+    for block in range(3):
+        assert moved[((block + 1) % 3) * 4 + 3] is moved[block * 4]  # the last place of the next block
+        assert moved[block * 4:block * 4 + 3] == stay[block * 4:block * 4 + 3]
+    single = GAConfig(population=12, elite=0.25)
+    assert next_generation(pop, fitness, np.random.default_rng(9), single, migrate=True)[0] == \
+        next_generation(pop, fitness, np.random.default_rng(9), single)[0]  # one island: nothing to migrate

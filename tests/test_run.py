@@ -184,7 +184,8 @@ def test_existing_run_is_not_overwritten(tmp_path):
 
 @pytest.mark.parametrize("changes, match", [({"generations": 0}, "generations"), ({"colour": 1}, "unknown setting"),
                                             ({"layers": [[2, 3], [2, 2]]}, "architecture"), ({"cppn": {"grow": 2}}, "grow"),
-                                            ({"select_tasks": -1}, "select_tasks")])
+                                            ({"select_tasks": -1}, "select_tasks"), ({"islands": 3}, "islands"),
+                                            ({"islands": 2, "elite_memory": True}, "elite_memory")])
 def test_bad_config_values(changes, match):
     with pytest.raises(ConfigError, match=match):
         tiny(**changes)
@@ -220,6 +221,18 @@ def test_elite_memory_ranks_elites_by_their_mean_and_resumes_bit_identical(tmp_p
     plain = Run.create(tmp_path / "plain", tiny(generations=4))
     plain.train(out=None)
     assert read(plain.folder)["checkpoint.json"] != read(straight.folder)["checkpoint.json"]  # the option changes the search
+
+
+def test_a_run_with_migrating_islands_resumes_bit_identical(tmp_path, monkeypatch):
+    islands = dict(population=8, islands=2, migration_every=2, generations=4)
+    straight = Run.create(tmp_path / "straight", tiny(**islands))
+    straight.train(out=None)
+    killed = Run.create(tmp_path / "killed", tiny(**islands))
+    kill_and_resume(monkeypatch, killed, 4)  # after the migration of generation 2
+    assert_same_run(straight, killed)
+    plain = Run.create(tmp_path / "plain", tiny(**{**islands, "islands": 1}))
+    plain.train(out=None)
+    assert read(plain.folder)["checkpoint.json"] != read(straight.folder)["checkpoint.json"]
 
 
 def test_a_run_from_before_a_config_field_existed_still_resumes(tmp_path):
