@@ -11,7 +11,9 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import signal
 import sys
+import threading
 from pathlib import Path
 
 import numpy as np
@@ -253,6 +255,8 @@ def main(argv: list[str] | None = None) -> int:
         args = parser().parse_args(argv)
     except SystemExit as exc:  # argparse: --help, --version, or a one-line usage error
         return exc.code if isinstance(exc.code, int) else 2
+    # SIGTERM (kill, a scheduler's stop) unwinds like Ctrl-C: worker processes are stopped with their trainer
+    previous = signal.signal(signal.SIGTERM, _interrupt) if threading.current_thread() is threading.main_thread() else None
     try:
         args.handler(args)
     except (ConfigError, RunError, ValueError, OSError, RuntimeError) as exc:  # RuntimeError: no offscreen GL
@@ -261,7 +265,14 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"evolve {args.command}: interrupted; resume with --resume", file=sys.stderr)
         return 130
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
     return 0
+
+
+def _interrupt(signum, frame):
+    raise KeyboardInterrupt
 
 
 if __name__ == "__main__":

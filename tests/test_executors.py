@@ -1,7 +1,12 @@
 """Executors: the same fitness and checkpoints everywhere, and faults that change nothing."""
 
 import json
+import os
+import signal
+import subprocess
 import sys
+import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -136,3 +141,25 @@ def test_ray_missing_gives_one_line_and_writes_nothing(tmp_path, monkeypatch, ca
 def test_make_executor_names_the_choices():
     with pytest.raises(ValueError, match="--executor"):
         make_executor("slurm", spec_of(config("kinematic")))
+
+
+def test_sigterm_stops_the_trainer_and_its_workers_and_keeps_the_checkpoint(tmp_path):
+    out = tmp_path / "run"
+    command = [sys.executable, "-m", "evolve", "train", "--backend", "kinematic", "--population", "4", "--tasks", "3",
+               "--generations", "1000000", "--set", "kernel_size=5", "--set", "layers=[[2, 2], [2, 2]]",
+               "--set", "backend_options.n_nodes=10", "--out", str(out), "--quiet", "--executor", "processes", "--workers", "2"]
+    trainer = subprocess.Popen(command, stderr=subprocess.PIPE, text=True, env={**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)})
+    children = Path(f"/proc/{trainer.pid}/task/{trainer.pid}/children")
+    deadline = time.monotonic() + 120
+    while not ((out / "checkpoint.json").exists() and len(children.read_text().split()) >= 2):  # the workers are up
+        assert trainer.poll() is None and time.monotonic() < deadline, "the trainer did not get going"
+        time.sleep(0.1)
+    workers = [int(pid) for pid in children.read_text().split()]
+    trainer.send_signal(signal.SIGTERM)
+    _, stderr = trainer.communicate(timeout=60)
+    assert trainer.returncode == 130 and "interrupted; resume with --resume" in stderr, stderr
+    alive = lambda pid: Path(f"/proc/{pid}").exists() and Path(f"/proc/{pid}/stat").read_text().split()[2] != "Z"
+    while any(alive(pid) for pid in workers):
+        assert time.monotonic() < deadline, f"workers {[p for p in workers if alive(p)]} outlived their trainer"
+        time.sleep(0.1)
+    assert Run.open(out).checkpoint()["generation"] >= 1
