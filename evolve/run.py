@@ -213,7 +213,8 @@ class Run:
             champions = [c for c in state["champions"] if c[0] < start]
         log = [entry for entry in self.log() if entry["generation"] < start]
         _progress(out, f"run {self.folder}: {cfg.backend} backend, {cfg.moves}-move tasks, population {cfg.population}, "
-                       f"{cfg.tasks_per_generation} tasks/generation, seed {cfg.seed}"
+                       f"{cfg.tasks_per_generation} tasks/generation, "
+                       + (f"{cfg.islands} islands, " if cfg.islands > 1 else "") + f"seed {cfg.seed}"
                        + (f", resuming at generation {start}" if start else ""))
         for generation in range(start, cfg.generations):
             began = time.perf_counter()
@@ -248,6 +249,7 @@ class Run:
                 "simulated": rollout.simulated, "failed": rollout.failed,
                 "no_manipulation": float((rollout.nodes < 0).mean()),
                 "mutations": {"modified": breeding.modified, "replaced": breeding.replaced, "copied": breeding.copied},
+                **({"island_best": [float(f) for f in fitness.reshape(cfg.islands, -1).min(axis=1)]} if cfg.islands > 1 else {}),
                 **({"lamarck": tuning} if tuning else {}),
             }
             log.append(entry)

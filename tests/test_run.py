@@ -230,6 +230,8 @@ def test_a_run_with_migrating_islands_resumes_bit_identical(tmp_path, monkeypatc
     killed = Run.create(tmp_path / "killed", tiny(**islands))
     kill_and_resume(monkeypatch, killed, 4)  # after the migration of generation 2
     assert_same_run(straight, killed)
+    log = straight.log()
+    assert all(len(e["island_best"]) == 2 and min(e["island_best"]) == e["best"] for e in log)
     plain = Run.create(tmp_path / "plain", tiny(**{**islands, "islands": 1}))
     plain.train(out=None)
     assert read(plain.folder)["checkpoint.json"] != read(straight.folder)["checkpoint.json"]
