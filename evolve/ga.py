@@ -126,8 +126,9 @@ def next_generation(population: Sequence[Ensemble], fitness: np.ndarray, rng: np
 
 
 def elite_indices(population: Sequence[Ensemble], fitness: np.ndarray, config: GAConfig) -> np.ndarray:
-    """Indices of the elite of one island (or of the population), best first, (elite_count,). With `distinct_elite`, clones of a better
-    individual come last, kept only where there are fewer distinct ensembles than elite places."""
+    """Indices of the elite of one island (or of the whole population), best first, (elite_count,).
+    With `distinct_elite`, clones of a better individual come last, kept only where there are
+    fewer distinct ensembles than elite places."""
     order = rank(fitness)
     if config.distinct_elite:
         seen, firsts, clones = set(), [], []
