@@ -151,6 +151,7 @@ STUDIES = {
             "select_256": {"select_tasks": 256},
             "elite_memory_select_256": {"elite_memory": True, "select_tasks": 256},
             "islands_4_select_256": {"islands": 4, "migration_every": 20, "select_tasks": 256},
+            "distance_inputs": DISTANCE_INPUTS,
         },
         continues={"tasks_128_x_150": "tasks_128", "tasks_128_x_200": "tasks_128_x_150"},
     ),
