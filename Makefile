@@ -84,7 +84,7 @@ supervised: $(STAMP)
 	$(PY) -m evolve.supervised --tasks 12800 --epochs 4 --layers 4,4 4,4 4,2 --kernel-size 17 $(FOUR_MAPS) --out results/supervised-12800-three-layers-17-masks.json
 
 # Every study of docs/results.md and docs/beyond.md (evolve/study.py; finished runs are kept),
-# then the sweep of kinematic settings. Many hours: physics-search alone is about a day on 2 cores.
+# then the sweep of kinematic settings. Many hours: physics-search alone is more than a day on 2 cores.
 STUDIES := ablation-one-step improved-search improved95-search two-step-search one-step-search lamarck \
            transfer paper-setting physics-search
 studies: $(STAMP)
