@@ -21,7 +21,8 @@ class ConfigError(ValueError):
 
 
 LIMITS = {"moves": (1, 100), "generations": (1, 10**7), "population": (2, 100_000), "tasks": (0, 10**6),
-          "resolution": (8, 1024), "eval_tasks": (1, 10**6), "select_tasks": (0, 10**6), "islands": (1, 100_000), "migration_every": (0, 10**7), "kernel_size": (1, 255), "seed": (0, 2**63 - 1)}
+          "resolution": (8, 1024), "eval_tasks": (1, 10**6), "select_tasks": (0, 10**6), "islands": (1, 100_000),
+          "migration_every": (0, 10**7), "kernel_size": (1, 255), "seed": (0, 2**63 - 1)}
 """Allowed range of each integer setting (beyond them a run would not fit any machine)."""
 
 
