@@ -137,6 +137,7 @@ STUDIES = {
             "tasks_128": {"tasks": 128},
             "pick_input": PICK_INPUT,
             "select_256": {"select_tasks": 256},
+            "islands_4": {"islands": 4, "migration_every": 20},
         },
     ),
     "physics-search": dict(  # the improved-one-step preset trained on the cable as `make physics` does, one change each
