@@ -41,6 +41,9 @@ DISTANCE_INPUTS = {"policy.inputs": ["current", "goal", "current_only", "goal_on
 PICK_INPUT = {"policy.inputs": ["current", "goal", "current_only", "goal_only", "pick"], "layers": [[5, 2]]}
 """The improved presets' four maps and the grasped node's cell: the place map depends on the pick."""
 
+ISLANDS_4 = {"islands": 4, "migration_every": 20}
+"""Four islands bred apart, each island's best sent to the next every 20 generations."""
+
 THREE_LAYERS_RELU = {"layers": [[4, 4], [4, 4], [4, 2]], "kernel_size": 17, "policy.activation": "relu"}
 """Three layers of 17 x 17 kernels with ReLU between them, over the improved preset's four maps."""
 
@@ -137,7 +140,7 @@ STUDIES = {
             "tasks_128": {"tasks": 128},
             "pick_input": PICK_INPUT,
             "select_256": {"select_tasks": 256},
-            "islands_4": {"islands": 4, "migration_every": 20},
+            "islands_4": ISLANDS_4,
         },
     ),
     "physics-search": dict(  # the improved-one-step preset trained on the cable as `make physics` does, one change each
@@ -151,7 +154,7 @@ STUDIES = {
             "pick_input": PICK_INPUT,
             "select_256": {"select_tasks": 256},
             "elite_memory_select_256": {"elite_memory": True, "select_tasks": 256},
-            "islands_4_select_256": {"islands": 4, "migration_every": 20, "select_tasks": 256},
+            "islands_4_select_256": {**ISLANDS_4, "select_tasks": 256},
             "distance_inputs": DISTANCE_INPUTS,
         },
         continues={"tasks_128_x_150": "tasks_128", "tasks_128_x_200": "tasks_128_x_150"},
