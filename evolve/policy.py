@@ -22,11 +22,16 @@ import torch.nn.functional as F
 from mjthread.geometry import SNAP_RADIUS, cell_to_point, snap_pick
 from mjthread.raster import distance_map
 
-INPUT_MAPS = ("current", "goal", "current_only", "goal_only", "x", "y", "current_distance", "goal_distance", "pick")
+INPUT_MAPS = ("current", "goal", "current_only", "goal_only", "x", "y", "current_distance", "goal_distance",
+              "current_from_goal", "goal_from_current", "pick")
 """Input maps a CNN can be given: the two rasters, each without the other (current and not
 goal, goal and not current), the cell centres' x and y coordinates, each cell's distance
 (field units) to the nearest thread cell and to the nearest goal cell (the features the
-heuristic ranks by), and `pick`: the cell of the node the pick grasped, one-hot (zeros while
+heuristic ranks by), the same distances on the other raster's cells only and scaled so that
+the largest is 1 (`current_from_goal`: on each thread cell its distance to the goal, whose
+argmax is the heuristic's pick; `goal_from_current`: on each goal cell its distance to the
+thread, the heuristic's place; sparse like the rasters, so that a kernel's sum over them
+does not swamp the other maps), and `pick`: the cell of the node the pick grasped, one-hot (zeros while
 the pick map is computed; one-layer CNNs only, see `pick_term`), so that the place map can
 depend on the pick."""
 ACTIVATIONS = ("softmax", "relu")
@@ -80,9 +85,17 @@ def input_maps(current: np.ndarray, goal: np.ndarray, names: Sequence[str] = ("c
         "current_only": lambda: current * (1 - goal), "goal_only": lambda: goal * (1 - current),
         "x": lambda: centres[..., 0], "y": lambda: centres[..., 1],
         "current_distance": lambda: _distances(current), "goal_distance": lambda: _distances(goal),
+        "current_from_goal": lambda: _scaled(_distances(goal) * current),
+        "goal_from_current": lambda: _scaled(_distances(current) * goal),
         "pick": lambda: np.zeros(shape, np.float32),
     }
     return np.stack([np.broadcast_to(make[name](), shape) for name in names], axis=-3)
+
+
+def _scaled(maps: np.ndarray) -> np.ndarray:
+    """(..., R, R) maps >= 0 divided by their largest value (a map of zeros stays zero)."""
+    top = maps.max(axis=(-2, -1), keepdims=True)
+    return np.divide(maps, top, out=np.zeros_like(maps), where=top > 0)
 
 
 def _distances(rasters: np.ndarray) -> np.ndarray:

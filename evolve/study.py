@@ -38,6 +38,10 @@ DISTANCE_INPUTS = {"policy.inputs": ["current", "goal", "current_only", "goal_on
                    "layers": [[6, 2]]}
 """The improved presets' four maps and each cell's distance to the thread and to the goal."""
 
+HEURISTIC_MAPS = {"policy.inputs": ["current", "goal", "current_only", "goal_only", "current_from_goal", "goal_from_current"],
+                  "layers": [[6, 2]]}
+"""The improved presets' four maps and the heuristic's ranks: distances on the other raster's cells, scaled to [0, 1]."""
+
 PICK_INPUT = {"policy.inputs": ["current", "goal", "current_only", "goal_only", "pick"], "layers": [[5, 2]]}
 """The improved presets' four maps and the grasped node's cell: the place map depends on the pick."""
 
@@ -141,6 +145,7 @@ STUDIES = {
             "pick_input": PICK_INPUT,
             "select_256": {"select_tasks": 256},
             "islands_4": ISLANDS_4,
+            "heuristic_maps": HEURISTIC_MAPS,
         },
     ),
     "physics-search": dict(  # the improved-one-step preset trained on the cable as `make physics` does, one change each
@@ -156,6 +161,7 @@ STUDIES = {
             "elite_memory_select_256": {"elite_memory": True, "select_tasks": 256},
             "islands_4_select_256": {**ISLANDS_4, "select_tasks": 256},
             "distance_inputs": DISTANCE_INPUTS,
+            "heuristic_maps": HEURISTIC_MAPS,
         },
         continues={"tasks_128_x_150": "tasks_128", "tasks_128_x_200": "tasks_128_x_150"},
     ),

@@ -58,6 +58,25 @@ def test_many_chunks_of_individuals_and_tasks_match_the_reference(monkeypatch, a
     assert torch.equal(chunked, cnn_forward(one, obs, activation=activation))  # task blocks change no number
 
 
+@pytest.mark.parametrize("seed", range(4))
+def test_scaled_distance_maps_rank_as_the_heuristic(seed):
+    from evolve.baselines import heuristic_action
+    from evolve.policy import input_maps
+
+    rng = np.random.default_rng(seed)
+    current = (rng.random((8, 12, 12)) < 0.1).astype(np.uint8)
+    goal = (rng.random((8, 12, 12)) < 0.1).astype(np.uint8)
+    current[0], goal[1] = goal[0], 0  # no thread cell off the goal; an empty goal
+    maps = input_maps(current, goal, ("current_from_goal", "goal_from_current"))
+    assert maps.min() == 0 and maps.max(axis=(-2, -1))[2:].min() == 1 and (maps[:, 0] * (1 - current)).max() == 0
+    assert maps[0].max() == 0 and maps[1, 1].max() == 0  # nothing to rank stays all zero
+    assert np.array_equal(maps[1, 0], current[1])  # with no goal every thread cell is as far
+    pick, place = heuristic_action(current, goal)
+    flat = maps.reshape(8, 2, -1)
+    for b in range(2, 8):  # the heuristic's cells hold the largest value (ties may put another cell first)
+        assert flat[b, 0, pick[b]] == 1 and flat[b, 1, place[b]] == 1
+
+
 def test_input_maps_and_masked_decoding():
     from evolve.policy import input_maps
 
