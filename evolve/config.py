@@ -97,6 +97,8 @@ class TrainConfig:
             raise ConfigError(f"fitness_clip must be a finite number >= 0 (0: off), got {self.fitness_clip!r}")
         if not isinstance(self.elite_memory, bool):
             raise ConfigError(f"elite_memory must be true or false, got {self.elite_memory!r}")
+        if self.migration_every and self.islands == 1:
+            raise ConfigError(f"migration_every {self.migration_every} needs islands > 1 (one population has nowhere to migrate to)")
         if self.elite_memory and self.islands > 1:
             raise ConfigError("elite_memory ranks one population's elite and does not combine with islands; drop one of them")
         for name in ("backend_options", "cppn", "policy", "lamarck"):
