@@ -233,7 +233,7 @@ def test_a_run_with_migrating_islands_resumes_bit_identical(tmp_path, monkeypatc
     assert_same_run(straight, killed)
     log = straight.log()
     assert all(len(e["island_best"]) == 2 and min(e["island_best"]) == e["best"] for e in log)
-    plain = Run.create(tmp_path / "plain", tiny(**{**islands, "islands": 1}))
+    plain = Run.create(tmp_path / "plain", tiny(**{**islands, "islands": 1, "migration_every": 0}))
     plain.train(out=None)
     assert read(plain.folder)["checkpoint.json"] != read(straight.folder)["checkpoint.json"]
 
