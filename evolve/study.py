@@ -25,24 +25,26 @@ from pathlib import Path
 
 import numpy as np
 
-from evolve.config import TrainConfig, preset
+from evolve.config import IMPROVED, TrainConfig, preset
 from mjthread.files import write_json
 
-DIFF_INPUTS = {"policy.inputs": ["current", "goal", "current_only", "goal_only"],
+FOUR_MAPS = IMPROVED["policy"]["inputs"]
+"""The improved presets' input maps: the two rasters and each without the other."""
+DIFF_INPUTS = {"policy.inputs": FOUR_MAPS,
                "layers": [[4, 8], [8, 8], [8, 8], [8, 2]]}
-"""The four-map input: the two rasters and each without the other."""
+"""The four-map input on the Table I network."""
 MASKS_AND_DIFF = {"policy.pick_on_thread": True, "policy.place_on_goal": True, **DIFF_INPUTS}
 """Both action masks and the four-map input, on the Table I network."""
 
-DISTANCE_INPUTS = {"policy.inputs": ["current", "goal", "current_only", "goal_only", "current_distance", "goal_distance"],
+DISTANCE_INPUTS = {"policy.inputs": [*FOUR_MAPS, "current_distance", "goal_distance"],
                    "layers": [[6, 2]]}
 """The improved presets' four maps and each cell's distance to the thread and to the goal."""
 
-HEURISTIC_MAPS = {"policy.inputs": ["current", "goal", "current_only", "goal_only", "current_from_goal", "goal_from_current"],
+HEURISTIC_MAPS = {"policy.inputs": [*FOUR_MAPS, "current_from_goal", "goal_from_current"],
                   "layers": [[6, 2]]}
 """The improved presets' four maps and the heuristic's ranks: distances on the other raster's cells, scaled to [0, 1]."""
 
-PICK_INPUT = {"policy.inputs": ["current", "goal", "current_only", "goal_only", "pick"], "layers": [[5, 2]]}
+PICK_INPUT = {"policy.inputs": [*FOUR_MAPS, "pick"], "layers": [[5, 2]]}
 """The improved presets' four maps and the grasped node's cell: the place map depends on the pick."""
 
 ISLANDS_4 = {"islands": 4, "migration_every": 20}
@@ -74,7 +76,7 @@ STUDIES = {
             "improved": {},
             "perturb_weights": {"cppn.perturb_weights": True},
             "fitness_clip": {"fitness_clip": 1.0},
-            "xy_inputs": {"policy.inputs": ["current", "goal", "current_only", "goal_only", "x", "y"], "layers": [[6, 2]]},
+            "xy_inputs": {"policy.inputs": [*FOUR_MAPS, "x", "y"], "layers": [[6, 2]]},
             "tasks_128": {"tasks": 128},
             "elite_memory": {"elite_memory": True},
             "generations_400": {"generations": 400},
