@@ -234,44 +234,64 @@ def check_continues(study: dict) -> None:
 
 
 def collect(name: str, study: dict, runs: Path, previous: dict | None = None) -> dict:
-    """The study's JSON: per variant, per seed summaries and curves, pooled over seeds. A variant
-    none of whose run folders exist keeps its entry in `previous` (the JSON collected before:
-    run folders are not committed, results are). With `select_tasks`, `last_best` is the last
-    generation's best on the same final tasks."""
+    """The study's JSON: per variant, per seed summaries and curves, pooled over seeds. A run
+    whose folder is gone keeps its finished entry in `previous` (the JSON collected before: run
+    folders are not committed, results are), and a variant none of whose folders exist keeps
+    its whole entry. With `select_tasks`, `last_best` is the last generation's best on the same
+    final tasks."""
     variants = {}
     for variant in study["variants"]:
         folders = [runs / name / f"{variant}-s{seed}" for seed in study["seeds"]]
-        if previous and variant in previous.get("variants", {}) and not any(f.exists() for f in folders):
-            variants[variant] = previous["variants"][variant]
+        before = previous.get("variants", {}).get(variant) if previous else None
+        if before and not any(f.exists() for f in folders):
+            variants[variant] = before
             continue
-        per_seed, pooled = [], {}
+        kept = {s["seed"]: s for s in (before or {}).get("per_seed", []) if not s.get("unfinished")}
+        per_seed, moments = [], {}
         for seed, folder in zip(study["seeds"], folders):
+            if not folder.exists() and seed in kept:
+                entry = kept[seed]
+                tasks = entry.get("tasks") or TrainConfig.from_dict(settings(study, variant, seed)).eval_tasks
+                scores = {k: v for k, v in entry.items() if isinstance(v, dict) and {"mean", "std"} <= set(v)}
+                per_seed.append(entry)
+                for k, s in scores.items():
+                    moments.setdefault(k, []).append((tasks, s["mean"], s["std"]))
+                continue
             if not (folder / "final.json").is_file():
                 per_seed.append({"seed": seed, "folder": str(folder), "unfinished": True})
                 continue
             final = json.loads((folder / "final.json").read_text())
             log = [json.loads(line) for line in (folder / "log.jsonl").read_text().splitlines() if line.strip()]
-            scores = dict(final["scores"])
+            scores = {k: np.asarray(v, dtype=np.float64) for k, v in final["scores"].items()}
             selection = final.get("selection")
             if selection:
-                scores["last_best"] = selection["last_best"]["scores"]
+                scores["last_best"] = np.asarray(selection["last_best"]["scores"], dtype=np.float64)
             per_seed.append({"seed": seed, "folder": str(folder), "training_seconds": final.get("training_seconds"),
-                             "no_manipulation": final.get("no_manipulation"),
+                             "no_manipulation": final.get("no_manipulation"), "tasks": len(scores["policy"]),
                              **{k: final[k] for k in final["scores"]},
                              **({"last_best": {k: v for k, v in selection["last_best"].items() if k != "scores"},
                                  "chosen_generation": selection["chosen_generation"],
                                  "candidates": len(selection["candidates"])} if selection else {}),
                              "curve": {"best": [e["best"] for e in log], "median": [e["median"] for e in log]}})
             for k, values in scores.items():
-                pooled.setdefault(k, []).extend(values)
+                moments.setdefault(k, []).append((values.size, values.mean(), values.std()))
         variants[variant] = {
             "overrides": study["variants"][variant],
-            "pooled": {k: {"mean": float(np.mean(v)), "std": float(np.std(v)), "tasks": len(v)} for k, v in pooled.items()},
+            "pooled": {k: pool(m) for k, m in moments.items()},
             "per_seed": per_seed,
             "finished": all(not s.get("unfinished") for s in per_seed),
         }
     return {"study": name, "base": study["base"], "seeds": list(study["seeds"]), "variants": variants,
             "command": f"python -m evolve.study {name}"}
+
+
+def pool(parts: list[tuple[int, float, float]]) -> dict:
+    """Mean and (population) std of the union of samples given as (count, mean, std) each."""
+    counts, means, stds = (np.array(x, dtype=np.float64) for x in zip(*parts))
+    total = counts.sum()
+    mean = float((counts * means).sum() / total)
+    second = float((counts * (stds ** 2 + means ** 2)).sum() / total)
+    return {"mean": mean, "std": float(np.sqrt(max(second - mean ** 2, 0.0))), "tasks": int(total)}
 
 
 def main(argv: list[str] | None = None) -> int:

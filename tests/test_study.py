@@ -26,7 +26,14 @@ def test_tiny_study_trains_every_variant_and_collects_them(tmp_path, capsys):
         shutil.rmtree(tmp_path / "runs" / "tiny" / f"select-s{seed}")
     assert main(["tiny", "--runs", str(tmp_path / "runs"), "--out", str(out), "--collect"]) == 0
     assert json.loads(out.read_text())["variants"] == json.loads(first)["variants"]
-    shutil.rmtree(tmp_path / "runs" / "tiny" / "paper-s1")  # one seed gone: that run is unfinished now
+    shutil.rmtree(tmp_path / "runs" / "tiny" / "paper-s1")  # one seed's folder gone: its committed row stays
+    assert main(["tiny", "--runs", str(tmp_path / "runs"), "--out", str(out), "--collect"]) == 0
+    kept, whole = json.loads(out.read_text())["variants"]["paper"], json.loads(first)["variants"]["paper"]
+    assert kept["per_seed"] == whole["per_seed"]
+    for key, pooled in whole["pooled"].items():  # pooled again from the per-seed means and stds
+        assert kept["pooled"][key]["tasks"] == pooled["tasks"]
+        assert abs(kept["pooled"][key]["mean"] - pooled["mean"]) < 1e-12 and abs(kept["pooled"][key]["std"] - pooled["std"]) < 1e-9
+    out.write_text(json.dumps({**json.loads(first), "variants": {}}))  # nothing collected before: that run is unfinished
     assert main(["tiny", "--runs", str(tmp_path / "runs"), "--out", str(out), "--collect"]) == 0
     assert json.loads(out.read_text())["variants"]["paper"]["per_seed"][1]["unfinished"]
 
