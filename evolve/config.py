@@ -76,6 +76,8 @@ class TrainConfig:
     """Overrides of evolve.policy.PolicyConfig fields (inputs, activation, pick_on_thread, place_on_goal)."""
     lamarck: dict = dataclasses.field(default_factory=dict)
     """Overrides of evolve.lamarck.LamarckConfig fields (steps, individuals, ...): Lamarckian tuning from labelled moves; off by default."""
+    init_from: str = ""
+    """Run folder whose last population starts this run instead of random CPPNs, e.g. a kinematic run before a physics one (same population and network; empty: random, the paper's)."""
     eval_tasks: int = 512
     """Fresh tasks of the final evaluation of the best individual."""
     select_tasks: int = 0
@@ -104,6 +106,8 @@ class TrainConfig:
         for name in ("backend_options", "cppn", "policy", "lamarck"):
             if not isinstance(getattr(self, name), dict):
                 raise ConfigError(f"{name} must be a table of settings, got {getattr(self, name)!r}")
+        if not isinstance(self.init_from, str):
+            raise ConfigError(f"init_from must be a run folder (a string; empty: random CPPNs), got {self.init_from!r}")
         if not isinstance(self.device, str) or not self.device:
             raise ConfigError(f"device must be a torch device name such as 'cpu' or 'cuda', got {self.device!r}")
         object.__setattr__(self, "layers", tuple(tuple(layer) for layer in self.layers))

@@ -202,8 +202,11 @@ class Run:
         executor = executor or LocalExecutor(evaluator)
         state = self.checkpoint()
         if state is None:
-            init = stream(cfg.seed, "init")
-            population = [Ensemble.random(init, cfg.architecture, cfg.cppn_config) for _ in range(cfg.population)]
+            if cfg.init_from:
+                population = starting_population(cfg)
+            else:
+                init = stream(cfg.seed, "init")
+                population = [Ensemble.random(init, cfg.architecture, cfg.cppn_config) for _ in range(cfg.population)]
             generators, start = {"tasks": stream(cfg.seed, "tasks"), "ga": stream(cfg.seed, "ga")}, 0
             if cfg.lamarck_config.steps:
                 generators["lamarck"] = stream(cfg.seed, "lamarck")
@@ -215,7 +218,8 @@ class Run:
         _progress(out, f"run {self.folder}: {cfg.backend} backend, {cfg.moves}-move tasks, population {cfg.population}, "
                        f"{cfg.tasks_per_generation} tasks/generation, "
                        + (f"{cfg.islands} islands, " if cfg.islands > 1 else "") + f"seed {cfg.seed}"
-                       + (f", resuming at generation {start}" if start else ""))
+                       + (f", resuming at generation {start}" if start else "")
+                       + (f", starting from the population of {cfg.init_from}" if cfg.init_from and not start else ""))
         for generation in range(start, cfg.generations):
             began = time.perf_counter()
             tasks = make_tasks(backend, cfg.tasks_per_generation, moves=cfg.moves, rng=generators["tasks"], threshold=cfg.threshold)
@@ -363,6 +367,26 @@ def check_runnable(config: TrainConfig) -> None:
         torch_device(config.device)
     except ValueError as exc:
         raise RunError(f"device: {exc}") from None
+    if config.init_from:
+        starting_population(config)
+
+
+def starting_population(config: TrainConfig) -> list[Ensemble]:
+    """The last population of the finished run in `config.init_from`, (population,) ensembles,
+    best first; RunError naming init_from where that run is missing, unfinished or of another
+    size or network."""
+    try:
+        source = Run.open(config.init_from)
+        state = source.checkpoint()
+    except RunError as exc:
+        raise RunError(f"init_from: {exc}") from None
+    if state is None or not (source.folder / "final.json").is_file():
+        raise RunError(f"init_from: {config.init_from} has not finished training (no final.json): train it first")
+    if source.config.population != config.population or source.config.architecture != config.architecture:
+        raise RunError(f"init_from: {config.init_from} evolved {source.config.population} networks of layers "
+                       f"{[list(l) for l in source.config.layers]}, kernel {source.config.kernel_size}; this run needs "
+                       f"{config.population} of layers {[list(l) for l in config.layers]}, kernel {config.kernel_size}")
+    return state["population"]
 
 
 def _fixed(config: dict) -> dict:

@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from evolve.config import IMPROVED, TrainConfig, preset
+from evolve.config import IMPROVED, ConfigError, TrainConfig, preset
 from mjthread.files import write_json
 
 FOUR_MAPS = IMPROVED["policy"]["inputs"]
@@ -43,6 +43,10 @@ DISTANCE_INPUTS = {"policy.inputs": [*FOUR_MAPS, "current_distance", "goal_dista
 HEURISTIC_MAPS = {"policy.inputs": [*FOUR_MAPS, "current_from_goal", "goal_from_current"],
                   "layers": [[6, 2]]}
 """The improved presets' four maps and the heuristic's ranks: distances on the other raster's cells, scaled to [0, 1]."""
+
+KINEMATIC_START = {**HEURISTIC_MAPS, "init_from": "{runs}/one-step-search/heuristic_maps-s{seed}"}
+"""`heuristic_maps` starting from the last population of its kinematic run of the same seed
+(one-step-search, 64 x 200, trained first where it is missing)."""
 
 PICK_INPUT = {"policy.inputs": [*FOUR_MAPS, "pick"], "layers": [[5, 2]]}
 """The improved presets' four maps and the grasped node's cell: the place map depends on the pick."""
@@ -164,6 +168,7 @@ STUDIES = {
             "islands_4_select_256": {**ISLANDS_4, "select_tasks": 256},
             "distance_inputs": DISTANCE_INPUTS,
             "heuristic_maps": HEURISTIC_MAPS,
+            "kinematic_start": KINEMATIC_START,
         },
         continues={"tasks_128_x_150": "tasks_128", "tasks_128_x_200": "tasks_128_x_150"},
     ),
@@ -173,7 +178,8 @@ STUDIES = {
         seeds=(0, 1),
         variants={"paper": {}, "pick_on_thread": {"policy.pick_on_thread": True},
                   "diff_inputs": {"policy.inputs": ["current", "goal", "goal_only"], "layers": [[3, 2], [2, 2]]},
-                  "paper_x_3": {"generations": 3}, "select": {"select_tasks": 4}},
+                  "paper_x_3": {"generations": 3}, "select": {"select_tasks": 4},
+                  "warm": {"init_from": "{runs}/tiny/paper-s{seed}"}},
         continues={"paper_x_3": "paper"},
     ),
 }
@@ -181,8 +187,9 @@ STUDIES = {
 optionally `continues`: variant -> the variant whose runs it extends (differing in generations only)."""
 
 
-def settings(study: dict, variant: str, seed: int) -> dict:
-    """The full settings of one run of a study."""
+def settings(study: dict, variant: str, seed: int, runs: Path = Path("runs")) -> dict:
+    """The full settings of one run of a study; `init_from` may name `{runs}` (the parent of
+    the run folders) and `{seed}`."""
     data = json.loads(json.dumps(study["base"]))
     for key, value in study["variants"][variant].items():
         *tables, last = key.split(".")
@@ -191,6 +198,8 @@ def settings(study: dict, variant: str, seed: int) -> dict:
             target = target.setdefault(name, {})
         target[last] = value
     data["seed"] = seed
+    if data.get("init_from"):
+        data["init_from"] = data["init_from"].format(seed=seed, runs=runs)
     return data
 
 
@@ -302,20 +311,27 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--jobs", type=int, default=max(1, (os.cpu_count() or 1)), help="runs at a time (default: one per CPU)")
     p.add_argument("--collect", action="store_true", help="train nothing: collect the runs that have finished")
     args = p.parse_args(argv)
+    from evolve.run import RunError
+
     study = STUDIES[args.name]
     continues = study.get("continues", {})
-    jobs = [(str(args.runs / args.name / f"{v}-s{s}"), settings(study, v, s),
+    jobs = [(str(args.runs / args.name / f"{v}-s{s}"), settings(study, v, s, args.runs),
              str(args.runs / args.name / f"{continues[v]}-s{s}") if v in continues else None)
             for v in study["variants"] for s in study["seeds"]]
     for _, data, _ in jobs:  # every config is checked before the first run starts
         TrainConfig.from_dict(data)
     check_continues(study)
-    began = time.time()
-    if args.collect:
-        jobs = []
+    began, failed = time.time(), 0
+    later = [job for job in jobs if job[1].get("init_from")]  # runs that start from another run's population wait for it
+    first = sources(later, args.runs) + [job for job in jobs if not job[1].get("init_from")]
     with concurrent.futures.ProcessPoolExecutor(max(1, args.jobs)) as pool:
-        for done in concurrent.futures.as_completed([pool.submit(train_one, *job) for job in jobs]):
-            print(f"finished {done.result()} ({time.time() - began:.0f} s)", file=sys.stderr, flush=True)
+        for wave in ([], []) if args.collect else (first, later):
+            for done in concurrent.futures.as_completed([pool.submit(train_one, *job) for job in wave]):
+                try:
+                    print(f"finished {done.result()} ({time.time() - began:.0f} s)", file=sys.stderr, flush=True)
+                except (RunError, ConfigError) as exc:  # one line naming the run's problem
+                    print(f"error: {exc}", file=sys.stderr, flush=True)
+                    failed += 1
     out = args.out or Path("results") / f"{args.name}.json"
     result = collect(args.name, study, args.runs, json.loads(out.read_text()) if out.is_file() else None)
     write_json(out, result)
@@ -327,7 +343,20 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{variant:18s} policy {s['policy']['mean']:.3f} +- {s['policy']['std']:.3f}   heuristic {s['heuristic']['mean']:.3f}"
               + ("" if v["finished"] else f"   ({sum(not x.get('unfinished') for x in v['per_seed'])} of {len(v['per_seed'])} seeds)"))
     print(f"wrote {out}")
-    return 0
+    return 1 if failed else 0
+
+
+def sources(jobs: list, runs: Path) -> list:
+    """Jobs that train the runs named by the `init_from` of `jobs` where those belong to a
+    study (RUNS/STUDY/VARIANT-sSEED) and have not finished; others are left to fail by name."""
+    needed = {}
+    for _, data, _ in jobs:
+        path = Path(data["init_from"])
+        name, _, rest = path.relative_to(runs).as_posix().partition("/") if path.is_relative_to(runs) else ("", "", "")
+        variant, _, seed = rest.rpartition("-s")
+        if name in STUDIES and variant in STUDIES[name]["variants"] and seed.isdigit() and not (path / "final.json").is_file():
+            needed[str(path)] = (str(path), settings(STUDIES[name], variant, int(seed), runs), None)
+    return list(needed.values())
 
 
 if __name__ == "__main__":

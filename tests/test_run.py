@@ -144,6 +144,7 @@ def test_settings_precedence_is_preset_then_file_then_flags_then_set(tmp_path, c
     (["train", "--preset", "nope"], "unknown preset"),
     (["train", "--backend", "kinematic", "--config", "missing.toml"], "missing.toml"),
     (["evaluate", "nowhere"], "not a run folder"),
+    (["train", "--backend", "kinematic", "--set", "init_from=nowhere", "--out", "r"], "init_from: nowhere is not a run folder"),
 ])
 def test_bad_options_give_one_error_line_and_exit_2(tmp_path, capsys, argv, match, monkeypatch):
     monkeypatch.chdir(tmp_path)
@@ -236,6 +237,29 @@ def test_a_run_with_migrating_islands_resumes_bit_identical(tmp_path, monkeypatc
     plain = Run.create(tmp_path / "plain", tiny(**{**islands, "islands": 1, "migration_every": 0}))
     plain.train(out=None)
     assert read(plain.folder)["checkpoint.json"] != read(straight.folder)["checkpoint.json"]
+
+
+def test_a_run_started_from_another_runs_last_population(tmp_path):
+    from evolve.run import starting_population, stream
+    from mjthread import make_tasks
+
+    source = Run.create(tmp_path / "source", tiny(generations=2))
+    with pytest.raises(RunError, match="init_from: .* has not finished"):
+        Run.create(tmp_path / "early", tiny(init_from=str(source.folder)))
+    source.train(out=None)
+    with pytest.raises(RunError, match="init_from: .* evolved 4 networks"):
+        Run.create(tmp_path / "bigger", tiny(init_from=str(source.folder), population=6))
+    config = tiny(init_from=str(source.folder), seed=3)
+    population = starting_population(config)
+    assert population == source.checkpoint()["population"]
+    a, b = (Run.create(tmp_path / name, config) for name in ("a", "b"))
+    for run in (a, b):
+        run.train(out=None)
+    assert_same_run(a, b)
+    backend = a.backend()  # generation 0 evaluated the source's population on this run's first tasks
+    tasks = make_tasks(backend, 3, moves=1, rng=stream(3, "tasks"), threshold=config.threshold)
+    fitness = a.evaluator(backend).rollout(population, tasks).fitness
+    assert a.log()[0]["best"] == float(fitness.min()) and a.log()[0]["median"] == float(np.median(fitness))
 
 
 def test_a_run_from_before_a_config_field_existed_still_resumes(tmp_path):

@@ -1,7 +1,8 @@
 import json
 import shutil
 
-from evolve.study import STUDIES, main, settings
+from evolve.run import Run, starting_population
+from evolve.study import STUDIES, main, settings, sources
 
 
 def test_tiny_study_trains_every_variant_and_collects_them(tmp_path, capsys):
@@ -15,7 +16,10 @@ def test_tiny_study_trains_every_variant_and_collects_them(tmp_path, capsys):
         pooled = variant["pooled"]["policy"]
         assert pooled["tasks"] == 16 and len(variant["per_seed"][0]["curve"]["best"]) == settings(study, name, 0)["generations"]
         config = json.loads((tmp_path / "runs" / "tiny" / f"{name}-s1" / "config.json").read_text())
-        assert config == {**config, **{k: v for k, v in settings(study, name, 1).items() if "." not in k}}
+        assert config == {**config, **{k: v for k, v in settings(study, name, 1, tmp_path / "runs").items() if "." not in k}}
+    warm = Run.open(tmp_path / "runs" / "tiny" / "warm-s1")  # trained after the run it starts from
+    assert warm.config.init_from == str(tmp_path / "runs" / "tiny" / "paper-s1")
+    assert starting_population(warm.config) == Run.open(warm.config.init_from).checkpoint()["population"]
     chosen = result["variants"]["select"]
     assert chosen["pooled"]["last_best"]["tasks"] == 16 and all(s["candidates"] >= 1 for s in chosen["per_seed"])
     assert chosen["pooled"]["last_best"] == result["variants"]["paper"]["pooled"]["policy"]  # the same search
@@ -53,6 +57,16 @@ def test_a_longer_variant_continues_the_shorter_run_and_matches_a_run_from_scrat
     ours, theirs = (json.loads((folder / "final.json").read_text()) for folder in (longer, scratch.folder))
     assert ours["scores"] == theirs["scores"]
     assert [e["best"] for e in read(longer, "log.jsonl")] == [e["best"] for e in read(scratch.folder, "log.jsonl")]
+
+
+def test_a_run_from_another_studys_run_trains_that_run_first(tmp_path):
+    runs = tmp_path / "runs"
+    source = runs / "one-step-search" / "heuristic_maps-s2"
+    jobs = [("x", settings(STUDIES["physics-search"], "kinematic_start", 2, runs), None)]
+    assert jobs[0][1]["init_from"] == str(source)
+    assert sources(jobs, runs) == [(str(source), settings(STUDIES["one-step-search"], "heuristic_maps", 2, runs), None)]
+    outside = [("x", {"init_from": str(tmp_path / "elsewhere" / "r-s0")}, None)]
+    assert sources(outside, runs) == []  # not a study's run: left to fail with its name
 
 
 def test_continues_pairs_differ_in_generations_only():
