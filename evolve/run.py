@@ -4,6 +4,7 @@
     RUN/environment.json   versions, machine and command the run was started with
     RUN/log.jsonl          one line per generation: fitness statistics, seconds, breeding
     RUN/checkpoint.json    population, RNG states and the next generation (every generation)
+    RUN/start.json         with init_from: the run whose last population it started from
     RUN/best.json          the best ensemble so far (genomes: resolution-free)
     RUN/best_kernels.npz   its kernels at the run's resolution, one array per layer
     RUN/final.json         the final evaluation on fresh tasks, with the baselines (and, with
@@ -75,6 +76,8 @@ class Run:
             raise RunError(f"cannot create run folder {folder}: {exc.strerror or exc}") from None
         write_json(folder / "config.json", config.to_dict())
         write_json(folder / "environment.json", environment_record)
+        if config.init_from:
+            write_json(folder / "start.json", start_record(config.init_from))
         return cls(folder, config)
 
     @classmethod
@@ -387,6 +390,17 @@ def starting_population(config: TrainConfig) -> list[Ensemble]:
                        f"{[list(l) for l in source.config.layers]}, kernel {source.config.kernel_size}; this run needs "
                        f"{config.population} of layers {[list(l) for l in config.layers]}, kernel {config.kernel_size}")
     return state["population"]
+
+
+def start_record(source: str | Path) -> dict:
+    """What a run started from (`init_from`): the source's folder, config, final scores and the
+    SHA-256 of its checkpoint, so that a retrained source can be told apart."""
+    import hashlib
+
+    source = Path(source)
+    final = _read_json(source / "final.json")
+    return {"init_from": str(source), "checkpoint_sha256": hashlib.sha256((source / "checkpoint.json").read_bytes()).hexdigest(),
+            "config": _read_json(source / "config.json"), "scores": {k: final[k] for k in final.get("scores", {}) if k in final}}
 
 
 def _fixed(config: dict) -> dict:

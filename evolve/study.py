@@ -281,6 +281,7 @@ def collect(name: str, study: dict, runs: Path, previous: dict | None = None) ->
                              **({"last_best": {k: v for k, v in selection["last_best"].items() if k != "scores"},
                                  "chosen_generation": selection["chosen_generation"],
                                  "candidates": len(selection["candidates"])} if selection else {}),
+                             **({"start": start_summary(folder / "start.json")} if (folder / "start.json").is_file() else {}),
                              "curve": {"best": [e["best"] for e in log], "median": [e["median"] for e in log]}})
             for k, values in scores.items():
                 moments.setdefault(k, []).append((values.size, values.mean(), values.std()))
@@ -292,6 +293,13 @@ def collect(name: str, study: dict, runs: Path, previous: dict | None = None) ->
         }
     return {"study": name, "base": study["base"], "seeds": list(study["seeds"]), "variants": variants,
             "command": f"python -m evolve.study {name}"}
+
+
+def start_summary(path: Path) -> dict:
+    """The source of an `init_from` run: folder, checkpoint hash, and its policy's final score."""
+    start = json.loads(path.read_text())
+    return {"init_from": start["init_from"], "checkpoint_sha256": start["checkpoint_sha256"],
+            "policy": start["scores"].get("policy")}
 
 
 def pool(parts: list[tuple[int, float, float]]) -> dict:

@@ -253,6 +253,10 @@ def test_a_run_started_from_another_runs_last_population(tmp_path):
     population = starting_population(config)
     assert population == source.checkpoint()["population"]
     a, b = (Run.create(tmp_path / name, config) for name in ("a", "b"))
+    import hashlib
+    start = json.loads((a.folder / "start.json").read_text())
+    assert start["checkpoint_sha256"] == hashlib.sha256((source.folder / "checkpoint.json").read_bytes()).hexdigest()
+    assert start["scores"]["policy"] == json.loads((source.folder / "final.json").read_text())["policy"]
     for run in (a, b):
         run.train(out=None)
     assert_same_run(a, b)

@@ -20,6 +20,7 @@ def test_tiny_study_trains_every_variant_and_collects_them(tmp_path, capsys):
     warm = Run.open(tmp_path / "runs" / "tiny" / "warm-s1")  # trained after the run it starts from
     assert warm.config.init_from == str(tmp_path / "runs" / "tiny" / "paper-s1")
     assert starting_population(warm.config) == Run.open(warm.config.init_from).checkpoint()["population"]
+    assert result["variants"]["warm"]["per_seed"][1]["start"]["policy"] == result["variants"]["paper"]["per_seed"][1]["policy"]
     chosen = result["variants"]["select"]
     assert chosen["pooled"]["last_best"]["tasks"] == 16 and all(s["candidates"] >= 1 for s in chosen["per_seed"])
     assert chosen["pooled"]["last_best"] == result["variants"]["paper"]["pooled"]["policy"]  # the same search
