@@ -287,7 +287,7 @@ def collect(name: str, study: dict, runs: Path, previous: dict | None = None) ->
                 moments.setdefault(k, []).append((values.size, values.mean(), values.std()))
         variants[variant] = {
             "overrides": study["variants"][variant],
-            "pooled": {k: pool(m) for k, m in moments.items()},
+            "pooled": {k: combine(m) for k, m in moments.items()},
             "per_seed": per_seed,
             "finished": all(not s.get("unfinished") for s in per_seed),
         }
@@ -302,7 +302,7 @@ def start_summary(path: Path) -> dict:
             "policy": start["scores"].get("policy")}
 
 
-def pool(parts: list[tuple[int, float, float]]) -> dict:
+def combine(parts: list[tuple[int, float, float]]) -> dict:
     """Mean and (population) std of the union of samples given as (count, mean, std) each."""
     counts, means, stds = (np.array(x, dtype=np.float64) for x in zip(*parts))
     total = counts.sum()
