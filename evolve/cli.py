@@ -46,7 +46,7 @@ def train(args: argparse.Namespace) -> None:
         if done == generations and (run.folder / "final.json").is_file():
             raise ConfigError(f"{run.folder} has finished its {done} generations (final.json); "
                               f"pass --generations N > {done} to extend it")
-        check_runnable(run.config)
+        check_runnable(run.config, starting=state is None)  # a started run holds its population
         if generations != run.config.generations:
             run = Run(run.folder, _replace(run.config, generations=generations))
             write_json(run.folder / "config.json", run.config.to_dict())

@@ -355,8 +355,9 @@ class Run:
         }
 
 
-def check_runnable(config: TrainConfig) -> None:
-    """Everything a run needs that the config alone cannot check: backend options, device.
+def check_runnable(config: TrainConfig, *, starting: bool = True) -> None:
+    """Everything a run needs that the config alone cannot check: backend options, device and,
+    for a run not yet started (`starting`), the run in init_from.
 
     Raises RunError naming the option; writes nothing.
     """
@@ -370,7 +371,7 @@ def check_runnable(config: TrainConfig) -> None:
         torch_device(config.device)
     except ValueError as exc:
         raise RunError(f"device: {exc}") from None
-    if config.init_from:
+    if starting and config.init_from:
         starting_population(config)
 
 

@@ -264,6 +264,11 @@ def test_a_run_started_from_another_runs_last_population(tmp_path):
     tasks = make_tasks(backend, 3, moves=1, rng=stream(3, "tasks"), threshold=config.threshold)
     fitness = a.evaluator(backend).rollout(population, tasks).fitness
     assert a.log()[0]["best"] == float(fitness.min()) and a.log()[0]["median"] == float(np.median(fitness))
+    shutil.rmtree(source.folder)  # a started run resumes from its own checkpoint; an unstarted one needs the source
+    assert main(["train", "--out", str(a.folder), "--resume", "--generations", "3", "--quiet"]) == 0
+    assert len(a.log()) == 3
+    with pytest.raises(RunError, match="init_from: .* is not a run folder"):
+        Run.create(tmp_path / "c", config)
 
 
 def test_a_run_from_before_a_config_field_existed_still_resumes(tmp_path):
