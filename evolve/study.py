@@ -318,14 +318,19 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out", type=Path, help="JSON output (default results/NAME.json)")
     p.add_argument("--jobs", type=int, default=max(1, (os.cpu_count() or 1)), help="runs at a time (default: one per CPU)")
     p.add_argument("--collect", action="store_true", help="train nothing: collect the runs that have finished")
+    p.add_argument("--variants", nargs="+", metavar="VARIANT",
+                   help="train only these variants (and the runs they start from); all are collected")
     args = p.parse_args(argv)
     from evolve.run import RunError
 
     study = STUDIES[args.name]
+    unknown = sorted(set(args.variants or ()) - set(study["variants"]))
+    if unknown:
+        p.error(f"--variants: {', '.join(unknown)} not in {args.name}; its variants: {', '.join(study['variants'])}")
     continues = study.get("continues", {})
     jobs = [(str(args.runs / args.name / f"{v}-s{s}"), settings(study, v, s, args.runs),
              str(args.runs / args.name / f"{continues[v]}-s{s}") if v in continues else None)
-            for v in study["variants"] for s in study["seeds"]]
+            for v in study["variants"] if v in (args.variants or study["variants"]) for s in study["seeds"]]
     for _, data, _ in jobs:  # every config is checked before the first run starts
         TrainConfig.from_dict(data)
     check_continues(study)

@@ -102,3 +102,16 @@ def test_sweep_scores_every_point_of_a_tiny_grid(tmp_path):
             assert set(p[kind]) == {"random", "heuristic", "oracle_cells", "initial_distance"}
             assert p[kind]["oracle_cells"]["mean"] < p[kind]["random"]["mean"]
         assert p["two_step_harder"] == (p["2-step"]["heuristic"]["mean"] > p["1-step"]["heuristic"]["mean"])
+
+
+def test_chosen_variants_train_with_the_runs_they_start_from_and_nothing_else(tmp_path, capsys):
+    import pytest
+
+    runs, out = tmp_path / "runs", tmp_path / "tiny.json"
+    assert main(["tiny", "--runs", str(runs), "--out", str(out), "--variants", "warm"]) == 0
+    assert sorted(p.name for p in (runs / "tiny").iterdir()) == ["paper-s0", "paper-s1", "warm-s0", "warm-s1"]
+    variants = json.loads(out.read_text())["variants"]
+    assert variants["warm"]["finished"] and variants["paper"]["finished"] and not variants["select"]["finished"]
+    with pytest.raises(SystemExit) as stop:
+        main(["tiny", "--runs", str(runs), "--out", str(out), "--variants", "warm", "nope"])
+    assert stop.value.code == 2 and "--variants: nope not in tiny" in capsys.readouterr().err
