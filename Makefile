@@ -11,7 +11,7 @@ STAMP := $(VENV)/.installed
 SEEDS ?= 0 1 2
 STAMP_TIME := $(shell date +%Y%m%d-%H%M%S)
 
-.PHONY: run test bench paper improved physics paper-setting supervised studies direct clean
+.PHONY: run test bench paper improved physics physics-start paper-setting supervised studies direct clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -61,6 +61,12 @@ physics: $(STAMP)
 	  $(call train-or-resume,runs/mujoco-improved-one-step-s$$s,--preset improved-one-step --backend mujoco --generations 100 --seed $$s) || exit 1; \
 	done
 	$(PY) results/collect.py runs/mujoco-improved-one-step-s*
+
+# The physics target's configuration: the same preset with the heuristic's ranks as two more input
+# maps, each physics run (64 x 100 x 64) starting from the last population of its kinematic run
+# (64 x 200 x 64, trained first); 3 seeds, into results/physics-search.json (variant kinematic_start).
+physics-start: $(STAMP)
+	$(PY) -m evolve.study physics-search --variants kinematic_start
 
 # The paper presets and the improved presets at the thread setting the sweep and the
 # paper-setting study found closest to the paper's (docs/results.md), 3 seeds each.
