@@ -1,7 +1,7 @@
 """A training run and its folder: config, log, checkpoints, the best policy, the final evaluation.
 
     RUN/config.json        the resolved TrainConfig
-    RUN/environment.json   versions, machine and command the run was started with
+    RUN/environment.json   versions, machine and command the run was started with (and each resume's)
     RUN/log.jsonl          one line per generation: fitness statistics, seconds, breeding
     RUN/checkpoint.json    population, RNG states and the next generation (every generation)
     RUN/start.json         with init_from: the run whose last population it started from
@@ -192,6 +192,14 @@ class Run:
         cfg = self.config
         return Evaluator(backend, resolution=cfg.resolution, device=cfg.device, policy=cfg.policy_config)
 
+    def _record_resume(self, generation: int) -> None:
+        """Add this machine to environment.json's `resumed` list: a run resumed on another CPU
+        may drift from one trained in one go (docs/runs.md)."""
+        path = self.folder / "environment.json"
+        record = _read_json(path) if path.is_file() else {}
+        record.setdefault("resumed", []).append({"generation": generation, **environment()})
+        write_json(path, record)
+
     # ---- training ----------------------------------------------------------------------
 
     def train(self, *, out=sys.stderr, executor=None) -> dict:
@@ -217,6 +225,8 @@ class Run:
         else:
             population, generators, start, memory = state["population"], state["rng"], state["generation"], state["memory"]
             champions = [c for c in state["champions"] if c[0] < start]
+            if start < cfg.generations:
+                self._record_resume(start)
         log = [entry for entry in self.log() if entry["generation"] < start]
         _progress(out, f"run {self.folder}: {cfg.backend} backend, {cfg.moves}-move tasks, population {cfg.population}, "
                        f"{cfg.tasks_per_generation} tasks/generation, "
@@ -407,6 +417,15 @@ def start_record(source: str | Path) -> dict:
 def _fixed(config: dict) -> dict:
     """A config without the one field a resume may change (generations)."""
     return {k: v for k, v in config.items() if k != "generations"}
+
+
+def machines(folder: str | Path) -> list[str]:
+    """The CPUs a run folder was trained on: where it started, then each resume's (repeats dropped)."""
+    path = Path(folder) / "environment.json"
+    if not path.is_file():
+        return []
+    record = _read_json(path)
+    return list(dict.fromkeys(r.get("cpu") or "unknown" for r in [record, *record.get("resumed", [])]))
 
 
 def environment() -> dict:

@@ -248,6 +248,8 @@ def collect(name: str, study: dict, runs: Path, previous: dict | None = None) ->
     folders are not committed, results are), and a variant none of whose folders exist keeps
     its whole entry. With `select_tasks`, `last_best` is the last generation's best on the same
     final tasks."""
+    from evolve.run import machines
+
     variants = {}
     for variant in study["variants"]:
         folders = [runs / name / f"{variant}-s{seed}" for seed in study["seeds"]]
@@ -275,7 +277,8 @@ def collect(name: str, study: dict, runs: Path, previous: dict | None = None) ->
             selection = final.get("selection")
             if selection:
                 scores["last_best"] = np.asarray(selection["last_best"]["scores"], dtype=np.float64)
-            per_seed.append({"seed": seed, "folder": str(folder), "training_seconds": final.get("training_seconds"),
+            per_seed.append({"seed": seed, "folder": str(folder), "machines": machines(folder),
+                             "training_seconds": final.get("training_seconds"),
                              "no_manipulation": final.get("no_manipulation"), "tasks": len(scores["policy"]),
                              **{k: final[k] for k in final["scores"]},
                              **({"last_best": {k: v for k, v in selection["last_best"].items() if k != "scores"},

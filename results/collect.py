@@ -5,7 +5,7 @@
 
 For each run folder writes results/<folder name>.json (config essentials, the final
 evaluation summaries and per-task scores of the policy and every baseline, the learning
-curve's best and median, wall time), then prints a markdown table: ours (mean and std of
+curve's best and median, wall time and the CPUs it ran on), then prints a markdown table: ours (mean and std of
 the per-task scores, pooled over seeds, and the per-seed means) beside the paper's Table II
 and the baselines. With --results it reads such JSONs instead of run folders; a kinematic
 one written before the heuristic baseline existed gets it added, after its final tasks have
@@ -27,6 +27,8 @@ HERE = Path(__file__).resolve().parent
 
 
 def summarise(folder: Path) -> dict:
+    from evolve.run import machines
+
     config = json.loads((folder / "config.json").read_text())
     final = json.loads((folder / "final.json").read_text())
     log = [json.loads(line) for line in (folder / "log.jsonl").read_text().splitlines() if line.strip()]
@@ -40,7 +42,7 @@ def summarise(folder: Path) -> dict:
                   if k in final},
         **{f"{name}_scores": [round(v, 6) for v in final["scores"][name]] for name in ("policy", "heuristic", "random", "oracle_cells")},
         "curve": {"best": [round(e["best"], 4) for e in log], "median": [round(e["median"], 4) for e in log]},
-        "training_seconds": round(sum(e["seconds"] for e in log), 1),
+        "training_seconds": round(sum(e["seconds"] for e in log), 1), "machines": machines(folder),
         "seconds_per_generation": round(float(np.mean([e["seconds"] for e in log])), 2),
     }
 

@@ -58,6 +58,9 @@ def test_killed_and_resumed_run_ends_bit_identical(tmp_path, monkeypatch, kill_d
     checkpoint = kill_and_resume(monkeypatch, killed, kill_during)  # a kill in the middle of this generation
     assert checkpoint["generation"] == kill_during - 1  # only the generation in progress is lost
     assert_same_run(straight, killed)
+    resumed = json.loads((killed.folder / "environment.json").read_text())["resumed"]
+    assert [r["generation"] for r in resumed] == [kill_during - 1] and resumed[0]["cpu"]
+    assert "resumed" not in json.loads((straight.folder / "environment.json").read_text())
 
 
 def test_extending_a_finished_run_equals_running_longer(tmp_path):

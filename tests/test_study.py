@@ -15,6 +15,7 @@ def test_tiny_study_trains_every_variant_and_collects_them(tmp_path, capsys):
         assert [s["seed"] for s in variant["per_seed"]] == [0, 1]
         pooled = variant["pooled"]["policy"]
         assert pooled["tasks"] == 16 and len(variant["per_seed"][0]["curve"]["best"]) == settings(study, name, 0)["generations"]
+        assert all(len(s["machines"]) == 1 for s in variant["per_seed"])
         config = json.loads((tmp_path / "runs" / "tiny" / f"{name}-s1" / "config.json").read_text())
         assert config == {**config, **{k: v for k, v in settings(study, name, 1, tmp_path / "runs").items() if "." not in k}}
     warm = Run.open(tmp_path / "runs" / "tiny" / "warm-s1")  # trained after the run it starts from
