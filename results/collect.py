@@ -5,8 +5,8 @@
 
 For each run folder writes results/<folder name>.json (config essentials, the final
 evaluation summaries and per-task scores of the policy and every baseline, the learning
-curve's best and median, wall time and the CPUs it ran on), then prints a markdown table: ours (mean and std of
-the per-task scores, pooled over seeds, and the per-seed means) beside the paper's Table II
+curve's best and median, wall time and the CPUs it ran on), then prints a markdown table:
+ours (mean and std of the per-task scores, pooled over seeds, and the per-seed means) beside the paper's Table II
 and the baselines. With --results it reads such JSONs instead of run folders; a kinematic
 one written before the heuristic baseline existed gets it added, after its final tasks have
 been regenerated from the seed and checked against its stored random and oracle scores
