@@ -182,12 +182,21 @@ input maps, picks on the thread, places on the goal; 95 x 95 kernels (each reach
 field) and a mutation rate of 0.1 for one-step tasks; 33 x 33 kernels for two-step ones (95 x 95
 measured worse there) and 128 tasks per generation, 4x the paper's 32."""
 
+HEURISTIC_RANKS = ["current_from_goal", "goal_from_current"]
+"""The heuristic's ranks as input maps: on each thread cell its distance to the goal, on each
+goal cell its distance to the thread, scaled to [0, 1]. `improved-one-step-physics` adds them
+to improved-one-step's four maps and trains 100 generations on the cable (docs/results.md:
+0.385 from random CPPNs, 0.359 from its own 200-generation kinematic run via init_from)."""
+
 PRESETS = {
     "paper-one-step": dict(backend="kinematic", moves=1, generations=200, population=64, tasks=64),
     "paper-two-step": dict(backend="kinematic", moves=2, generations=200, population=64, tasks=32),
     "improved-one-step": dict(backend="kinematic", moves=1, generations=200, population=64, tasks=64, kernel_size=95,
                               mutation_rate=0.1, **IMPROVED),
     "improved-two-step": dict(backend="kinematic", moves=2, generations=200, population=64, tasks=128, kernel_size=33, **IMPROVED),
+    "improved-one-step-physics": dict(backend="mujoco", moves=1, generations=100, population=64, tasks=64, kernel_size=95,
+                                      mutation_rate=0.1, layers=[[6, 2]],
+                                      policy={**IMPROVED["policy"], "inputs": [*IMPROVED["policy"]["inputs"], *HEURISTIC_RANKS]}),
     "quick": dict(backend="mujoco", moves=1, generations=12, population=16, tasks=16, eval_tasks=128, kernel_size=95, **IMPROVED),
 }
 """Named starting points; command-line options and config files override them."""

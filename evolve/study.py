@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from evolve.config import IMPROVED, ConfigError, TrainConfig, preset
+from evolve.config import HEURISTIC_RANKS, IMPROVED, ConfigError, TrainConfig, preset
 from mjthread.files import write_json
 
 FOUR_MAPS = IMPROVED["policy"]["inputs"]
@@ -40,8 +40,7 @@ DISTANCE_INPUTS = {"policy.inputs": [*FOUR_MAPS, "current_distance", "goal_dista
                    "layers": [[6, 2]]}
 """The improved presets' four maps and each cell's distance to the thread and to the goal."""
 
-HEURISTIC_MAPS = {"policy.inputs": [*FOUR_MAPS, "current_from_goal", "goal_from_current"],
-                  "layers": [[6, 2]]}
+HEURISTIC_MAPS = {"policy.inputs": [*FOUR_MAPS, *HEURISTIC_RANKS], "layers": [[6, 2]]}
 """The improved presets' four maps and the heuristic's ranks: distances on the other raster's cells, scaled to [0, 1]."""
 
 KINEMATIC_START = {**HEURISTIC_MAPS, "init_from": "{runs}/one-step-search/heuristic_maps-s{seed}"}

@@ -116,3 +116,16 @@ def test_chosen_variants_train_with_the_runs_they_start_from_and_nothing_else(tm
     with pytest.raises(SystemExit) as stop:
         main(["tiny", "--runs", str(runs), "--out", str(out), "--variants", "warm", "nope"])
     assert stop.value.code == 2 and "--variants: nope not in tiny" in capsys.readouterr().err
+
+
+def test_the_physics_preset_is_the_study_runs_behind_its_figures():
+    from evolve.config import TrainConfig, preset
+
+    physics = preset("improved-one-step-physics")
+    for seed in (0, 1, 2):
+        as_run = TrainConfig.from_dict(settings(STUDIES["physics-search"], "heuristic_maps", seed))
+        assert as_run == TrainConfig.from_dict({**physics, "seed": seed})
+        kinematic = TrainConfig.from_dict(settings(STUDIES["one-step-search"], "heuristic_maps", seed))
+        assert kinematic == TrainConfig.from_dict({**physics, "backend": "kinematic", "generations": 200, "seed": seed})
+        started = TrainConfig.from_dict(settings(STUDIES["physics-search"], "kinematic_start", seed))
+        assert started == TrainConfig.from_dict({**physics, "seed": seed, "init_from": f"runs/one-step-search/heuristic_maps-s{seed}"})
