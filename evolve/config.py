@@ -184,19 +184,18 @@ measured worse there) and 128 tasks per generation, 4x the paper's 32."""
 
 HEURISTIC_RANKS = ["current_from_goal", "goal_from_current"]
 """The heuristic's ranks as input maps: on each thread cell its distance to the goal, on each
-goal cell its distance to the thread, scaled to [0, 1]. `improved-one-step-physics` adds them
-to improved-one-step's four maps and trains 100 generations on the cable (docs/results.md:
-0.385 from random CPPNs, 0.359 from its own 200-generation kinematic run via init_from)."""
+goal cell its distance to the thread, scaled to [0, 1] (what `improved-one-step-physics` adds)."""
+
+IMPROVED_ONE_STEP = dict(backend="kinematic", moves=1, generations=200, population=64, tasks=64, kernel_size=95,
+                         mutation_rate=0.1, **IMPROVED)
 
 PRESETS = {
     "paper-one-step": dict(backend="kinematic", moves=1, generations=200, population=64, tasks=64),
     "paper-two-step": dict(backend="kinematic", moves=2, generations=200, population=64, tasks=32),
-    "improved-one-step": dict(backend="kinematic", moves=1, generations=200, population=64, tasks=64, kernel_size=95,
-                              mutation_rate=0.1, **IMPROVED),
+    "improved-one-step": IMPROVED_ONE_STEP,
     "improved-two-step": dict(backend="kinematic", moves=2, generations=200, population=64, tasks=128, kernel_size=33, **IMPROVED),
-    "improved-one-step-physics": dict(backend="mujoco", moves=1, generations=100, population=64, tasks=64, kernel_size=95,
-                                      mutation_rate=0.1, layers=[[6, 2]],
-                                      policy={**IMPROVED["policy"], "inputs": [*IMPROVED["policy"]["inputs"], *HEURISTIC_RANKS]}),
+    "improved-one-step-physics": {**IMPROVED_ONE_STEP, "backend": "mujoco", "generations": 100, "layers": [[6, 2]],
+                                  "policy": {**IMPROVED["policy"], "inputs": [*IMPROVED["policy"]["inputs"], *HEURISTIC_RANKS]}},
     "quick": dict(backend="mujoco", moves=1, generations=12, population=16, tasks=16, eval_tasks=128, kernel_size=95, **IMPROVED),
 }
 """Named starting points; command-line options and config files override them."""
