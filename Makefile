@@ -11,7 +11,7 @@ STAMP := $(VENV)/.installed
 SEEDS ?= 0 1 2
 STAMP_TIME := $(shell date +%Y%m%d-%H%M%S)
 
-.PHONY: run test bench paper improved physics physics-start paper-setting supervised studies direct clean
+.PHONY: run test shelf bench paper improved physics physics-start paper-setting supervised studies direct clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -19,11 +19,19 @@ $(STAMP): pyproject.toml
 	$(PY) -m pip install --quiet -e ".[dev]"
 	touch $(STAMP)
 
+# The main job: a short training run, then the shelf's best policy for the same task beside it on
+# the same evaluation tasks, and a GIF of that policy playing (RUN/shelf-NAME.gif).
 run: $(STAMP)
 	$(VENV)/bin/evolve train --preset quick --out runs/quick-$(STAMP_TIME)
+	$(VENV)/bin/evolve compare runs/quick-$(STAMP_TIME)
 
 test: $(STAMP)
 	$(PY) -m pytest -q
+
+# Put the finished runs behind the reported numbers (runs/ of make paper, improved, paper-setting
+# and physics-start) on the shipped shelf, evolve/shelf/, and check each against its results file.
+shelf: $(STAMP)
+	$(PY) results/shelve.py
 
 bench: $(STAMP)
 	$(PY) bench/bench_kinematic.py

@@ -4,6 +4,11 @@
     evolve evaluate RUN [--tasks 512] [--backend ...] [--moves N] [--json]
     evolve video RUN [--tasks 3] [--out policy.mp4|.gif] [--backend ...] [--seed 0]
     evolve figures RUN [--out RUN/figures]
+    evolve evaluate|video|figures --policy NAME_OR_FILE ...     a shelf policy instead of a run
+    evolve policies [--json]          the shelf of trained policies
+    evolve verify [NAME ...]          re-measure shelf policies on their recorded tasks
+    evolve shelve RUN --name NAME --out FOLDER     a finished run's policy as a policy file
+    evolve compare RUN                a run beside the shelf's best policy for its task
 """
 
 from __future__ import annotations
@@ -20,7 +25,7 @@ import numpy as np
 
 from evolve.config import PRESETS, ConfigError, TrainConfig, assign, load_toml, preset
 from evolve.executors import EXECUTORS, EvaluatorSpec, make_executor
-from evolve.run import Run, RunError, check_runnable, format_evaluation
+from evolve.run import Run, RunError, check_runnable, config_evaluator, format_evaluation
 from mjthread import BACKENDS
 from mjthread.cli import OneLineParser, bounded_int
 from mjthread.files import write_json
@@ -88,12 +93,19 @@ def _executor(args: argparse.Namespace, config: TrainConfig):
                          timeout=args.chunk_timeout)
 
 
+def _policy(args: argparse.Namespace):
+    """The policy a command plays: a RUN folder's best, or `--policy` (a shelf name or a file)."""
+    from evolve import shelf
+
+    if (args.run is None) == (args.policy is None):
+        raise ConfigError("give a RUN folder or --policy NAME_OR_FILE (`evolve policies` lists the shelf), not both")
+    return shelf.from_run(args.run) if args.run is not None else shelf.load(args.policy)
+
+
 def evaluate(args: argparse.Namespace) -> None:
-    run = Run.open(args.run)
-    backend = run.backend(args.backend)
-    result = run.evaluate(run.best(), backend, tasks=args.tasks, seed=run.config.seed if args.seed is None else args.seed,
-                          moves=args.moves)
-    print(json.dumps(result, indent=2) if args.json else format_evaluation(result))
+    policy = _policy(args)
+    result = policy.evaluate(policy.backend(args.backend), tasks=args.tasks, seed=args.seed, moves=args.moves)
+    _print(json.dumps(result, indent=2) if args.json else format_evaluation(result))
 
 
 def video(args: argparse.Namespace) -> None:
@@ -105,17 +117,16 @@ def video(args: argparse.Namespace) -> None:
         raise ConfigError(f"--out {args.out}: the video file must end in {' or '.join(FORMATS)}")
     if not (0 < args.fps < 1000):
         raise ConfigError(f"--fps must be in (0, 1000), got {args.fps:g}")
-    run = Run.open(args.run)
-    ensemble = run.best()
-    backend = run.backend(args.backend)
-    moves = args.moves or run.config.moves
-    tasks = make_tasks(backend, args.tasks, moves=moves, rng=np.random.default_rng(args.seed), threshold=run.config.threshold)
+    policy = _policy(args)
+    backend = policy.backend(args.backend)
+    moves = args.moves or policy.config.moves
+    tasks = make_tasks(backend, args.tasks, moves=moves, rng=np.random.default_rng(args.seed), threshold=policy.config.threshold)
     layout = VideoLayout(panel=args.panel, fps=args.fps, frames_per_move=args.frames_per_move, hold=args.hold)
     _writable(args.out.parent)
-    count = policy_video(args.out, ensemble, run.evaluator(backend), tasks, layout)
+    count = policy_video(args.out, policy.ensemble, config_evaluator(policy.config, backend), tasks, layout)
     width, height = layout.size
     print(f"wrote {args.out}: {count} frames of {width}x{height} at {args.fps:g} fps, {args.tasks} {moves}-move tasks "
-          f"on {backend.name} (seed {args.seed})")
+          f"on {backend.name} (seed {args.seed}) by {policy.name}")
 
 
 def figures(args: argparse.Namespace) -> None:
@@ -123,14 +134,14 @@ def figures(args: argparse.Namespace) -> None:
     from mjthread import make_tasks
     from mjthread.files import write_image
 
-    run = Run.open(args.run)
-    out = args.out or run.folder / "figures"
-    ensemble = run.best()
-    log = run.log()
-    final = run.final()
-    backend = run.backend(args.backend)
+    policy = _policy(args)
+    out = args.out or (Path(args.run) / "figures" if args.run is not None else Path(f"figures-{policy.name}"))
+    ensemble, config = policy.ensemble, policy.config
+    curve = policy.provenance.get("curve", {})
+    log = [{"generation": g, "best": b, "median": m} for g, (b, m) in enumerate(zip(curve.get("best", []), curve.get("median", [])))]
+    backend = policy.backend(args.backend)
     rng = np.random.default_rng(args.seed)
-    tasks = make_tasks(backend, 8, moves=run.config.moves, rng=rng, threshold=run.config.threshold)
+    tasks = make_tasks(backend, 8, moves=config.moves, rng=rng, threshold=config.threshold)
     _writable(out)
     written = []
 
@@ -139,17 +150,110 @@ def figures(args: argparse.Namespace) -> None:
         written.append(name)
 
     save("tasks.png", fig.tasks_figure(tasks))
-    save("outcomes.png", fig.outcomes_figure(ensemble, run.evaluator(backend), tasks.subset(slice(0, 6))))
-    save("kernels.png", fig.kernels_figure(ensemble, ensemble.architecture.kernel_size_at(run.config.resolution)))
+    save("outcomes.png", fig.outcomes_figure(ensemble, config_evaluator(config, backend), tasks.subset(slice(0, 6))))
+    save("kernels.png", fig.kernels_figure(ensemble, ensemble.architecture.kernel_size_at(config.resolution)))
     if log:
         fig.learning_curve(log, out / "learning.png")
         written.append("learning.png")
-    if final is not None:
-        fig.score_distribution(final, out / "scores.png")
+    if policy.scores.get("policy"):
+        fig.score_distribution({**policy.evaluation, "scores": policy.scores}, out / "scores.png")
         written.append("scores.png")
     else:
-        print(f"note: {run.folder / 'final.json'} does not exist yet (finish training first); skipped scores.png", file=sys.stderr)
+        print(f"note: {policy.name} has no final evaluation yet (finish training first); skipped scores.png", file=sys.stderr)
     print(f"wrote {', '.join(written)} to {out}")
+
+
+def policies(args: argparse.Namespace) -> None:
+    from evolve import shelf
+
+    entries = [p.summary() for p in shelf.policies()]
+    if args.json:
+        _print(json.dumps(entries, indent=2))
+        return
+    lines = [f"{'name':34s} {'trained':9s} {'backend':9s} moves  tasks  mean   heuristic"]
+    lines += [f"{e['name']:34s} {e['trained_on']:9s} {e['backend']:9s} {e['moves']:5d} {e['tasks']:6d}  {e['mean']:.3f}  {e['heuristic']:.3f}"
+              for e in entries]
+    _print("\n".join(lines + [f"{len(entries)} policies on the shelf ({', '.join(str(f) for f in shelf.folders())})"]))
+
+
+def verify(args: argparse.Namespace) -> None:
+    from evolve import shelf
+
+    chosen = [shelf.load(name) for name in args.names] if args.names else shelf.policies()
+    missed = []
+    for policy in chosen:
+        if "policy" not in policy.evaluation:
+            raise ConfigError(f"{policy.name} has no recorded evaluation to verify")
+        recorded = policy.evaluation["policy"]["mean"]
+        measured = policy.evaluate()["policy"]["mean"]
+        ok = abs(measured - recorded) <= args.tolerance
+        missed += [] if ok else [policy.name]
+        e = policy.evaluation
+        _print(f"{policy.name:34s} {e['backend']:9s} {e['tasks']} tasks, seed {e['seed']}: recorded {recorded:.4f}, "
+               f"measured {measured:.4f}  {'ok' if ok else 'MISSED'}")
+    if missed:
+        raise Mismatch(f"{len(missed)} of {len(chosen)} policies missed their recorded mean by more than "
+                       f"{args.tolerance:g}: {', '.join(missed)}")
+    _print(f"all {len(chosen)} policies within {args.tolerance:g} of their recorded means")
+
+
+def shelve(args: argparse.Namespace) -> None:
+    from evolve import shelf
+
+    out = args.out or next(iter(shelf.folders()[1:]), None)
+    if out is None:
+        raise ConfigError("--out: name the shelf folder to write into (or set EVOLVE_SHELF)")
+    policy = shelf.from_run(args.run, name=args.name or Path(args.run).resolve().name, results=args.results)
+    if not policy.evaluation:
+        raise ConfigError(f"{args.run} has not finished training (no final.json): only evaluated policies go on a shelf")
+    _writable(Path(out))
+    print(f"wrote {shelf.write(policy, out)}")
+
+
+def compare(args: argparse.Namespace) -> None:
+    """The run's final evaluation beside a shelf policy's on the same tasks, and a GIF of the latter."""
+    from evolve import shelf
+    from evolve.run import evaluate as score
+    from evolve.video import VideoLayout, policy_video
+    from mjthread import make_tasks
+
+    run = Run.open(args.run)
+    final = run.final()
+    if final is None:
+        raise ConfigError(f"{run.folder} has not finished training (no final.json)")
+    backend = run.backend()
+    if args.policy:
+        other, note = shelf.load(args.policy), ""
+    else:
+        other = shelf.best(run.config.backend, run.config.moves)
+        note = f"the shelf's best trained on {run.config.backend}"
+        if other is None:
+            other = shelf.best("kinematic", run.config.moves)
+            note = f"the shelf has no {run.config.backend}-trained policy yet: its best kinematic-trained one"
+        if other is None:
+            raise ConfigError(f"the shelf has no policy for {run.config.moves}-move tasks; pass --policy NAME_OR_FILE")
+    theirs = score(other.config, other.ensemble, backend, tasks=final["tasks"], seed=final["seed"], moves=final["moves"])
+    lines = [format_evaluation(final).replace("  policy       ", f"  this run     ", 1),
+             f"  shelf policy  {theirs['policy']['mean']:.3f} +- {theirs['policy']['std']:.3f}  (median "
+             f"{theirs['policy']['median']:.3f})  the shelf's policy {other.name} ({note or 'chosen by --policy'}; "
+             f"recorded {other.evaluation['policy']['mean']:.3f} on its own {other.evaluation['tasks']} tasks)"]
+    _print("\n".join(lines))
+    gif = args.video or run.folder / f"shelf-{other.name}.gif"
+    tasks = make_tasks(backend, 3, moves=final["moves"], rng=np.random.default_rng(0), threshold=other.config.threshold)
+    policy_video(gif, other.ensemble, config_evaluator(other.config, backend), tasks, VideoLayout(panel=160, frames_per_move=20, hold=6))
+    print(f"wrote {gif}: {other.name} playing 3 tasks on {backend.name}")
+
+
+class Mismatch(Exception):
+    """`evolve verify`: a policy missed its recorded mean (exit 1)."""
+
+
+def _print(text: str) -> None:
+    """Print to stdout; a reader that stops early (`| head`) ends the output quietly."""
+    try:
+        print(text, flush=True)
+    except BrokenPipeError:
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
 
 
 def _writable(folder: Path) -> None:
@@ -221,15 +325,17 @@ def parser() -> argparse.ArgumentParser:
     t.set_defaults(handler=train)
 
     e = sub.add_parser("evaluate", help="score a run's best policy on fresh tasks, with baselines")
-    e.add_argument("run", type=Path, help="run folder")
-    e.add_argument("--tasks", type=positive, default=512, help="fresh tasks (default 512)")
+    e.add_argument("run", type=Path, nargs="?", help="run folder (or --policy)")
+    e.add_argument("--policy", metavar="NAME_OR_FILE", help="a shelf policy by name (`evolve policies`), a policy file, or a run's best.json, instead of RUN")
+    e.add_argument("--tasks", type=positive, help="fresh evaluation tasks (default: as many as the recorded evaluation, else 512)")
     e.add_argument("--backend", choices=sorted(BACKENDS), help="evaluate on this backend (default: the run's)")
-    e.add_argument("--seed", type=non_negative, help="seed of the tasks (default: the run's, as in final.json)")
+    e.add_argument("--seed", type=non_negative, help="seed of the tasks (default: that of the recorded evaluation, final.json's)")
     e.add_argument("--moves", type=positive, help="moves per task (default: the run's; e.g. a one-step policy on two-step tasks)")
     e.add_argument("--json", action="store_true", help="print JSON instead of a table")
     e.set_defaults(handler=evaluate)
     v = sub.add_parser("video", help="MP4 or GIF of a run's best policy solving tasks")
-    v.add_argument("run", type=Path, help="run folder")
+    v.add_argument("run", type=Path, nargs="?", help="run folder (or --policy)")
+    v.add_argument("--policy", metavar="NAME_OR_FILE", help="a shelf policy by name (`evolve policies`), a policy file, or a run's best.json, instead of RUN")
     v.add_argument("--backend", choices=sorted(BACKENDS), help="simulate on this backend (default: the run's)")
     v.add_argument("--tasks", type=positive, default=3, help="tasks to show (default 3)")
     v.add_argument("--moves", type=positive, help="moves per task (default: the run's)")
@@ -242,11 +348,31 @@ def parser() -> argparse.ArgumentParser:
     v.set_defaults(handler=video)
 
     f = sub.add_parser("figures", help="PNG figures of a run: tasks, outcomes, kernels, learning curve, scores")
-    f.add_argument("run", type=Path, help="run folder")
+    f.add_argument("run", type=Path, nargs="?", help="run folder (or --policy)")
+    f.add_argument("--policy", metavar="NAME_OR_FILE", help="a shelf policy by name (`evolve policies`), a policy file, or a run's best.json, instead of RUN")
     f.add_argument("--out", type=Path, help="output folder (default RUN/figures)")
     f.add_argument("--backend", choices=sorted(BACKENDS), help="simulate on this backend (default: the run's)")
     f.add_argument("--seed", type=non_negative, default=0, help="seed of the example tasks (default 0)")
     f.set_defaults(handler=figures)
+
+    s = sub.add_parser("policies", help="list the shelf: the trained policies shipped with mjthread (and EVOLVE_SHELF's)")
+    s.add_argument("--json", action="store_true", help="print a JSON list instead of a table")
+    s.set_defaults(handler=policies)
+    r = sub.add_parser("verify", help="re-evaluate shelf policies on their recorded tasks; exit 1 if one misses")
+    r.add_argument("names", nargs="*", metavar="NAME", help="policies to check (default: the whole shelf)")
+    r.add_argument("--tolerance", type=positive_float, default=0.01, help="largest allowed |measured - recorded| mean (default 0.01)")
+    r.set_defaults(handler=verify)
+    h = sub.add_parser("shelve", help="put a finished run's policy on a shelf folder (a policy file NAME.json)")
+    h.add_argument("run", type=Path, help="finished run folder")
+    h.add_argument("--name", help="policy name (default: the run folder's name)")
+    h.add_argument("--out", type=Path, help="shelf folder (default: the first of EVOLVE_SHELF)")
+    h.add_argument("--results", help="the results file the policy's number appears in (recorded as provenance)")
+    h.set_defaults(handler=shelve)
+    c = sub.add_parser("compare", help="a finished run beside the shelf's best policy for its backend and moves, on the same tasks")
+    c.add_argument("run", type=Path, help="finished run folder")
+    c.add_argument("--policy", metavar="NAME_OR_FILE", help="the shelf policy to compare with (default: the best for the run's backend and moves)")
+    c.add_argument("--video", type=Path, help="GIF of the shelf policy playing (default RUN/shelf-NAME.gif)")
+    c.set_defaults(handler=compare)
     return p
 
 
@@ -262,6 +388,9 @@ def main(argv: list[str] | None = None) -> int:
     except (ConfigError, RunError, ValueError, OSError, RuntimeError) as exc:  # RuntimeError: no offscreen GL
         print(f"evolve {args.command}: error: {exc}", file=sys.stderr)
         return 2
+    except Mismatch as exc:
+        print(f"evolve {args.command}: {exc}", file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
         print(f"evolve {args.command}: interrupted; resume with --resume", file=sys.stderr)
         return 130

@@ -183,14 +183,11 @@ class Run:
 
     def backend(self, name: str | None = None) -> Backend:
         """The run's backend, or another one by name (then with default options)."""
-        if name is None or name == self.config.backend:
-            return make_backend(self.config.backend, **self.config.backend_options)
-        return make_backend(name)
+        return config_backend(self.config, name)
 
     def evaluator(self, backend: Backend) -> Evaluator:
         """An evaluator with the run's resolution, device and policy options."""
-        cfg = self.config
-        return Evaluator(backend, resolution=cfg.resolution, device=cfg.device, policy=cfg.policy_config)
+        return config_evaluator(self.config, backend)
 
     def _record_resume(self, generation: int) -> None:
         """Add this machine to environment.json's `resumed` list: a run resumed on another CPU
@@ -344,25 +341,43 @@ class Run:
 
     def evaluate(self, ensemble: Ensemble, backend: Backend, *, tasks: int, seed: int, moves: int | None = None,
                  compare: Ensemble | None = None) -> dict:
-        """Score `ensemble` on `tasks` fresh tasks (seeded; `moves` each, default the run's) beside the
-        baselines: a JSON-ready dict. `compare`: another ensemble scored on the same tasks ("compare")."""
-        cfg = self.config
-        began = time.perf_counter()
-        moves = cfg.moves if moves is None else moves
-        batch = make_tasks(backend, tasks, moves=moves, rng=stream(seed, "final"), threshold=cfg.threshold)
-        rollout = self.evaluator(backend).rollout([ensemble] + ([compare] if compare is not None else []), batch)
-        every = {"policy": rollout.scores[0], **baselines(backend, batch, seed=seed, resolution=cfg.resolution)}
-        extra = {} if compare is None else {"compare": {**_summary(rollout.scores[1]),
-                                                       "scores": [float(v) for v in rollout.scores[1]]}}
-        return {
-            "backend": backend.name, "moves": moves, "tasks": tasks, "seed": seed,
-            **{name: _summary(s) for name, s in every.items()},
-            "no_manipulation": float((rollout.nodes[0] < 0).mean()),
-            "seconds": round(time.perf_counter() - began, 2),
-            "baselines": DESCRIPTIONS,
-            "scores": {name: [float(v) for v in s] for name, s in every.items()},
-            **extra,
-        }
+        """`evaluate(self.config, ...)`: the run's settings."""
+        return evaluate(self.config, ensemble, backend, tasks=tasks, seed=seed, moves=moves, compare=compare)
+
+
+def config_backend(config: TrainConfig, name: str | None = None) -> Backend:
+    """The backend `config` trains on, or another one by name (then with default options)."""
+    if name is None or name == config.backend:
+        return make_backend(config.backend, **config.backend_options)
+    return make_backend(name)
+
+
+def config_evaluator(config: TrainConfig, backend: Backend) -> Evaluator:
+    """An evaluator with the resolution, device and policy options of `config`."""
+    return Evaluator(backend, resolution=config.resolution, device=config.device, policy=config.policy_config)
+
+
+def evaluate(config: TrainConfig, ensemble: Ensemble, backend: Backend, *, tasks: int, seed: int,
+             moves: int | None = None, compare: Ensemble | None = None) -> dict:
+    """Score `ensemble` (trained with `config`) on `tasks` fresh tasks (drawn from the "final" stream
+    of `seed`; `moves` each, default the config's) beside the baselines: a JSON-ready dict.
+    `compare`: another ensemble scored on the same tasks ("compare")."""
+    began = time.perf_counter()
+    moves = config.moves if moves is None else moves
+    batch = make_tasks(backend, tasks, moves=moves, rng=stream(seed, "final"), threshold=config.threshold)
+    rollout = config_evaluator(config, backend).rollout([ensemble] + ([compare] if compare is not None else []), batch)
+    every = {"policy": rollout.scores[0], **baselines(backend, batch, seed=seed, resolution=config.resolution)}
+    extra = {} if compare is None else {"compare": {**_summary(rollout.scores[1]),
+                                                   "scores": [float(v) for v in rollout.scores[1]]}}
+    return {
+        "backend": backend.name, "moves": moves, "tasks": tasks, "seed": seed,
+        **{name: _summary(s) for name, s in every.items()},
+        "no_manipulation": float((rollout.nodes[0] < 0).mean()),
+        "seconds": round(time.perf_counter() - began, 2),
+        "baselines": DESCRIPTIONS,
+        "scores": {name: [float(v) for v in s] for name, s in every.items()},
+        **extra,
+    }
 
 
 def check_runnable(config: TrainConfig, *, starting: bool = True) -> None:

@@ -43,7 +43,7 @@ def write_video(path: str | os.PathLike, frames: Sequence[np.ndarray], *, fps: f
     codec = "gif" if path.suffix.lower() == ".gif" else "h264"
     if path.parent and not path.parent.exists():
         path.parent.mkdir(parents=True, exist_ok=True)
-    with atomic_path(path) as tmp:
+    with atomic_path(path, suffix=path.suffix.lower()) as tmp:
         mediapy.write_video(tmp, stack, fps=fps, codec=codec)
     return len(stack)
 

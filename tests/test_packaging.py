@@ -64,3 +64,10 @@ def test_the_kinematic_world_needs_no_mujoco_and_no_gl():
             "b.render(t.start, size=16); b.observe(t.goal)\n"
             "print(sorted(m for m in sys.modules if m.split('.')[0] in ('mujoco', 'OpenGL', 'dm_control')))")
     assert run_python(code) == "[]"
+
+
+def test_the_shelf_is_package_data():
+    tool = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]
+    assert "evolve.shelf" in tool["packages"] and tool["package-data"]["evolve.shelf"] == ["*.json"]
+    shipped = [p.name for p in (importlib.resources.files("evolve.shelf")).iterdir() if p.name.endswith(".json")]
+    assert shipped and sorted(shipped) == sorted(p.name for p in (ROOT / "evolve" / "shelf").glob("*.json"))

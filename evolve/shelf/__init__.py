@@ -1,0 +1,211 @@
+"""The shelf: trained policies shipped with the project, one JSON file each (`evolve policies`).
+
+A policy file (format `evolve.policy/1`, JSON only: opening one never executes code) holds what
+it takes to run the policy and to check its number:
+
+    name        the shelf name, e.g. improved-one-step-s0 (the file is NAME.json)
+    ensemble    the evolved ensemble, in best.json's format (evolve.ensemble/1)
+    config      the full TrainConfig it was trained with (its seed reproduces the run)
+    provenance  commit, CPUs, torch threads, training seconds, command, the results file it backs,
+                and the learning curve (best and median fitness per generation)
+    evaluation  its recorded evaluation: backend and options, moves, tasks, task seed, the policy's
+                and each baseline's mean, std and median on the same tasks
+    scores      the per-task scores of that evaluation, policy and heuristic
+
+The shelf is this package's folder, then every folder named in the environment variable
+EVOLVE_SHELF (separated by os.pathsep), in that order; a name found twice is the first one's.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import json
+import os
+from pathlib import Path
+
+from evolve.config import TrainConfig
+from evolve.ensemble import Ensemble
+from evolve.run import Run, config_backend, evaluate, machines
+from mjthread import Backend
+from mjthread.files import write_text
+
+FORMAT = "evolve.policy/1"
+"""Tag of a policy file."""
+HERE = Path(__file__).resolve().parent
+"""The shipped shelf."""
+SUMMARY_KEYS = ("policy", "heuristic", "random", "oracle", "oracle_cells")
+"""Evaluation entries a policy file records (each mean, std, median)."""
+
+
+class PolicyError(ValueError):
+    """A policy name or file cannot be used; the message names it."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Policy:
+    """A trained policy with its training config, provenance and recorded evaluation."""
+
+    name: str
+    """Shelf name (or, for a run folder, the folder)."""
+    config: TrainConfig
+    """The config it was trained with."""
+    ensemble: Ensemble
+    """The evolved ensemble."""
+    evaluation: dict
+    """Recorded evaluation: backend, backend_options, moves, tasks, seed and SUMMARY_KEYS (empty: none)."""
+    provenance: dict = dataclasses.field(default_factory=dict)
+    """Commit, machines, training seconds, command, results file, curve."""
+    scores: dict = dataclasses.field(default_factory=dict)
+    """Per-task scores of the recorded evaluation: name -> (tasks,) list."""
+
+    def backend(self, name: str | None = None) -> Backend:
+        """The backend of the recorded evaluation (else the training one), or another one by name."""
+        return config_backend(self.config, name or self.evaluation.get("backend"))
+
+    def evaluate(self, backend: Backend | None = None, *, tasks: int | None = None, seed: int | None = None,
+                 moves: int | None = None) -> dict:
+        """`evolve.run.evaluate` of this policy; by default on its recorded tasks (backend, count,
+        seed, moves), so that `policy.evaluate()["policy"]["mean"]` re-measures its recorded mean."""
+        recorded = self.evaluation
+        return evaluate(self.config, self.ensemble, backend or self.backend(),
+                        tasks=tasks or recorded.get("tasks", self.config.eval_tasks),
+                        seed=recorded.get("seed", self.config.seed) if seed is None else seed,
+                        moves=moves or recorded.get("moves"))
+
+    def summary(self) -> dict:
+        """The `evolve policies --json` entry."""
+        e = self.evaluation
+        return {"name": self.name, "backend": e.get("backend"), "moves": e.get("moves"), "tasks": e.get("tasks"),
+                "seed": e.get("seed"), "mean": e.get("policy", {}).get("mean"),
+                "std": e.get("policy", {}).get("std"), "heuristic": e.get("heuristic", {}).get("mean"),
+                "trained_on": self.config.backend, "results": self.provenance.get("results")}
+
+    def to_dict(self) -> dict:
+        return {"format": FORMAT, "name": self.name, "ensemble": json.loads(self.ensemble.to_json()),
+                "config": self.config.to_dict(), "provenance": self.provenance, "evaluation": self.evaluation,
+                "scores": self.scores}
+
+    @classmethod
+    def from_dict(cls, data, where: str) -> "Policy":
+        """Inverse of `to_dict`; anything wrong raises PolicyError naming `where`."""
+        if not isinstance(data, dict) or data.get("format") != FORMAT:
+            raise PolicyError(f"{where}: not a policy file (expected an object with format {FORMAT!r})")
+        missing = [k for k in ("name", "ensemble", "config", "evaluation") if k not in data]
+        if missing:
+            raise PolicyError(f"{where}: policy file lacks {', '.join(missing)}")
+        try:
+            config = TrainConfig.from_dict(data["config"], where="config")
+            ensemble = Ensemble.from_dict(data["ensemble"])
+        except ValueError as exc:
+            raise PolicyError(f"{where}: {exc}") from None
+        check_network(config, ensemble, where)
+        evaluation, provenance, scores = data["evaluation"], data.get("provenance", {}), data.get("scores", {})
+        if not isinstance(data["name"], str) or not data["name"] or not all(isinstance(x, dict) for x in (evaluation, provenance, scores)):
+            raise PolicyError(f"{where}: name must be a string, evaluation, provenance and scores tables")
+        if not all(isinstance(v, list) and all(isinstance(x, (int, float)) for x in v) for v in scores.values()):
+            raise PolicyError(f"{where}: scores must be lists of numbers")
+        return cls(data["name"], config, ensemble, evaluation, provenance, scores)
+
+
+def check_network(config: TrainConfig, ensemble: Ensemble, where: str) -> None:
+    """PolicyError unless `ensemble` is the network `config` trains (layers and kernel size)."""
+    if ensemble.architecture != config.architecture:
+        raise PolicyError(f"{where}: the ensemble paints layers {[list(l) for l in ensemble.architecture.layers]}, "
+                          f"kernel {ensemble.architecture.kernel_size}, but its config trains layers "
+                          f"{[list(l) for l in config.layers]}, kernel {config.kernel_size}")
+
+
+def folders() -> list[Path]:
+    """The shelf folders: the shipped one, then those of EVOLVE_SHELF."""
+    extra = [Path(p) for p in os.environ.get("EVOLVE_SHELF", "").split(os.pathsep) if p]
+    return [HERE, *extra]
+
+
+def files() -> dict[str, Path]:
+    """Every policy name on the shelf -> its file (the first folder holding the name wins)."""
+    found = {}
+    for folder in folders():
+        for path in sorted(folder.glob("*.json")) if folder.is_dir() else ():
+            found.setdefault(path.stem, path)
+    return found
+
+
+def policies() -> list[Policy]:
+    """Every policy on the shelf, by name."""
+    return [read(path) for _, path in sorted(files().items())]
+
+
+def read(path: str | Path) -> Policy:
+    """The policy in a policy file."""
+    path = Path(path)
+    try:
+        data = json.loads(path.read_text())
+    except OSError as exc:
+        raise PolicyError(f"cannot read policy file {path}: {exc.strerror or exc}") from None
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise PolicyError(f"policy file {path} is corrupt (not JSON): {exc}") from None
+    return Policy.from_dict(data, str(path))
+
+
+def load(name_or_path: str | Path) -> Policy:
+    """A policy by shelf name, or from a policy file, a run folder or a run's best.json."""
+    text = str(name_or_path)
+    path = Path(text)
+    if not text:
+        raise PolicyError("--policy: empty name; `evolve policies` lists the shelf")
+    if path.is_dir() or path.name == "best.json":
+        return from_run(path.parent if path.name == "best.json" else path)
+    if path.suffix.lower() == ".json" or os.sep in text:
+        return read(path)
+    shelf = files()
+    if text in shelf:
+        return read(shelf[text])
+    close = difflib.get_close_matches(text, list(shelf), n=3, cutoff=0.6)
+    hint = f"; did you mean {', '.join(close)}?" if close else "; `evolve policies` lists the shelf"
+    raise PolicyError(f"--policy {text!r}: no such policy on the shelf{hint}")
+
+
+def from_run(folder: str | Path, name: str | None = None, results: str | None = None) -> Policy:
+    """The policy of a run folder: its best.json, config and, once trained, final.json as the
+    recorded evaluation; `results`: the results file it backs (for the provenance)."""
+    run = Run.open(folder)
+    ensemble = run.best()
+    check_network(run.config, ensemble, str(run.folder / "best.json"))
+    final = run.final()
+    evaluation, scores = {}, {}
+    if final is not None:
+        options = run.config.backend_options if final["backend"] == run.config.backend else {}
+        evaluation = {"backend": final["backend"], "backend_options": options, "moves": final["moves"],
+                      "tasks": final["tasks"], "seed": final.get("seed", run.config.seed),
+                      **{k: final[k] for k in SUMMARY_KEYS if k in final},
+                      **({"no_manipulation": final["no_manipulation"]} if "no_manipulation" in final else {})}
+        scores = {k: [round(v, 6) for v in final["scores"][k]] for k in ("policy", "heuristic") if k in final["scores"]}
+    log = run.log()
+    env_path = run.folder / "environment.json"
+    environment = json.loads(env_path.read_text()) if env_path.is_file() else {}
+    provenance = {
+        "run": run.folder.name, "commit": environment.get("git_commit"), "machines": machines(run.folder),
+        "torch_threads": environment.get("torch_threads"), "command": environment.get("command"),
+        "versions": {k: environment.get(k) for k in ("mjthread", "python", "numpy", "torch", "mujoco", "dm_control")},
+        "training_seconds": (final or {}).get("training_seconds"), "results": results,
+        "curve": {"best": [round(e["best"], 4) for e in log], "median": [round(e["median"], 4) for e in log]},
+    }
+    return Policy(name or run.folder.name, run.config, ensemble, evaluation, provenance, scores)
+
+
+def write(policy: Policy, folder: str | Path) -> Path:
+    """Write `policy` to FOLDER/NAME.json atomically (compact JSON, one line); returns the path."""
+    if not policy.name or any(c in policy.name for c in "/\\") or policy.name.startswith("."):
+        raise PolicyError(f"--name {policy.name!r}: a policy name is a plain file name (no folders)")
+    path = Path(folder) / f"{policy.name}.json"
+    write_text(path, json.dumps(policy.to_dict(), separators=(",", ":")) + "\n")
+    return path
+
+
+def best(backend: str, moves: int) -> Policy | None:
+    """The shelf policy with the lowest recorded mean among those trained on `backend` and
+    recorded on `moves`-move tasks there (None: the shelf has none)."""
+    fits = [p for p in policies() if p.config.backend == backend and p.evaluation.get("backend") == backend
+            and p.evaluation.get("moves") == moves and "policy" in p.evaluation]
+    return min(fits, key=lambda p: p.evaluation["policy"]["mean"], default=None)
