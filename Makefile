@@ -31,7 +31,7 @@ test: $(STAMP)
 # Put the finished runs behind the reported numbers (runs/ of make paper, improved, paper-setting
 # and physics-start) on the shipped shelf, evolve/shelf/, and check each against its results file.
 shelf: $(STAMP)
-	$(PY) results/shelve.py
+	$(PY) -m lab.shelve
 
 bench: $(STAMP)
 	$(PY) bench/bench_kinematic.py
@@ -54,27 +54,27 @@ paper: $(STAMP)
 	for task in one-step two-step; do for s in $(SEEDS); do \
 	  $(call train-or-resume,runs/paper-$$task-s$$s,--preset paper-$$task --seed $$s) || exit 1; \
 	done; done
-	$(PY) results/collect.py runs/paper-one-step-s* runs/paper-two-step-s*
+	$(PY) -m lab.collect runs/paper-one-step-s* runs/paper-two-step-s*
 
 # The improved presets on the kinematic backend, 3 seeds each, collected the same way.
 improved: $(STAMP)
 	for task in one-step two-step; do for s in $(SEEDS); do \
 	  $(call train-or-resume,runs/improved-$$task-s$$s,--preset improved-$$task --seed $$s) || exit 1; \
 	done; done
-	$(PY) results/collect.py runs/improved-one-step-s* runs/improved-two-step-s*
+	$(PY) -m lab.collect runs/improved-one-step-s* runs/improved-two-step-s*
 
 # The improved one-step preset trained on the physics backend (64 x 100 x 64), 3 seeds, collected the same way.
 physics: $(STAMP)
 	for s in $(SEEDS); do \
 	  $(call train-or-resume,runs/mujoco-improved-one-step-s$$s,--preset improved-one-step --backend mujoco --generations 100 --seed $$s) || exit 1; \
 	done
-	$(PY) results/collect.py runs/mujoco-improved-one-step-s*
+	$(PY) -m lab.collect runs/mujoco-improved-one-step-s*
 
 # The physics target's configuration: the same preset with the heuristic's ranks as two more input
 # maps, each physics run (64 x 100 x 64) starting from the last population of its kinematic run
 # (64 x 200 x 64, trained first); 3 seeds, into results/physics-search.json (variant kinematic_start).
 physics-start: $(STAMP)
-	$(PY) -m evolve.study physics-search --variants kinematic_start
+	$(PY) -m lab.study physics-search --variants kinematic_start
 
 # The paper presets and the improved presets at the thread setting the sweep and the
 # paper-setting study found closest to the paper's (docs/results.md), 3 seeds each.
@@ -83,27 +83,27 @@ paper-setting: $(STAMP)
 	for preset in paper-one-step paper-two-step improved-one-step improved-two-step; do for s in $(SEEDS); do \
 	  $(call train-or-resume,runs/setting-$$preset-s$$s,--preset $$preset $(SETTING) --seed $$s) || exit 1; \
 	done; done
-	$(PY) results/collect.py runs/setting-paper-*
-	$(PY) results/collect.py runs/setting-improved-*
+	$(PY) -m lab.collect runs/setting-paper-*
+	$(PY) -m lab.collect runs/setting-improved-*
 
 # The supervised ceiling: the Table I CNN trained by backprop on the GA's task budget and on 10x it,
 # and the improved presets' network (and a three-layer one) over the four input maps with both masks.
 FOUR_MAPS := --inputs current goal current_only goal_only --pick-on-thread --place-on-goal
 supervised: $(STAMP)
 	for act in relu softmax; do \
-	  $(PY) -m evolve.supervised --tasks 12800 --epochs 4 --activation $$act --out results/supervised-12800-$$act.json && \
-	  $(PY) -m evolve.supervised --tasks 128000 --epochs 1 --activation $$act --out results/supervised-128000-$$act.json \
+	  $(PY) -m lab.supervised --tasks 12800 --epochs 4 --activation $$act --out results/supervised-12800-$$act.json && \
+	  $(PY) -m lab.supervised --tasks 128000 --epochs 1 --activation $$act --out results/supervised-128000-$$act.json \
 	  || exit 1; done
-	$(PY) -m evolve.supervised --tasks 12800 --epochs 4 --layers 4,2 --kernel-size 33 $(FOUR_MAPS) --out results/supervised-12800-one-layer-33-masks.json
-	$(PY) -m evolve.supervised --tasks 12800 --epochs 4 --layers 4,4 4,4 4,2 --kernel-size 17 $(FOUR_MAPS) --out results/supervised-12800-three-layers-17-masks.json
+	$(PY) -m lab.supervised --tasks 12800 --epochs 4 --layers 4,2 --kernel-size 33 $(FOUR_MAPS) --out results/supervised-12800-one-layer-33-masks.json
+	$(PY) -m lab.supervised --tasks 12800 --epochs 4 --layers 4,4 4,4 4,2 --kernel-size 17 $(FOUR_MAPS) --out results/supervised-12800-three-layers-17-masks.json
 
-# Every study of docs/results.md and docs/beyond.md (evolve/study.py; finished runs are kept),
+# Every study of docs/results.md and docs/beyond.md (lab/study.py; finished runs are kept),
 # then the sweep of kinematic settings. Many hours: physics-search alone is more than a day on 2 cores.
 STUDIES := ablation-one-step improved-search improved95-search two-step-search one-step-search lamarck \
            transfer paper-setting physics-search
 studies: $(STAMP)
-	for name in $(STUDIES); do $(PY) -m evolve.study $$name || exit 1; done
-	$(PY) -m evolve.sweep
+	for name in $(STUDIES); do $(PY) -m lab.study $$name || exit 1; done
+	$(PY) -m lab.sweep
 
 clean:
 	rm -rf $(VENV) out
@@ -112,4 +112,4 @@ clean:
 # (compare with `make paper`'s runs: same tasks every generation, same final tasks).
 direct: $(STAMP)
 	for s in $(SEEDS); do out=results/direct-paper-one-step-s$$s.json; [ -f $$out ] || \
-	  $(PY) -m evolve.direct --preset paper-one-step --seed $$s --out $$out || exit 1; done
+	  $(PY) -m lab.direct --preset paper-one-step --seed $$s --out $$out || exit 1; done

@@ -24,7 +24,9 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
-from evolve import Ensemble, PaintCache, cnn_forward, paint, population_kernels
+from evolve import Ensemble, cnn_forward
+from evolve.ensemble import population_kernels
+from evolve.paint import PaintCache, paint
 from evolve.ga import GAConfig, next_generation
 from evolve.policy import fft_product, fft_size, _softmax_maps
 from mjthread import make_backend, make_tasks, rasterize

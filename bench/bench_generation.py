@@ -22,7 +22,8 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
-from evolve import Ensemble, population_kernels
+from evolve import Ensemble
+from evolve.ensemble import population_kernels
 from evolve.config import TrainConfig
 from evolve.policy import _softmax_maps
 from evolve.run import Run

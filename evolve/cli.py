@@ -177,24 +177,38 @@ def policies(args: argparse.Namespace) -> None:
 
 
 def verify(args: argparse.Namespace) -> None:
+    """Each policy on its recorded tasks against its recorded mean; with --seed, each group of seeds
+    (NAME-sN) on fresh tasks of that seed against the group's recorded pooled mean."""
+    import re
+
     from evolve import shelf
 
     chosen = [shelf.load(name) for name in args.names] if args.names else shelf.policies()
-    missed = []
+    unrecorded = [p.name for p in chosen if "policy" not in p.evaluation]
+    if unrecorded:
+        raise ConfigError(f"{', '.join(unrecorded)}: no recorded evaluation to verify")
+    tolerance = args.tolerance or (0.01 if args.seed is None else 0.04)
+    groups: dict[str, list] = {}
     for policy in chosen:
-        if "policy" not in policy.evaluation:
-            raise ConfigError(f"{policy.name} has no recorded evaluation to verify")
-        recorded = policy.evaluation["policy"]["mean"]
-        measured = policy.evaluate()["policy"]["mean"]
-        ok = abs(measured - recorded) <= args.tolerance
-        missed += [] if ok else [policy.name]
         e = policy.evaluation
-        _print(f"{policy.name:34s} {e['backend']:9s} {e['tasks']} tasks, seed {e['seed']}: recorded {recorded:.4f}, "
-               f"measured {measured:.4f}  {'ok' if ok else 'MISSED'}")
+        measured = policy.evaluate(seed=args.seed)["policy"]["mean"]
+        groups.setdefault(re.sub(r"-s\d+$", "", policy.name) if args.seed is not None else policy.name, []).append(
+            (e["tasks"], e["policy"]["mean"], measured))
+        _print(f"{policy.name:34s} {e['backend']:9s} {e['tasks']} tasks: recorded {e['policy']['mean']:.4f} (seed {e['seed']}), "
+               f"measured {measured:.4f} (seed {e['seed'] if args.seed is None else args.seed})")
+    missed = []
+    for group, rows in groups.items():
+        tasks = sum(n for n, _, _ in rows)
+        recorded = sum(n * mean for n, mean, _ in rows) / tasks
+        measured = sum(n * mean for n, _, mean in rows) / tasks
+        if abs(measured - recorded) > tolerance:
+            missed.append(f"{group} ({measured:.4f} against {recorded:.4f})")
+        if args.seed is not None:
+            _print(f"  {group}: {len(rows)} seeds pooled, recorded {recorded:.4f}, measured {measured:.4f} on seed {args.seed}")
+    what = "groups" if args.seed is not None else "policies"
     if missed:
-        raise Mismatch(f"{len(missed)} of {len(chosen)} policies missed their recorded mean by more than "
-                       f"{args.tolerance:g}: {', '.join(missed)}")
-    _print(f"all {len(chosen)} policies within {args.tolerance:g} of their recorded means")
+        raise Mismatch(f"{len(missed)} of {len(groups)} {what} missed by more than {tolerance:g}: {', '.join(missed)}")
+    _print(f"all {len(groups)} {what} within {tolerance:g} of their recorded means")
 
 
 def shelve(args: argparse.Namespace) -> None:
@@ -360,7 +374,8 @@ def parser() -> argparse.ArgumentParser:
     s.set_defaults(handler=policies)
     r = sub.add_parser("verify", help="re-evaluate shelf policies on their recorded tasks; exit 1 if one misses")
     r.add_argument("names", nargs="*", metavar="NAME", help="policies to check (default: the whole shelf)")
-    r.add_argument("--tolerance", type=positive_float, default=0.01, help="largest allowed |measured - recorded| mean (default 0.01)")
+    r.add_argument("--seed", type=non_negative, help="re-evaluate on fresh tasks of this seed instead, pooled per group of seeds (NAME-sN)")
+    r.add_argument("--tolerance", type=positive_float, help="largest allowed |measured - recorded| mean (default 0.01; 0.04 with --seed)")
     r.set_defaults(handler=verify)
     h = sub.add_parser("shelve", help="put a finished run's policy on a shelf folder (a policy file NAME.json)")
     h.add_argument("run", type=Path, help="finished run folder")

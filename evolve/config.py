@@ -218,7 +218,13 @@ def assign(settings: dict, assignment: str, flag: str = "--set") -> None:
         value = tomllib.loads(f"value = {text.strip()}")["value"]
     except tomllib.TOMLDecodeError:
         value = text.strip()
-    *tables, last = key.strip().split(".")
+    set_dotted(settings, key.strip(), value)
+
+
+def set_dotted(settings: dict, key: str, value) -> None:
+    """settings[a][b][c] = value for the key "a.b.c", making (copies of) the tables on the way;
+    a table in the way that is not one is replaced."""
+    *tables, last = key.split(".")
     target = settings
     for name in tables:
         target[name] = dict(target.get(name) or {}) if isinstance(target.get(name, {}), dict) else {}

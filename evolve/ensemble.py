@@ -53,6 +53,11 @@ class Architecture:
             start += i * o
         return out
 
+    def per_layer(self, flat):
+        """Kernels (..., slots, k, k), numpy or torch, -> per layer, each (..., out, in, k, k)."""
+        lead, k = flat.shape[:-3], flat.shape[-1]
+        return [flat[..., s, :, :].reshape(*lead, o, i, k, k) for s, (i, o) in zip(self.layer_slots, self.layers)]
+
     def kernel_size_at(self, resolution: int, base_resolution: int = 48) -> int:
         """Kernel side for another field resolution, scaled with it and kept odd (96 -> 33)."""
         return int(round((self.kernel_size - 1) * resolution / base_resolution)) // 2 * 2 + 1
@@ -87,7 +92,7 @@ class Ensemble:
         """
         size = self.architecture.kernel_size if size is None else size
         flat = cache.kernels(self.cppns, size) if cache is not None else paint(self.cppns, size)
-        return [flat[s].reshape(o, i, size, size) for s, (i, o) in zip(self.architecture.layer_slots, self.architecture.layers)]
+        return self.architecture.per_layer(flat)
 
     def to_json(self) -> str:
         """The portable, resolution-free artefact: architecture and genomes as JSON."""
@@ -141,6 +146,4 @@ def population_kernels(ensembles: Sequence[Ensemble], size: int | None = None,
         flat = painted[torch.as_tensor([where[c] for c in genomes], device=painted.device)]
     else:
         flat = (cache.kernels(genomes, size) if cache is not None else paint(genomes, size))
-    flat = flat.reshape(len(ensembles), architecture.slots, size, size)
-    return [flat[:, s].reshape(len(ensembles), o, i, size, size)
-            for s, (i, o) in zip(architecture.layer_slots, architecture.layers)]
+    return architecture.per_layer(flat.reshape(len(ensembles), architecture.slots, size, size))

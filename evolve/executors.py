@@ -17,7 +17,6 @@ from __future__ import annotations
 import concurrent.futures
 import dataclasses
 import multiprocessing
-import os
 from typing import Sequence
 
 import numpy as np
@@ -29,9 +28,6 @@ from mjthread import Tasks, make_backend
 
 EXECUTORS = ("local", "processes", "ray")
 """Executor names, as `--executor` takes them."""
-CRASH_ONCE = "EVOLVE_CRASH_ONCE"
-"""Fault injection for tests: a worker that finds this variable naming a file that does not
-exist creates the file and dies (os._exit) before it returns its chunk."""
 
 
 class ExecutorError(RuntimeError):
@@ -101,12 +97,7 @@ def _play_chunk(spec: EvaluatorSpec, population: Sequence[Ensemble], tasks: Task
 
         torch.set_num_threads(spec.threads)
         _worker.update(spec=spec, evaluator=spec.build())
-    result = _worker["evaluator"].rollout(population, tasks)
-    marker = os.environ.get(CRASH_ONCE)
-    if marker and not os.path.exists(marker):
-        open(marker, "w").close()
-        os._exit(70)
-    return result
+    return _worker["evaluator"].rollout(population, tasks)
 
 
 class ProcessExecutor:

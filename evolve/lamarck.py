@@ -2,7 +2,7 @@
 
 The GA keeps the structure (trees, functions, inputs); backprop through a differentiable
 painter (`evolve.paint.TorchPainter`) adjusts every connection weight, input scale and
-input shift, as DPPNs do. The loss is the supervised one of `evolve.supervised`: the
+input shift, as DPPNs do. The loss is that of `evolve.labels`: the
 cross-entropy of the pick map against the moved node's cell and of the place map against
 its target's cell, on labelled tasks drawn fresh each generation. These labels are ones the
 paper's GA never sees, so a run that tunes is reported apart from the GA-only results.
@@ -22,7 +22,7 @@ import torch
 from evolve.ensemble import Ensemble
 from evolve.paint import TorchPainter
 from evolve.policy import PolicyConfig
-from evolve.supervised import batch_maps, loss, samples
+from evolve.labels import batch_maps, loss, samples
 from mjthread import Backend, make_tasks
 
 
@@ -55,7 +55,7 @@ def tune(ensemble: Ensemble, rasters: np.ndarray, labels: np.ndarray, config: La
     """A tuned copy of `ensemble`, with the loss before and after.
 
     rasters: (S, 2, R, R) uint8 (state before the move, goal); labels: (S, 2) flat cells
-    (pick, place), as `evolve.supervised.samples` makes them.
+    (pick, place), as `evolve.labels.samples` makes them.
     """
     arch = ensemble.architecture
     painter = TorchPainter(ensemble.cppns, dtype=torch.float64, requires_grad=True)
@@ -65,7 +65,7 @@ def tune(ensemble: Ensemble, rasters: np.ndarray, labels: np.ndarray, config: La
 
     def objective(index) -> torch.Tensor:
         flat = painter.paint(kernel_size).float()
-        weights = [flat[s].reshape(o, i, kernel_size, kernel_size) for s, (i, o) in zip(arch.layer_slots, arch.layers)]
+        weights = arch.per_layer(flat)
         return loss(weights, x_all[index], y_all[index], policy.activation, None if mask_all is None else mask_all[index])
 
     everything = torch.arange(len(y_all))

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 import torch
 
-from evolve import Ensemble, cnn_forward, population_kernels
+from evolve import Ensemble, cnn_forward
+from evolve.ensemble import population_kernels
 from evolve.cli import main
 from mjthread import make_backend, make_tasks, rasterize
 

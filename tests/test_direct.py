@@ -1,6 +1,6 @@
 import numpy as np
 
-from evolve.direct import evolve_direct, main, next_generation, random_population
+from lab.direct import evolve_direct, main, next_generation, random_population
 from evolve.ga import GAConfig
 from evolve.run import Run
 from test_run import tiny

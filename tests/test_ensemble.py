@@ -3,7 +3,9 @@ import json
 import numpy as np
 import pytest
 
-from evolve import Architecture, Ensemble, PaintCache, population_kernels
+from evolve import Architecture, Ensemble
+from evolve.ensemble import population_kernels
+from evolve.paint import PaintCache
 
 SMALL = Architecture(((2, 3), (3, 2)), kernel_size=5)
 

@@ -15,7 +15,8 @@ from hypothesis import strategies as st
 
 from evolve.cli import main
 from evolve.ensemble import Ensemble
-from evolve.executors import CRASH_ONCE, EvaluatorSpec, ProcessExecutor, RayExecutor, chunks, make_executor
+from evolve.executors import EvaluatorSpec, ProcessExecutor, RayExecutor, chunks, make_executor
+from faults import CrashOnceSpec
 from evolve.run import Run
 from mjthread import make_tasks
 from test_run import read, tiny
@@ -44,14 +45,17 @@ def spec_of(cfg):
 def ray_session(tmp_path_factory):
     """One local Ray for the module; a worker finding the marker missing dies once (armed by deleting it)."""
     pytest.importorskip("ray")
+    from ray import cloudpickle
+
+    import faults
+
+    cloudpickle.register_pickle_by_value(faults)  # Ray's workers need not import the tests
     marker = tmp_path_factory.mktemp("ray") / "crashed"
     marker.touch()
-    monkey = pytest.MonkeyPatch()
-    monkey.setenv(CRASH_ONCE, str(marker))
     executor = RayExecutor(spec_of(config("kinematic")), 2)
     yield executor, marker
     executor.close()
-    monkey.undo()
+    cloudpickle.unregister_pickle_by_value(faults)
 
 
 @pytest.fixture(scope="module")
@@ -76,12 +80,10 @@ def assert_same_files(a, b):
 
 @pytest.mark.parametrize("backend", list(BACKENDS))
 @pytest.mark.parametrize("crash", [False, True])
-def test_processes_give_bit_identical_runs_even_when_a_worker_dies(tmp_path, monkeypatch, straight, backend, crash):
+def test_processes_give_bit_identical_runs_even_when_a_worker_dies(tmp_path, straight, backend, crash):
     marker = tmp_path / "crashed"
-    if crash:
-        monkeypatch.setenv(CRASH_ONCE, str(marker))
     run = Run.create(tmp_path / "run", config(backend))
-    executor = ProcessExecutor(spec_of(run.config), 2)
+    executor = ProcessExecutor(CrashOnceSpec.of(spec_of(run.config), marker) if crash else spec_of(run.config), 2)
     try:
         run.train(out=None, executor=executor)
     finally:
@@ -95,7 +97,7 @@ def test_ray_gives_bit_identical_runs_even_when_a_worker_dies(tmp_path, ray_sess
     session, marker = ray_session
     run = Run.create(tmp_path / "run", config(backend))
     marker.unlink()  # the next chunk's worker dies once; Ray retries it
-    run.train(out=None, executor=RayExecutor(spec_of(run.config), 2))
+    run.train(out=None, executor=RayExecutor(CrashOnceSpec.of(spec_of(run.config), marker), 2))
     assert marker.exists()
     assert_same_files(straight[backend], run)
 

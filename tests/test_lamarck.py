@@ -7,7 +7,7 @@ from evolve.ensemble import Architecture, Ensemble
 from evolve.lamarck import LamarckConfig, tune, tune_population
 from evolve.policy import PolicyConfig
 from evolve.run import Run
-from evolve.supervised import samples
+from evolve.labels import samples
 from mjthread import make_backend, make_tasks
 from test_run import assert_same_run, kill_and_resume, tiny
 

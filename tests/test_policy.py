@@ -2,7 +2,9 @@ import numpy as np
 import pytest
 import torch
 
-from evolve import Architecture, Ensemble, cnn_forward, decode, population_kernels, reference_forward
+from evolve import Architecture, Ensemble, cnn_forward, decode
+from evolve.ensemble import population_kernels
+from evolve.policy import reference_forward
 from mjthread import make_backend, rasterize
 from mjthread.geometry import cell_to_point
 

@@ -2,7 +2,7 @@ import json
 
 import numpy as np
 
-from evolve.resolution import RESOLUTIONS, main, study_run
+from lab.resolution import RESOLUTIONS, main, study_run
 from evolve.run import Run
 from mjthread import make_backend, rasterize
 from test_run import tiny

@@ -76,12 +76,14 @@ def test_policies_lists_the_personal_shelf(personal, capsys):
 def test_verify_passes_and_fails(personal, tmp_path, monkeypatch, capsys):
     _, path = personal
     assert main(["verify", "tiny-s0"]) == 0
-    assert "ok" in capsys.readouterr().out
+    assert "within 0.01" in capsys.readouterr().out
+    assert main(["verify", "tiny-s0", "--seed", "5", "--tolerance", "100"]) == 0
+    assert "tiny: 1 seeds pooled" in capsys.readouterr().out
     data = json.loads(path.read_text())
     data["evaluation"]["policy"]["mean"] += 0.5
     (tmp_path / "tiny-s0.json").write_text(json.dumps(data))
     assert main(["verify", str(tmp_path / "tiny-s0.json")]) == 1
-    assert "MISSED" in capsys.readouterr().out
+    assert "tiny-s0" in capsys.readouterr().err
 
 
 def test_compare_puts_the_shelf_policy_beside_the_run(personal, tmp_path, capsys):

@@ -1,8 +1,27 @@
 import json
 import shutil
 
+import pytest
+
 from evolve.run import Run, starting_population
-from evolve.study import STUDIES, main, settings, sources
+from lab.study import STUDIES, main, settings, sources
+
+TINY = dict(
+    base=dict(backend="kinematic", population=4, generations=2, tasks=3, eval_tasks=8, kernel_size=5,
+              layers=[[2, 2], [2, 2]], backend_options={"n_nodes": 10}),
+    seeds=(0, 1),
+    variants={"paper": {}, "pick_on_thread": {"policy.pick_on_thread": True},
+              "diff_inputs": {"policy.inputs": ["current", "goal", "goal_only"], "layers": [[3, 2], [2, 2]]},
+              "paper_x_3": {"generations": 3}, "select": {"select_tasks": 4},
+              "warm": {"init_from": "{runs}/tiny/paper-s{seed}"}},
+    continues={"paper_x_3": "paper"},
+)
+"""A study of seconds, registered for these tests only."""
+
+
+@pytest.fixture(autouse=True)
+def tiny_study(monkeypatch):
+    monkeypatch.setitem(STUDIES, "tiny", TINY)
 
 
 def test_tiny_study_trains_every_variant_and_collects_them(tmp_path, capsys):
@@ -74,7 +93,7 @@ def test_a_run_from_another_studys_run_trains_that_run_first(tmp_path):
 def test_continues_pairs_differ_in_generations_only():
     import pytest
 
-    from evolve.study import check_continues
+    from lab.study import check_continues
 
     study = {**STUDIES["tiny"], "continues": {"pick_on_thread": "paper"}}
     with pytest.raises(ValueError, match="pick_on_thread continues paper"):
@@ -89,7 +108,7 @@ def test_variant_overrides_reach_nested_tables():
 
 
 def test_sweep_scores_every_point_of_a_tiny_grid(tmp_path):
-    from evolve.sweep import main as sweep
+    from lab.sweep import main as sweep
 
     out = tmp_path / "sweep.json"
     assert sweep(["--n-nodes", "8", "10", "--tasks", "8", "--out", str(out)]) == 0

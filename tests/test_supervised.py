@@ -5,8 +5,8 @@ import torch
 import torch.nn.functional as F
 
 from evolve.policy import PolicyConfig
-from evolve.supervised import (SupervisedConfig, batch_maps, evaluate, forward, initial_weights, loss, main, samples,
-                               train)
+from evolve.labels import batch_maps, forward, loss, samples
+from lab.supervised import SupervisedConfig, evaluate, initial_weights, main, train
 from mjthread import make_backend, make_tasks
 from mjthread.geometry import point_to_cell
 

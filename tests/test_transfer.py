@@ -1,7 +1,7 @@
 import json
 
 from evolve.run import Run
-from evolve.transfer import main, transfer
+from lab.transfer import main, transfer
 from test_run import tiny
 
 

@@ -1,6 +1,6 @@
 """The learning curves of the direct and the CPPN encoding, side by side (docs/beyond/direct-curves.png).
 
-    .venv/bin/python results/curves.py
+    .venv/bin/python -m lab.curves
 
 Best and median fitness of every generation (the generation's own tasks, which both GAs
 share for the same seed), mean over the 3 seeds, from results/paper-one-step-s*.json and
@@ -18,7 +18,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-HERE = Path(__file__).resolve().parent
+HERE = Path(__file__).resolve().parent.parent / "results"
+"""The results folder."""
 OUT = HERE.parent / "docs" / "beyond" / "direct-curves.png"
 
 

@@ -1,6 +1,6 @@
 """Where a one-step policy loses its score: its pick and place against the generating move's.
 
-    .venv/bin/python results/pick_place.py runs/mujoco-improved-one-step-s1   # writes results/pick-place-RUN.json
+    .venv/bin/python -m lab.pick_place runs/mujoco-improved-one-step-s1   # writes results/pick-place-RUN.json
 
 On the run's own 512 final tasks (the same as its final.json), the run's best policy and the
 heuristic: how often each picks the moved node (exactly, within 2 nodes, an end of the
@@ -21,7 +21,8 @@ from evolve.run import Run, stream
 from mjthread import make_tasks, task_score
 from mjthread.files import write_json
 
-HERE = Path(__file__).resolve().parent
+HERE = Path(__file__).resolve().parent.parent / "results"
+"""The results folder."""
 
 
 def main() -> None:
@@ -48,7 +49,7 @@ def main() -> None:
         pairs[f"{a} pick, {b} place"] = float(task_score(after, tasks.start, tasks.goal).mean())
     out = HERE / f"pick-place-{args.run.name}.json"
     write_json(out, {"run": args.run.name, "backend": backend.name, "tasks": T, "seed": cfg.seed,
-                     "command": f"python results/pick_place.py {args.run}", "picks": picks,
+                     "command": f"python -m lab.pick_place {args.run}", "picks": picks,
                      "place_distance_to_target": places, "mean_scores": pairs})
     for name, value in pairs.items():
         print(f"{value:.3f}  {name}")

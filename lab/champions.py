@@ -1,7 +1,7 @@
 """How much choosing the final policy on held-out tasks can gain: every candidate of a run's
 `select_tasks` choice, scored on the run's own final tasks.
 
-    .venv/bin/python results/champions.py runs/one-step-search/select_256-s0   # writes results/champions-STUDY-RUN.json
+    .venv/bin/python -m lab.champions runs/one-step-search/select_256-s0   # writes results/champions-STUDY-RUN.json
 
 For a finished run trained with `select_tasks`: each candidate champion's held-out score (from
 final.json) and its score on the run's 512 final tasks (the same tasks as final.json), the
@@ -19,7 +19,8 @@ from evolve.run import Run, stream
 from mjthread import make_tasks
 from mjthread.files import write_json
 
-HERE = Path(__file__).resolve().parent
+HERE = Path(__file__).resolve().parent.parent / "results"
+"""The results folder."""
 
 
 def main() -> None:
@@ -40,7 +41,7 @@ def main() -> None:
     if not np.isclose(on_final[chosen], final["policy"]["mean"], rtol=0, atol=1e-9):
         raise SystemExit(f"error: the chosen candidate scores {on_final[chosen]} here but {final['policy']['mean']} in final.json")
     result = {
-        "run": str(args.run), "command": f"python results/champions.py {args.run}",
+        "run": str(args.run), "command": f"python -m lab.champions {args.run}",
         "held_out_tasks": selection["tasks"], "final_tasks": cfg.eval_tasks, "candidates": len(candidates),
         "correlation": float(np.corrcoef(held_out, on_final)[0, 1]) if len(candidates) > 1 else None,
         "final_scores": {"chosen": float(on_final[chosen]), "last_best": selection["last_best"]["mean"],

@@ -1,14 +1,11 @@
 """The supervised ceiling of the architecture: the same fully convolutional CNN with free
 weights, trained by backprop on the moves that made each task's goal.
 
-    python -m evolve.supervised --tasks 12800 --epochs 4 --activation relu --out results/supervised.json
-    python -m evolve.supervised --backend mujoco --tasks 6400 ...   # on the cable
+    python -m lab.supervised --tasks 12800 --epochs 4 --activation relu --out results/supervised.json
+    python -m lab.supervised --backend mujoco --tasks 6400 ...   # on the cable
 
-Each training sample is one generating move: the CNN sees (state before the move, goal) and
-is trained with cross-entropy of its pick map (logits over the R x R cells) against the
-cell of the moved node, and of its place map against the cell of the move's target (for a
-one-step task, the moved node's goal position). Hidden layers are followed by the paper's
-per-map softmax or by ReLU. The trained CNN is then scored like any policy, through
+Each training sample is one generating move, with the loss of `evolve.labels`. Hidden
+layers are followed by the paper's per-map softmax or by ReLU. The trained CNN is then scored like any policy, through
 `evolve.evaluate.Evaluator`, on fresh tasks beside the baselines. These labels are ones the
 paper's GA never sees: the result bounds what the architecture can do, it is not a GA result.
 """
@@ -22,14 +19,15 @@ import time
 
 import numpy as np
 import torch
-import torch.nn.functional as F
 
 from evolve.baselines import DESCRIPTIONS, baselines
+from evolve.config import assign
 from evolve.evaluate import Evaluator
-from evolve.policy import ACTIVATIONS, INPUT_MAPS, PolicyConfig, fft_product, fft_size, input_maps
-from mjthread import BACKENDS, Backend, Tasks, make_backend, make_tasks
+from evolve.labels import batch_maps, loss, samples
+from evolve.policy import ACTIVATIONS, INPUT_MAPS, PolicyConfig
+from evolve.run import stream
+from mjthread import BACKENDS, Backend, make_backend, make_tasks
 from mjthread.files import write_json
-from mjthread.geometry import point_to_cell
 
 
 @dataclasses.dataclass(frozen=True)
@@ -85,65 +83,6 @@ class SupervisedConfig:
                             pick_on_thread=self.pick_on_thread, place_on_goal=self.place_on_goal)
 
 
-def samples(backend: Backend, tasks: Tasks, resolution: int) -> tuple[np.ndarray, np.ndarray]:
-    """One sample per generating move: inputs (S, 2, R, R) uint8 and labels (S, 2) flat cells (pick, place)."""
-    goal = backend.observe(tasks.goal, resolution)
-    rows = np.arange(len(tasks))
-    state, inputs, labels = tasks.start, [], []
-    for k in range(tasks.moves):
-        node = tasks.nodes[:, k]
-        target = tasks.goal[rows, node] if tasks.moves == 1 else tasks.targets[:, k]
-        pick_r, pick_c = point_to_cell(state[rows, node], resolution)
-        place_r, place_c = point_to_cell(np.clip(target, -1, 1), resolution)
-        inputs.append(np.stack([backend.observe(state, resolution), goal], axis=1))
-        labels.append(np.stack([pick_r * resolution + pick_c, place_r * resolution + place_c], axis=1))
-        state = backend.apply(state, node, target)
-    return np.concatenate(inputs), np.concatenate(labels)
-
-
-def forward(weights: list[torch.Tensor], x: torch.Tensor, activation: str) -> torch.Tensor:
-    """Logits (B, 2, R, R) of the CNN: x (B, 2, R, R); no normalisation after the last layer.
-
-    The same 'same' cross-correlations as `evolve.cnn_forward`, as differentiable FFT
-    products (several times faster than conv2d's backward for 17 x 17 kernels on a CPU).
-    """
-    R = x.shape[-1]
-    for layer, w in enumerate(weights):
-        k = w.shape[-1]
-        n = fft_size(R, k)
-        wf = torch.fft.rfft2(torch.flip(w, dims=(-2, -1)), s=(n, n))
-        x = fft_product(torch.fft.rfft2(x, s=(n, n)), wf[None], R, k)[0]
-        if layer < len(weights) - 1:
-            x = torch.relu(x) if activation == "relu" else torch.softmax(x.flatten(-2), dim=-1).view_as(x)
-    return x
-
-
-def loss(weights: list[torch.Tensor], x: torch.Tensor, labels: torch.Tensor, activation: str,
-         mask: torch.Tensor | None = None) -> torch.Tensor:
-    """Mean cross-entropy of the pick and place maps against their labelled cells.
-
-    x: (B, C, R, R) input maps; labels: (B, 2) flat cells; mask: (B, 2, R * R) bool, the
-    cells each map may choose (the labelled cell always among them), or None for all.
-    """
-    logits = forward(weights, x, activation).flatten(-2)  # (B, 2, R * R)
-    if mask is not None:
-        mask = mask.scatter(-1, labels[..., None], True)
-        logits = logits.masked_fill(~mask, -1e9)
-    return F.cross_entropy(logits.reshape(-1, logits.shape[-1]), labels.reshape(-1))
-
-
-def batch_maps(policy: PolicyConfig, rasters: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor | None]:
-    """The policy's input maps (B, C, R, R) float32 and the choice mask of `loss` from rasters (B, 2, R, R) uint8."""
-    current, goal = rasters[:, 0].numpy(), rasters[:, 1].numpy()
-    x = torch.as_tensor(input_maps(current, goal, policy.inputs))
-    if not (policy.pick_on_thread or policy.place_on_goal):
-        return x, None
-    free = torch.ones(rasters.shape[0], rasters.shape[-1] ** 2, dtype=torch.bool)
-    pick = rasters[:, 0].flatten(1) > 0 if policy.pick_on_thread else free
-    place = rasters[:, 1].flatten(1) > 0 if policy.place_on_goal else free
-    return x, torch.stack([pick, place], dim=1)
-
-
 def initial_weights(config: SupervisedConfig, generator: torch.Generator) -> list[torch.Tensor]:
     """He-initialised kernels per layer, (out, in, k, k) float32, requiring gradients."""
     k = config.kernel_size
@@ -181,8 +120,6 @@ def train(config: SupervisedConfig, backend: Backend, *, out=sys.stderr) -> tupl
 def evaluate(kernels: list[np.ndarray], backend: Backend, *, policy: PolicyConfig, tasks: int, seed: int, moves: int,
              resolution: int = 48) -> dict:
     """Scores of the trained CNN on fresh tasks (its own decoding, and with the pick restricted to the thread)."""
-    from evolve.run import stream
-
     batch = make_tasks(backend, tasks, moves=moves, rng=stream(seed, "final"))
     result = {}
     for name, policy in (("supervised", policy),
@@ -194,7 +131,7 @@ def evaluate(kernels: list[np.ndarray], backend: Backend, *, policy: PolicyConfi
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m evolve.supervised", description=__doc__.split("\n\n")[0])
+    p = argparse.ArgumentParser(prog="python -m lab.supervised", description=__doc__.split("\n\n")[0])
     p.add_argument("--tasks", type=int, default=12_800, help="training tasks (default 12800)")
     p.add_argument("--moves", type=int, default=1, help="moves per task (default 1)")
     p.add_argument("--epochs", type=int, default=4, help="passes over the samples (default 4)")
@@ -215,8 +152,6 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--place-on-goal", action="store_true", help="place only among the goal's cells")
     p.add_argument("--out", help="JSON output")
     args = p.parse_args(argv)
-    from evolve.config import assign  # config imports lamarck, which imports this module
-
     try:
         options = {}
         for item in args.backend_option:

@@ -1,6 +1,6 @@
 """Sim-to-sim transfer: runs trained on either backend, evaluated on both, on the same tasks.
 
-    python -m evolve.transfer runs/improved-one-step-s0 runs/mujoco-improved-one-step-s0 ... --out results/transfer.json
+    python -m lab.transfer runs/improved-one-step-s0 runs/mujoco-improved-one-step-s0 ... --out results/transfer.json
 
 For each number of moves and each backend (default options: the 32-node inextensible
 kinematic thread, the MuJoCo cable seen by its camera), one batch of `--tasks` fresh tasks
@@ -53,7 +53,7 @@ def transfer(folders: list[Path], *, tasks: int = 512, seed: int = 0, out=sys.st
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m evolve.transfer", description=__doc__.split("\n\n")[0])
+    p = argparse.ArgumentParser(prog="python -m lab.transfer", description=__doc__.split("\n\n")[0])
     p.add_argument("runs", nargs="+", type=Path, help="run folders (either backend, any moves)")
     p.add_argument("--tasks", type=int, default=512, help="tasks per backend and moves (default 512)")
     p.add_argument("--seed", type=int, default=0, help="seed of the tasks (default 0)")

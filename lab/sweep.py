@@ -1,10 +1,10 @@
 """How task difficulty depends on what the paper leaves open: the baselines over a grid of
-kinematic thread settings (`python -m evolve.sweep`, JSON out).
+kinematic thread settings (`python -m lab.sweep`, JSON out).
 
 For every point of n_nodes x extensible x max_angle and for one- and two-step tasks, 512
 tasks (the same seed everywhere) are scored by the random policy, the heuristic and the
 oracle in cells. A point looks like the paper's setting when two-step tasks are harder than
-one-step ones and the per-task spread is small; the GA then runs there (evolve.study).
+one-step ones and the per-task spread is small; the GA then runs there (lab.study).
 """
 
 from __future__ import annotations
@@ -41,7 +41,7 @@ def point(options: dict, *, tasks: int, seed: int) -> dict:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m evolve.sweep", description=__doc__.split("\n\n")[0])
+    p = argparse.ArgumentParser(prog="python -m lab.sweep", description=__doc__.split("\n\n")[0])
     p.add_argument("--tasks", type=int, default=512, help="tasks per point and task kind (default 512)")
     p.add_argument("--seed", type=int, default=0, help="seed of the tasks and the random policy (default 0)")
     p.add_argument("--n-nodes", type=int, nargs="+", default=list(GRID["n_nodes"]), help="n_nodes values")
@@ -57,7 +57,7 @@ def main(argv: list[str] | None = None) -> int:
               f"{one['heuristic']['mean']:.3f} +- {one['heuristic']['std']:.3f}, two-step {two['heuristic']['mean']:.3f} +- "
               f"{two['heuristic']['std']:.3f};  random {one['random']['mean']:.2f} / {two['random']['mean']:.2f};  "
               f"oracle in cells {one['oracle_cells']['mean']:.3f} / {two['oracle_cells']['mean']:.3f}", flush=True)
-    write_json(args.out, {"command": "python -m evolve.sweep " + " ".join(argv or sys.argv[1:]), "tasks": args.tasks,
+    write_json(args.out, {"command": "python -m lab.sweep " + " ".join(argv or sys.argv[1:]), "tasks": args.tasks,
                           "seed": args.seed, "grid": {k: list(v) for k, v in GRID.items()}, "baselines": DESCRIPTIONS,
                           "seconds": round(time.time() - began, 1), "points": points})
     print(f"wrote {args.out}")

@@ -1,6 +1,6 @@
 """The direct encoding: the same GA over the raw kernels instead of CPPNs.
 
-    python -m evolve.direct --preset paper-one-step --seed 0 --out results/direct-paper-one-step-s0.json
+    python -m lab.direct --preset paper-one-step --seed 0 --out results/direct-paper-one-step-s0.json
 
 What the indirect encoding buys: an individual is the CNN's kernels themselves, every
 weight free in [-1, 1] (the range a CPPN paints). The GA is the paper's, operator for
@@ -60,10 +60,6 @@ def next_generation(population: np.ndarray, fitness: np.ndarray, rng: np.random.
     return np.concatenate([elite, children]), counts
 
 
-def per_layer(kernels: np.ndarray, config: TrainConfig) -> list[np.ndarray]:
-    """(P, slots, k, k) -> the CNN's kernels per layer, each (P, out, in, k, k)."""
-    arch, P, k = config.architecture, kernels.shape[0], kernels.shape[-1]
-    return [kernels[:, s].reshape(P, o, i, k, k) for s, (i, o) in zip(arch.layer_slots, arch.layers)]
 
 
 def evolve_direct(config: TrainConfig, *, sigma: float = 0.1, out=sys.stderr) -> dict:
@@ -78,7 +74,7 @@ def evolve_direct(config: TrainConfig, *, sigma: float = 0.1, out=sys.stderr) ->
     curve, began = {"best": [], "median": []}, time.perf_counter()
     for generation in range(config.generations):
         tasks = make_tasks(backend, config.tasks_per_generation, moves=config.moves, rng=tasks_rng, threshold=config.threshold)
-        fitness = evaluator.rollout_kernels(per_layer(population, config), tasks).fitness
+        fitness = evaluator.rollout_kernels(config.architecture.per_layer(population), tasks).fitness
         curve["best"].append(float(fitness.min()))
         curve["median"].append(float(np.median(fitness)))
         population, _ = next_generation(population, fitness, ga_rng, config.ga, sigma)
@@ -88,7 +84,7 @@ def evolve_direct(config: TrainConfig, *, sigma: float = 0.1, out=sys.stderr) ->
     seconds = time.perf_counter() - began
     final_tasks = make_tasks(backend, config.eval_tasks, moves=config.moves, rng=stream(config.seed, "final"),
                              threshold=config.threshold)
-    scores = {"policy": evaluator.rollout_kernels(per_layer(population[:1], config), final_tasks).scores[0],
+    scores = {"policy": evaluator.rollout_kernels(config.architecture.per_layer(population[:1]), final_tasks).scores[0],
               **baselines(backend, final_tasks, seed=config.seed, resolution=config.resolution)}
     return {"encoding": "direct", "config": config.to_dict(), "sigma": sigma, "training_seconds": round(seconds, 1),
             "weights": int(population[0].size), "curve": curve,
@@ -97,7 +93,7 @@ def evolve_direct(config: TrainConfig, *, sigma: float = 0.1, out=sys.stderr) ->
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m evolve.direct", description=__doc__.split("\n\n")[0])
+    p = argparse.ArgumentParser(prog="python -m lab.direct", description=__doc__.split("\n\n")[0])
     p.add_argument("--preset", default="paper-one-step", help="settings to start from (default paper-one-step)")
     p.add_argument("--seed", type=int, default=0, help="seed (default 0)")
     p.add_argument("--generations", type=int, help="generations (default: the preset's)")

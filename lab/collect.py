@@ -1,7 +1,7 @@
 """Collect finished runs into small result JSONs and the README's Table II comparison.
 
-    .venv/bin/python results/collect.py runs/paper-one-step-s0 runs/paper-one-step-s1 ...
-    .venv/bin/python results/collect.py --results results/paper-one-step-s0.json ...
+    .venv/bin/python -m lab.collect runs/paper-one-step-s0 runs/paper-one-step-s1 ...
+    .venv/bin/python -m lab.collect --results results/paper-one-step-s0.json ...
 
 For each run folder writes results/<folder name>.json (config essentials, the final
 evaluation summaries and per-task scores of the policy and every baseline, the learning
@@ -23,7 +23,8 @@ import numpy as np
 
 PAPER = {1: (0.330, 0.16), 2: (0.387, 0.13)}
 """Table II of the paper: (score average, standard deviation) per number of moves."""
-HERE = Path(__file__).resolve().parent
+HERE = Path(__file__).resolve().parent.parent / "results"
+"""The results folder."""
 
 
 def summarise(folder: Path) -> dict:

@@ -1,6 +1,6 @@
 """Are CPPN-painted CNNs resolution-free? Evolved ensembles evaluated at other field resolutions.
 
-    python -m evolve.resolution runs/improved-one-step-s0 ... [--resolutions 24 36 48 72 96] --out results/resolution.json
+    python -m lab.resolution runs/improved-one-step-s0 ... [--resolutions 24 36 48 72 96] --out results/resolution.json
 
 Each run's best ensemble is repainted at every resolution R with kernels scaled to it
 (`Architecture.kernel_size_at`: 17 at 48 becomes 33 at 96), the thread unchanged, and
@@ -68,7 +68,7 @@ def study_run(folder: Path, resolutions, tasks: int | None = None) -> dict:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m evolve.resolution", description=__doc__.split("\n\n")[0])
+    p = argparse.ArgumentParser(prog="python -m lab.resolution", description=__doc__.split("\n\n")[0])
     p.add_argument("runs", nargs="+", type=Path, help="run folders")
     p.add_argument("--resolutions", nargs="+", type=int, default=list(RESOLUTIONS), help="field resolutions (default 24 36 48 72 96)")
     p.add_argument("--tasks", type=int, help="tasks per run (default: the run's eval_tasks)")
@@ -82,7 +82,7 @@ def main(argv: list[str] | None = None) -> int:
     except RunError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    write_json(args.out, {"command": "python -m evolve.resolution " + " ".join(str(r) for r in args.runs),
+    write_json(args.out, {"command": "python -m lab.resolution " + " ".join(str(r) for r in args.runs),
                           "resolutions": args.resolutions, "runs": runs})
     for run in runs:
         print(run["run"])

@@ -1,12 +1,12 @@
 """Put the finished runs behind the reported numbers on the shipped shelf (evolve/shelf/).
 
-    .venv/bin/python results/shelve.py [--runs runs]
+    .venv/bin/python -m lab.shelve [--runs runs]
 
 Each run folder below maps to one policy name and the results file its number is in; a run
 that has not finished is skipped. For each policy shelved it prints the run's final mean
 beside the one the results file records for it: they differ only where the run was trained
 again on another CPU (docs/runs.md), and then the results file must be collected anew from
-the run (results/collect.py, or the study's --collect) so that every quoted number is the shelf's.
+the run (lab/collect.py, or the study's --collect) so that every quoted number is the shelf's.
 """
 
 from __future__ import annotations
@@ -16,7 +16,8 @@ import json
 import sys
 from pathlib import Path
 
-HERE = Path(__file__).resolve().parent
+HERE = Path(__file__).resolve().parent.parent / "results"
+"""The results folder."""
 SHELF = HERE.parent / "evolve" / "shelf"
 SEEDS = (0, 1, 2)
 PRESETS = ("paper-one-step", "paper-two-step", "improved-one-step", "improved-two-step")
@@ -48,7 +49,7 @@ def recorded_mean(results: Path, variant: str | None, seed: int) -> float | None
 def main(argv: list[str] | None = None) -> int:
     from evolve import shelf
 
-    p = argparse.ArgumentParser(prog="results/shelve.py", description=__doc__.split("\n\n")[0])
+    p = argparse.ArgumentParser(prog="python -m lab.shelve", description=__doc__.split("\n\n")[0])
     p.add_argument("--runs", type=Path, default=Path("runs"), help="parent of the run folders (default runs)")
     args = p.parse_args(argv)
     differ = 0

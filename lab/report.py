@@ -1,6 +1,6 @@
 """Markdown tables of the committed result JSONs, for docs/results.md and the README.
 
-    .venv/bin/python results/report.py [main|setting|ablation-one-step|improved-search|lamarck|paper-setting|supervised|sweep|
+    .venv/bin/python -m lab.report [main|setting|ablation-one-step|improved-search|lamarck|paper-setting|supervised|sweep|
                                         transfer|transfer-full-budget|resolution|direct|scale]
 
 Every number in those documents comes from a table printed here, from the JSON files in
@@ -15,7 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
-HERE = Path(__file__).resolve().parent
+HERE = Path(__file__).resolve().parent.parent / "results"
+"""The results folder."""
 PAPER = {1: (0.330, 0.16), 2: (0.387, 0.13)}
 
 

@@ -1,5 +1,5 @@
 """Named studies: sets of training runs that differ in a few settings, trained and collected
-into one JSON file (`python -m evolve.study NAME`).
+into one JSON file (`python -m lab.study NAME`).
 
 A study is a base config plus variants (each a dict of overrides) and seeds. Every run
 goes to RUNS/NAME/VARIANT-sSEED; finished runs are kept, interrupted ones resume, so the
@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from evolve.config import HEURISTIC_RANKS, IMPROVED, ConfigError, TrainConfig, preset
+from evolve.config import HEURISTIC_RANKS, IMPROVED, ConfigError, TrainConfig, preset, set_dotted
 from mjthread.files import write_json
 
 FOUR_MAPS = IMPROVED["policy"]["inputs"]
@@ -125,7 +125,7 @@ STUDIES = {
                                     "policy.activation": "relu", "lamarck": {"steps": 10, "individuals": 1}},
         },
     ),
-    "transfer": dict(  # the improved presets on either backend at one reduced budget, for `python -m evolve.transfer`
+    "transfer": dict(  # the improved presets on either backend at one reduced budget, for `python -m lab.transfer`
         base={**preset("improved-one-step"), "kernel_size": 33, "mutation_rate": 0.05, "population": 32, "generations": 50,
               "tasks": 32},
         seeds=(0, 1, 2),
@@ -171,16 +171,6 @@ STUDIES = {
         },
         continues={"tasks_128_x_150": "tasks_128", "tasks_128_x_200": "tasks_128_x_150"},
     ),
-    "tiny": dict(  # the tests' study: seconds
-        base=dict(backend="kinematic", population=4, generations=2, tasks=3, eval_tasks=8, kernel_size=5,
-                  layers=[[2, 2], [2, 2]], backend_options={"n_nodes": 10}),
-        seeds=(0, 1),
-        variants={"paper": {}, "pick_on_thread": {"policy.pick_on_thread": True},
-                  "diff_inputs": {"policy.inputs": ["current", "goal", "goal_only"], "layers": [[3, 2], [2, 2]]},
-                  "paper_x_3": {"generations": 3}, "select": {"select_tasks": 4},
-                  "warm": {"init_from": "{runs}/tiny/paper-s{seed}"}},
-        continues={"paper_x_3": "paper"},
-    ),
 }
 """Study name -> base settings, seeds, variants (overrides with dotted keys into tables) and
 optionally `continues`: variant -> the variant whose runs it extends (differing in generations only)."""
@@ -191,11 +181,7 @@ def settings(study: dict, variant: str, seed: int, runs: Path = Path("runs")) ->
     the run folders) and `{seed}`."""
     data = json.loads(json.dumps(study["base"]))
     for key, value in study["variants"][variant].items():
-        *tables, last = key.split(".")
-        target = data
-        for name in tables:
-            target = target.setdefault(name, {})
-        target[last] = value
+        set_dotted(data, key, value)
     data["seed"] = seed
     if data.get("init_from"):
         data["init_from"] = data["init_from"].format(seed=seed, runs=runs)
@@ -294,7 +280,7 @@ def collect(name: str, study: dict, runs: Path, previous: dict | None = None) ->
             "finished": all(not s.get("unfinished") for s in per_seed),
         }
     return {"study": name, "base": study["base"], "seeds": list(study["seeds"]), "variants": variants,
-            "command": f"python -m evolve.study {name}"}
+            "command": f"python -m lab.study {name}"}
 
 
 def start_summary(path: Path) -> dict:
@@ -314,7 +300,7 @@ def combine(parts: list[tuple[int, float, float]]) -> dict:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m evolve.study", description=__doc__.split("\n\n")[0])
+    p = argparse.ArgumentParser(prog="python -m lab.study", description=__doc__.split("\n\n")[0])
     p.add_argument("name", choices=sorted(STUDIES), help="the study to run")
     p.add_argument("--runs", type=Path, default=Path("runs"), help="parent folder of the run folders (default runs)")
     p.add_argument("--out", type=Path, help="JSON output (default results/NAME.json)")

@@ -1,7 +1,7 @@
 """How far one linear filter can go: hand-written pick and place rules on the 32-node thread or the cable.
 
-    .venv/bin/python results/hand_rules.py                    # writes results/hand-rules.json
-    .venv/bin/python results/hand_rules.py --backend mujoco   # the cable: results/hand-rules-mujoco.json
+    .venv/bin/python -m lab.hand_rules                    # writes results/hand-rules.json
+    .venv/bin/python -m lab.hand_rules --backend mujoco   # the cable: results/hand-rules-mujoco.json
 
 The improved presets' CNN is one layer of 33 x 33 kernels: its pick is the argmax over the
 thread's cells of a linear filter of the input maps, its place the argmax over the goal's
@@ -27,7 +27,8 @@ from mjthread.files import write_json
 from mjthread.geometry import cell_to_point
 
 R = 48
-HERE = Path(__file__).resolve().parent
+HERE = Path(__file__).resolve().parent.parent / "results"
+"""The results folder."""
 
 
 def gaussian_density(masks: np.ndarray, sources: np.ndarray, sigma: float, reach: float | None) -> np.ndarray:
@@ -78,7 +79,7 @@ def main() -> None:
     for node in range(backend.n_nodes):
         best = np.minimum(best, task_score(backend.apply(tasks.start, np.full(T, node), target), tasks.start, tasks.goal))
     rows["best node by simulation, heuristic place"] = float(best.mean())
-    command = "python results/hand_rules.py" + ("" if args.backend == "kinematic" else f" --backend {args.backend}")
+    command = "python -m lab.hand_rules" + ("" if args.backend == "kinematic" else f" --backend {args.backend}")
     write_json(out, {"tasks": T, "seed": 0, "backend": args.backend, "command": command, "mean_scores": rows})
     for name, value in rows.items():
         print(f"{value:.3f}  {name}")
