@@ -11,7 +11,7 @@ STAMP := $(VENV)/.installed
 SEEDS ?= 0 1 2
 STAMP_TIME := $(shell date +%Y%m%d-%H%M%S)
 
-.PHONY: run test shelf bench paper improved physics physics-start paper-setting supervised studies direct clean
+.PHONY: run test shelf docs bench paper improved physics physics-start paper-setting supervised studies direct clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -32,6 +32,10 @@ test: $(STAMP)
 # and physics-start) on the shipped shelf, evolve/shelf/, and check each against its results file.
 shelf: $(STAMP)
 	$(PY) -m lab.shelve
+
+# Every results table of README.md and docs/*.md printed anew from results/*.json and the shelf.
+docs: $(STAMP)
+	$(PY) -m lab.docs
 
 bench: $(STAMP)
 	$(PY) bench/bench_kinematic.py

@@ -176,10 +176,79 @@ def scale() -> str:
     return "\n".join(rows) + f"\n\n({d['cores']} cores, {d['cpu']})"
 
 
+def headline() -> str:
+    """The README's table: every headline policy group (3 seeds x 512 tasks) beside the heuristic
+    on the same tasks, each named by its shelf policies."""
+    rows = ["| thread and tasks | the paper (Table II) | `paper-*` presets | `improved-*` presets | heuristic |",
+            "|---|---|---|---|---|"]
+    cell = lambda r, name: f"{r['policy'][0]:.3f} (`{name}-s*`)" if r else "not run"
+    for prefix, thread in (("", "32 nodes (our default)"), ("setting-", "the paper's setting: 16 nodes, 60 degrees")):
+        for moves, task in ((1, "one-step"), (2, "two-step")):
+            faithful, improved = pooled(f"{prefix}paper-{task}", moves), pooled(f"{prefix}improved-{task}", moves)
+            heuristic = (improved or faithful)["heuristic"][0]
+            rows.append(f"| {thread}, {task} | {PAPER[moves][0]:.3f} | {cell(faithful, f'{prefix}paper-{task}')} | "
+                        f"**{cell(improved, f'{prefix}improved-{task}')}** | {heuristic:.3f} |")
+    physics = load("physics-search.json")["variants"]["kinematic_start"]["pooled"]
+    rows.append(f"| the MuJoCo cable, one-step | | | **{physics['policy']['mean']:.3f} (`physics-one-step-s*`)** | "
+                f"{physics['heuristic']['mean']:.3f} |")
+    return "\n".join(rows)
+
+
+def summary() -> str:
+    """docs/results.md's opening table: every headline result (3 seeds x 512 tasks unless said)
+    with the heuristic on the same tasks and the command that makes it."""
+    rows = ["| result | policy | heuristic | command |", "|---|---|---|---|"]
+    for prefix, thread in (("", "32 nodes"), ("setting-", "paper's setting")):
+        for preset in ("paper", "improved"):
+            for moves, task in ((1, "one-step"), (2, "two-step")):
+                r = pooled(f"{prefix}{preset}-{task}", moves)
+                command = "make paper-setting" if prefix else f"make {preset}"
+                rows.append(f"| `{preset}-{task}`, {thread} | {r['policy'][0]:.3f} +- {r['policy'][1]:.3f} | "
+                            f"{r['heuristic'][0]:.3f} | `{command}` |")
+    physics = load("physics-search.json")["variants"]["kinematic_start"]["pooled"]
+    rows.append(f"| `improved-one-step-physics`, the cable (kinematic start) | {pm(physics['policy'])} | "
+                f"{physics['heuristic']['mean']:.3f} | `make physics-start` |")
+    best = load("supervised-128000-relu.json")
+    rows.append(f"| supervised Table I CNN, 128,000 labelled tasks (1 x 512 tasks) | {pm(best['supervised'])} | "
+                f"{best['heuristic']['mean']:.3f} | `make supervised` |")
+    direct = [load(f.name) for f in sorted(HERE.glob("direct-paper-one-step-s*.json"))]
+    scores = np.concatenate([d["scores"]["policy"] for d in direct])
+    rows.append(f"| the paper's GA over raw kernels (no CPPNs), 32 nodes one-step | {scores.mean():.3f} +- {scores.std():.3f} | "
+                f"{np.mean(np.concatenate([d['scores']['heuristic'] for d in direct])):.3f} | `make direct` |")
+    return "\n".join(rows)
+
+
+def shelf() -> str:
+    """Which policies behind the headline numbers are on the shipped shelf, against their results files."""
+    from evolve import shelf as shipped
+
+    from lab.shelve import recorded_mean, runs_behind_numbers
+
+    groups = {}
+    for folder, name, results, variant in runs_behind_numbers(Path("runs")):
+        groups.setdefault(name.rsplit("-s", 1)[0], []).append((name, results, variant))
+    on_shelf = shipped.files()
+    rows = ["| policies | on the shelf | their recorded means | the results file's | results |", "|---|---|---|---|---|"]
+    for group, members in groups.items():
+        here = [(n, r, v) for n, r, v in members if n in on_shelf]
+        means = ", ".join(f"{shipped.read(on_shelf[n]).evaluation['policy']['mean']:.3f}" for n, _, _ in here)
+        theirs = ", ".join(f"{recorded_mean(HERE.parent / r, v, int(n.rsplit('-s', 1)[1])):.3f}" for n, r, v in members)
+        status = "all 3" if len(here) == len(members) else (", ".join(n.rsplit("-", 1)[1] for n, _, _ in here) or "none yet")
+        results = members[0][1] if members[0][2] else f"results/{group}-s*.json"
+        rows.append(f"| `{group}-s*` | {status} | {means} | {theirs} | `{results}` |")
+    return "\n".join(rows)
+
+
+TABLES = {"supervised": supervised, "sweep": sweep, "main": main_table, "transfer": transfer, "resolution": resolution,
+          "transfer-full-budget": lambda: transfer("transfer-full-budget"), "direct": direct, "scale": scale,
+          "setting": lambda: main_table("setting-", "16 extensible nodes, 60 degrees"), "headline": headline, "shelf": shelf, "summary": summary}
+"""Table name -> its printer; any other name is a study's (results/NAME.json)."""
+
+
+def table(name: str) -> str:
+    """The markdown table `name`."""
+    return TABLES.get(name, lambda: study(name))()
+
+
 if __name__ == "__main__":
-    which = sys.argv[1] if len(sys.argv) > 1 else "main"
-    tables = {"supervised": supervised, "sweep": sweep, "main": main_table, "transfer": transfer, "resolution": resolution,
-              "transfer-full-budget": lambda: transfer("transfer-full-budget"),
-              "direct": direct, "scale": scale,
-              "setting": lambda: main_table("setting-", "16 extensible nodes, 60 degrees")}
-    print(tables.get(which, lambda: study(which))())
+    print(table(sys.argv[1] if len(sys.argv) > 1 else "main"))

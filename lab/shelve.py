@@ -26,8 +26,8 @@ PRESETS = ("paper-one-step", "paper-two-step", "improved-one-step", "improved-tw
 def runs_behind_numbers(runs: Path) -> list[tuple[Path, str, str, str | None]]:
     """(run folder, policy name, results file, study variant or None) for every reported policy."""
     rows = []
-    for preset in PRESETS:
-        for prefix in ("", "setting-"):
+    for prefix in ("", "setting-"):
+        for preset in PRESETS:
             rows += [(runs / f"{prefix}{preset}-s{s}", f"{prefix}{preset}-s{s}", f"results/{prefix}{preset}-s{s}.json", None)
                      for s in SEEDS]
     rows += [(runs / "physics-search" / f"kinematic_start-s{s}", f"physics-one-step-s{s}", "results/physics-search.json",
