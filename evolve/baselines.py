@@ -8,9 +8,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from evolve.policy import decode
+from evolve.policy import decode, raster_mismatch
 from mjthread import Backend, Tasks, task_score
-from mjthread.geometry import cell_to_point, point_to_cell
+from mjthread.geometry import cell_to_point, distance, point_to_cell
 
 DESCRIPTIONS = {
     "random": "pick a uniformly random node and place it at the centre of a uniformly random cell",
@@ -21,6 +21,15 @@ DESCRIPTIONS = {
                     "of the target's cell",
 }
 """One sentence per baseline, for every place a score is reported."""
+CLOSED_LOOP = {
+    "heuristic": "the heuristic's move after every action, stopping as the policy's observed rule does (when the "
+                 "last move did not shrink the raster mismatch)",
+    "random": "a random node to a random cell, every action",
+    "greedy_oracle": "privileged: move the node farthest from its goal position onto it, every action (node positions "
+                     "known; for order-free goals in the better of the two node orders)",
+    "envelope": "privileged: the policy's best score so far after each action, as if an oracle stopped it at its best",
+}
+"""The closed-loop baselines (episodes of K actions): the privileged two are never a policy's score."""
 
 
 def baselines(backend: Backend, tasks: Tasks, *, seed: int, resolution: int = 48) -> dict[str, np.ndarray]:
@@ -143,3 +152,35 @@ def oracle_in_cells(backend: Backend, tasks: Tasks, *, resolution: int = 48) -> 
         picked, placed = decode(pick_maps, state)
         state = backend.apply(state, picked, placed)
     return task_score(state, tasks.start, tasks.goal)
+
+
+def closed_loop_baselines(backend: Backend, tasks: Tasks, *, actions: int, seed: int, resolution: int = 48,
+                          stop_below: float = 0.0) -> dict[str, np.ndarray]:
+    """Per-action task scores (T, K) of the closed-loop baselines but the policy's envelope, on
+    episodes of K = `actions` actions: name -> (T, K)."""
+    T, n, rows = len(tasks), backend.n_nodes, np.arange(len(tasks))
+    score = lambda state: task_score(state, tasks.start, tasks.goal, order_free=tasks.order_free)
+    goal_view = backend.observe(tasks.goal, resolution)
+    draws = [np.random.default_rng([seed, t]) for t in range(T)]
+    goal = tasks.goal
+    if tasks.order_free:  # the greedy oracle's node order: the one nearer the start
+        flipped = np.flip(goal, axis=1)
+        goal = np.where((distance(tasks.start, flipped) < distance(tasks.start, goal))[:, None, None], flipped, goal)
+    states = {"heuristic": tasks.start, "random": tasks.start, "greedy_oracle": tasks.start}
+    out = {name: np.empty((T, actions)) for name in states}
+    active, mismatch = np.ones(T, bool), None
+    for k in range(actions):
+        view = backend.observe(states["heuristic"], resolution)
+        seen = raster_mismatch(view, goal_view)
+        active &= (seen > stop_below) & (True if mismatch is None else seen < mismatch)
+        mismatch = seen
+        node, target = heuristic_move(view, goal_view, states["heuristic"])
+        states["heuristic"] = backend.apply(states["heuristic"], np.where(active, node, -1), target)
+        node = np.array([g.integers(n) for g in draws])
+        cells = np.array([g.integers(resolution, size=2) for g in draws])
+        states["random"] = backend.apply(states["random"], node, cell_to_point(cells[:, 0], cells[:, 1], resolution))
+        far = np.sqrt(((states["greedy_oracle"] - goal) ** 2).sum(axis=-1)).argmax(axis=1)
+        states["greedy_oracle"] = backend.apply(states["greedy_oracle"], far, goal[rows, far])
+        for name, state in states.items():
+            out[name][:, k] = score(state)
+    return out

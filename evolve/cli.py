@@ -27,10 +27,11 @@ from evolve.config import PRESETS, ConfigError, TrainConfig, assign, load_toml, 
 from evolve.executors import EXECUTORS, EvaluatorSpec, make_executor
 from evolve.run import Run, RunError, check_runnable, config_evaluator, format_evaluation
 from mjthread import BACKENDS
+from mjthread.tasks import GOALS
 from mjthread.cli import OneLineParser, bounded_int
 from mjthread.files import write_json
 
-TRAIN_FLAGS = ("backend", "moves", "generations", "population", "tasks", "seed", "device")
+TRAIN_FLAGS = ("backend", "moves", "actions", "goals", "generations", "population", "tasks", "seed", "device")
 
 
 def train(args: argparse.Namespace) -> None:
@@ -88,7 +89,7 @@ def _executor(args: argparse.Namespace, config: TrainConfig):
     if config.backend == "mujoco":  # each worker's physics steps on its own threads (results do not depend on it)
         options["threads"] = args.threads
     spec = EvaluatorSpec(config.backend, options, config.resolution, config.device, config.policy_config,
-                         threads=args.threads)
+                         threads=args.threads, actions=config.actions)
     return make_executor(args.executor, spec, workers=args.workers or os.cpu_count() or 1, address=args.ray_address,
                          timeout=args.chunk_timeout)
 
@@ -104,7 +105,8 @@ def _policy(args: argparse.Namespace):
 
 def evaluate(args: argparse.Namespace) -> None:
     policy = _policy(args)
-    result = policy.evaluate(policy.backend(args.backend), tasks=args.tasks, seed=args.seed, moves=args.moves)
+    result = policy.evaluate(policy.backend(args.backend), tasks=args.tasks, seed=args.seed, moves=args.moves,
+                             actions=args.actions, goals=args.goals)
     _print(json.dumps(result, indent=2) if args.json else format_evaluation(result))
 
 
@@ -120,10 +122,15 @@ def video(args: argparse.Namespace) -> None:
     policy = _policy(args)
     backend = policy.backend(args.backend)
     moves = args.moves or policy.config.moves
-    tasks = make_tasks(backend, args.tasks, moves=moves, rng=np.random.default_rng(args.seed), threshold=policy.config.threshold)
+    goals = args.goals or policy.config.goals
+    tasks = make_tasks(backend, args.tasks, moves=moves, rng=np.random.default_rng(args.seed), threshold=policy.config.threshold,
+                       goals=goals)
     layout = VideoLayout(panel=args.panel, fps=args.fps, frames_per_move=args.frames_per_move, hold=args.hold)
     _writable(args.out.parent)
-    count = policy_video(args.out, policy.ensemble, config_evaluator(policy.config, backend), tasks, layout)
+    actions = args.actions if args.actions is not None else policy.config.actions
+    if goals != "moves" and not actions:
+        raise ConfigError(f"--goals {goals}: these goals are not made by moves; give --actions K")
+    count = policy_video(args.out, policy.ensemble, config_evaluator(policy.config, backend, actions), tasks, layout)
     width, height = layout.size
     print(f"wrote {args.out}: {count} frames of {width}x{height} at {args.fps:g} fps, {args.tasks} {moves}-move tasks "
           f"on {backend.name} (seed {args.seed}) by {policy.name}")
@@ -158,6 +165,9 @@ def figures(args: argparse.Namespace) -> None:
     if policy.scores.get("policy"):
         fig.score_distribution({**policy.evaluation, "scores": policy.scores}, out / "scores.png")
         written.append("scores.png")
+    if policy.evaluation.get("policy", {}).get("per_action"):
+        fig.actions_curve(policy.evaluation, out / "actions.png")
+        written.append("actions.png")
     else:
         print(f"note: {policy.name} has no final evaluation yet (finish training first); skipped scores.png", file=sys.stderr)
     print(f"wrote {', '.join(written)} to {out}")
@@ -319,6 +329,8 @@ def parser() -> argparse.ArgumentParser:
     t.add_argument("--config", type=Path, help="TOML file of settings (keys as in evolve.config.TrainConfig), or a run's config.json")
     t.add_argument("--backend", choices=sorted(BACKENDS), help="thread simulator (default mujoco; the paper-* presets use kinematic)")
     t.add_argument("--moves", type=positive, help="moves per task: 1 (one-step) or 2 (two-step)")
+    t.add_argument("--actions", type=bounded_int(0, 1000), help="actions per episode, closed loop (default: as many as moves)")
+    t.add_argument("--goals", choices=GOALS, help="goals of the tasks: moves from the start (default), random or shapes")
     t.add_argument("--generations", type=positive, help="generations to evolve (default 200)")
     t.add_argument("--population", type=positive, help="individuals per generation (default 64)")
     t.add_argument("--tasks", type=positive, help="tasks per generation (default 64 one-step, 32 two-step)")
@@ -345,6 +357,8 @@ def parser() -> argparse.ArgumentParser:
     e.add_argument("--backend", choices=sorted(BACKENDS), help="evaluate on this backend (default: the run's)")
     e.add_argument("--seed", type=non_negative, help="seed of the tasks (default: that of the recorded evaluation, final.json's)")
     e.add_argument("--moves", type=positive, help="moves per task (default: the run's; e.g. a one-step policy on two-step tasks)")
+    e.add_argument("--actions", type=bounded_int(0, 1000), help="actions per episode, closed loop (default: the policy's)")
+    e.add_argument("--goals", choices=GOALS, help="goals of the tasks: moves, random or shapes (default: the policy's)")
     e.add_argument("--json", action="store_true", help="print JSON instead of a table")
     e.set_defaults(handler=evaluate)
     v = sub.add_parser("video", help="MP4 or GIF of a run's best policy solving tasks")
@@ -353,6 +367,8 @@ def parser() -> argparse.ArgumentParser:
     v.add_argument("--backend", choices=sorted(BACKENDS), help="simulate on this backend (default: the run's)")
     v.add_argument("--tasks", type=positive, default=3, help="tasks to show (default 3)")
     v.add_argument("--moves", type=positive, help="moves per task (default: the run's)")
+    v.add_argument("--actions", type=bounded_int(0, 1000), help="actions per episode, closed loop (default: the policy's)")
+    v.add_argument("--goals", choices=GOALS, help="goals of the tasks: moves, random or shapes (default: the policy's)")
     v.add_argument("--seed", type=non_negative, default=0, help="seed of the tasks (default 0)")
     v.add_argument("--out", type=Path, default=Path("policy.mp4"), help="output .mp4 or .gif (default policy.mp4)")
     v.add_argument("--panel", type=positive, default=240, help="pixels per panel side (default 240)")

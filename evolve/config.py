@@ -14,6 +14,7 @@ from evolve.ga import GAConfig
 from evolve.lamarck import LamarckConfig
 from evolve.policy import PolicyConfig
 from mjthread import BACKENDS
+from mjthread.tasks import GOALS
 
 
 class ConfigError(ValueError):
@@ -22,7 +23,7 @@ class ConfigError(ValueError):
 
 LIMITS = {"moves": (1, 100), "generations": (1, 10**7), "population": (2, 100_000), "tasks": (0, 10**6),
           "resolution": (8, 1024), "eval_tasks": (1, 10**6), "select_tasks": (0, 10**6), "islands": (1, 100_000),
-          "migration_every": (0, 10**7), "kernel_size": (1, 255), "seed": (0, 2**63 - 1)}
+          "migration_every": (0, 10**7), "kernel_size": (1, 255), "seed": (0, 2**63 - 1), "actions": (0, 1000)}
 """Allowed range of each integer setting (beyond them a run would not fit any machine)."""
 
 
@@ -42,6 +43,12 @@ class TrainConfig:
     """Individuals per generation."""
     tasks: int = 0
     """Fresh tasks per generation; 0 means the paper's 64 (one-step) or 32 (more moves)."""
+    actions: int = 0
+    """Actions per episode, K: the policy observes and acts again up to K times, or stops (0: K = moves, the paper's)."""
+    goals: str = "moves"
+    """Goals of the tasks: "moves" (N random moves from the start), "random" or "shapes" (order-free; see mjthread.make_tasks)."""
+    fitness: str = "final"
+    """What selection minimises: "final" (the score at the episode's end) or "per_action" (the mean over its actions)."""
     seed: int = 0
     """Seed of every random draw of the run."""
     threshold: float = 0.1
@@ -99,6 +106,12 @@ class TrainConfig:
             raise ConfigError(f"fitness_clip must be a finite number >= 0 (0: off), got {self.fitness_clip!r}")
         if not isinstance(self.elite_memory, bool):
             raise ConfigError(f"elite_memory must be true or false, got {self.elite_memory!r}")
+        if self.goals not in GOALS:
+            raise ConfigError(f"goals must be one of {', '.join(GOALS)}, got {self.goals!r}")
+        if self.goals != "moves" and not self.actions:
+            raise ConfigError(f"goals {self.goals!r} are not made by moves: set actions (the episode's length) >= 1")
+        if self.fitness not in ("final", "per_action"):
+            raise ConfigError(f"fitness must be final or per_action, got {self.fitness!r}")
         if self.migration_every and self.islands == 1:
             raise ConfigError(f"migration_every {self.migration_every} needs islands > 1 (one population has nowhere to migrate to)")
         if self.elite_memory and self.islands > 1:
@@ -189,6 +202,10 @@ goal cell its distance to the thread, scaled to [0, 1] (what `improved-one-step-
 IMPROVED_ONE_STEP = dict(backend="kinematic", moves=1, generations=200, population=64, tasks=64, kernel_size=95,
                          mutation_rate=0.1, **IMPROVED)
 
+CLOSED_LOOP = dict(fitness="per_action", policy={**IMPROVED["policy"], "stop": "observed"})
+"""What the closed-loop presets add to improved-one-step: episodes of several actions (each
+preset's `actions`), the observed stop rule, and selection on the mean score over the actions."""
+
 PRESETS = {
     "paper-one-step": dict(backend="kinematic", moves=1, generations=200, population=64, tasks=64),
     "paper-two-step": dict(backend="kinematic", moves=2, generations=200, population=64, tasks=32),
@@ -196,6 +213,10 @@ PRESETS = {
     "improved-two-step": dict(backend="kinematic", moves=2, generations=200, population=64, tasks=128, kernel_size=33, **IMPROVED),
     "improved-one-step-physics": {**IMPROVED_ONE_STEP, "backend": "mujoco", "generations": 100, "layers": [[6, 2]],
                                   "policy": {**IMPROVED["policy"], "inputs": [*IMPROVED["policy"]["inputs"], *HEURISTIC_RANKS]}},
+    "closed-loop-one-step": {**IMPROVED_ONE_STEP, **CLOSED_LOOP, "actions": 4},
+    "closed-loop-two-step": {**IMPROVED_ONE_STEP, **CLOSED_LOOP, "moves": 2, "actions": 6},
+    "closed-loop-random": {**IMPROVED_ONE_STEP, **CLOSED_LOOP, "goals": "random", "actions": 10},
+    "closed-loop-physics": {**IMPROVED_ONE_STEP, **CLOSED_LOOP, "backend": "mujoco", "generations": 100, "actions": 4},
     "quick": dict(backend="mujoco", moves=1, generations=12, population=16, tasks=16, eval_tasks=128, kernel_size=95, **IMPROVED),
 }
 """Named starting points; command-line options and config files override them."""

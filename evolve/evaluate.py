@@ -1,7 +1,9 @@
 """Fitness of CNN policies on thread tasks.
 
-A policy plays an N-move task by looking at (current, goal) N times; only the final state
-is scored (score = D(final, goal) / D(start, goal), lower is better). Everything here is
+A policy plays an episode of K actions (by default K = N, the moves that made the goal),
+looking at (current, goal) before each; with a stop rule (`PolicyConfig.stop`) it may end
+the episode early. The final state is scored (score = D(final, goal) / D(start, goal), lower
+is better; order-free for goals not made by moves), and the score after every action is kept. Everything here is
 deterministic given its inputs and draws no random numbers (the random baseline seeds each
 task on its own), so an evaluation can be split into chunks of individuals and recombined
 exactly (`evolve.executors` does).
@@ -18,7 +20,7 @@ import torch
 
 from evolve.ensemble import Ensemble, population_kernels
 from evolve.paint import PaintCache
-from evolve.policy import PolicyConfig, cnn_forward, decode, input_maps, pick_term
+from evolve.policy import PolicyConfig, cnn_forward, decode, input_maps, pick_term, raster_mismatch
 from mjthread import Backend, Tasks, task_score
 from mjthread.geometry import point_to_cell
 
@@ -32,9 +34,9 @@ class Rollout:
     states: list[np.ndarray]
     """Thread states before each move and after the last, each (P, T, n, 2)."""
     nodes: np.ndarray
-    """Picked node per move, (P, T, moves); -1 = no manipulation."""
+    """Picked node per action, (P, T, K); -1 = no manipulation (or stopped)."""
     targets: np.ndarray
-    """Place target per move, (P, T, moves, 2)."""
+    """Place target per action, (P, T, K, 2)."""
     maps: list[np.ndarray]
     """CNN output maps per move, each (P, T, 2, R, R) float32 (only when kept)."""
     simulated: int = 0
@@ -43,6 +45,10 @@ class Rollout:
     """Seconds spent in paint, cnn, observe, decode, simulate."""
     failed: int = 0
     """Simulations that failed (the backend kept the state before the move)."""
+    per_action: np.ndarray | None = None
+    """Task scores after each action, (P, T, K); the last equals `scores`."""
+    taken: np.ndarray | None = None
+    """Actions taken before the episode stopped, (P, T) int."""
 
     @property
     def fitness(self) -> np.ndarray:
@@ -54,11 +60,13 @@ class Evaluator:
     """Runs populations of ensembles on tasks with one backend; caches kernels between calls."""
 
     def __init__(self, backend: Backend, *, resolution: int = 48, device: str = "cpu",
-                 policy: PolicyConfig = PolicyConfig()):
+                 policy: PolicyConfig = PolicyConfig(), actions: int = 0):
         self.backend = backend
         self.resolution = resolution
         self.device = device
         self.policy = policy
+        self.actions = actions
+        """Actions per episode, K (0: as many as the moves that made each goal)."""
         self.paint_cache = PaintCache()
 
     def kernel_size(self, ensemble: Ensemble) -> int:
@@ -91,14 +99,20 @@ class Evaluator:
         pick_input = policy.inputs.index("pick") if "pick" in policy.inputs else None
         if pick_input is not None and len(kernels) != 1:
             raise ValueError(f"the pick input map needs a one-layer CNN, got {len(kernels)} layers")
+        actions = self.actions or tasks.moves
+        if actions < 1:
+            raise ValueError("actions must be >= 1 for goals not made by moves (random, shapes)")
         failures = backend.failures
         goal_view = backend.observe(tasks.goal, R)
         current = np.broadcast_to(tasks.start, (P, T, n, 2))
         states, maps_kept = [current], []
-        nodes = np.empty((P, T, tasks.moves), np.int64)
-        targets = np.empty((P, T, tasks.moves, 2))
+        nodes = np.empty((P, T, actions), np.int64)
+        targets = np.empty((P, T, actions, 2))
+        per_action = np.empty((P, T, actions))
+        active, mismatch = np.ones(P * T, bool), None
+        taken = np.zeros(P * T, np.int64)
         simulated = 0
-        for move in range(tasks.moves):
+        for move in range(actions):
             if move == 0:
                 views = backend.observe(tasks.start, R)
                 observations = input_maps(views, goal_view, policy.inputs)  # shared (T, C, R, R)
@@ -106,6 +120,10 @@ class Evaluator:
             else:
                 views = observe_unique(backend, current.reshape(P * T, n, 2), R).reshape(P, T, R, R)
                 observations = input_maps(views, goal_view, policy.inputs)
+            if policy.stop == "observed":  # go on while the last action shrank the mismatch the policy sees
+                seen = raster_mismatch(views, goal_view).reshape(P * T)
+                active &= (seen > policy.stop_below) & (True if mismatch is None else seen < mismatch)
+                mismatch = seen
             lap("observe")
             maps = cnn_forward(kernels, observations, device=self.device, activation=policy.activation,
                                logits=pick_input is not None)
@@ -123,6 +141,8 @@ class Evaluator:
                     maps = torch.softmax(torch.as_tensor(flat_maps).reshape(P, T, 2, R * R), dim=-1).reshape(P, T, 2, R, R)
             if keep_maps:
                 maps_kept.append(maps.cpu().numpy())
+            node = np.where(active, node, -1)
+            taken += node >= 0
             lap("decode")
             after, count = apply_unique(backend, current.reshape(P * T, n, 2), node, target)
             simulated += count
@@ -131,8 +151,9 @@ class Evaluator:
             targets[:, :, move] = target.reshape(P, T, 2)
             current = after.reshape(P, T, n, 2)
             states.append(current)
-        scores = task_score(current, tasks.start[None], tasks.goal[None])
-        return Rollout(scores, states, nodes, targets, maps_kept, simulated, timings, backend.failures - failures)
+            per_action[:, :, move] = task_score(current, tasks.start[None], tasks.goal[None], order_free=tasks.order_free)
+        return Rollout(per_action[:, :, -1], states, nodes, targets, maps_kept, simulated, timings, backend.failures - failures,
+                       per_action, taken.reshape(P, T))
 
 
 def _place_after_pick(logits: np.ndarray, kernels: np.ndarray, states: np.ndarray, node: np.ndarray) -> np.ndarray:

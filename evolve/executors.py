@@ -50,10 +50,12 @@ class EvaluatorSpec:
     """Input maps, activation and decoding of the policy."""
     threads: int = 1
     """Torch threads per worker."""
+    actions: int = 0
+    """Actions per episode (0: as many as each task's moves)."""
 
     def build(self) -> Evaluator:
         return Evaluator(make_backend(self.backend, **self.backend_options), resolution=self.resolution,
-                         device=self.device, policy=self.policy)
+                         device=self.device, policy=self.policy, actions=self.actions)
 
 
 class LocalExecutor:

@@ -113,6 +113,23 @@ def score_distribution(final: dict, path: Path) -> None:
     _save(fig, path)
 
 
+def actions_curve(evaluation: dict, path: Path) -> None:
+    """A closed-loop evaluation's mean score after each action, the policy beside the baselines, as a PNG."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=PLOT_SIZE, dpi=PLOT_DPI)
+    for name in ("policy", "heuristic", "random", "greedy_oracle", "envelope"):
+        if isinstance(evaluation.get(name), dict) and evaluation[name].get("per_action"):
+            curve = evaluation[name]["per_action"]
+            style = "--" if name in ("greedy_oracle", "envelope") else "-"
+            ax.plot(range(1, len(curve) + 1), curve, style, marker="o", label=name + (" (privileged)" if style == "--" else ""))
+    ax.set_xlabel("actions")
+    ax.set_ylabel(f"mean {evaluation.get('score', 'paper')} score (0 = solved)")
+    ax.set_title(f"{evaluation['tasks']} {evaluation.get('goals', 'moves')}-goal tasks, {evaluation['backend']} backend")
+    ax.grid(alpha=0.3)
+    ax.legend()
+    _save(fig, path)
+
+
 def plot_shape() -> tuple[int, int]:
     """(height, width) of the plots in pixels."""
     return int(PLOT_SIZE[1] * PLOT_DPI), int(PLOT_SIZE[0] * PLOT_DPI)

@@ -46,6 +46,10 @@ GPU_CHUNK_BYTES = 2**30
 """The same on a GPU, where fewer and larger kernel launches are what is fast."""
 
 
+STOP_RULES = ("never", "observed")
+"""`PolicyConfig.stop` values."""
+
+
 @dataclasses.dataclass(frozen=True)
 class PolicyConfig:
     """How the CNN sees a task and how its maps become an action; the defaults are the paper's."""
@@ -58,6 +62,12 @@ class PolicyConfig:
     """Restrict the pick argmax to cells the thread occupies (the paper's argmax is free)."""
     place_on_goal: bool = False
     """Restrict the place argmax to cells the goal occupies."""
+    stop: str = "never"
+    """When an episode of several actions ends early (`TrainConfig.actions`): "never", or "observed":
+    after an action that did not shrink the observed mismatch of the rasters, or once that is at
+    most `stop_below`. It sees only the rasters, never the score."""
+    stop_below: float = 0.0
+    """With stop "observed": the mismatch (`raster_mismatch`) at or below which the policy stops."""
 
     def __post_init__(self):
         inputs = tuple(self.inputs) if isinstance(self.inputs, (list, tuple)) else self.inputs
@@ -71,6 +81,18 @@ class PolicyConfig:
         for name in ("pick_on_thread", "place_on_goal"):
             if not isinstance(getattr(self, name), bool):
                 raise ValueError(f"{name} must be true or false, got {getattr(self, name)!r}")
+        if self.stop not in STOP_RULES:
+            raise ValueError(f"stop must be one of {', '.join(STOP_RULES)}, got {self.stop!r}")
+        if isinstance(self.stop_below, bool) or not isinstance(self.stop_below, (int, float)) or not 0 <= self.stop_below <= 1:
+            raise ValueError(f"stop_below must be a number in [0, 1], got {self.stop_below!r}")
+
+
+def raster_mismatch(current: np.ndarray, goal: np.ndarray) -> np.ndarray:
+    """Cells in exactly one of the two rasters over cells in either: (..., R, R) x2 -> (...,) in
+    [0, 1] (0: the rasters agree). What the stop rule sees."""
+    a, b = np.asarray(current) != 0, np.asarray(goal) != 0
+    either = (a | b).sum(axis=(-2, -1))
+    return (a ^ b).sum(axis=(-2, -1)) / np.maximum(either, 1)
 
 
 def input_maps(current: np.ndarray, goal: np.ndarray, names: Sequence[str] = ("current", "goal")) -> np.ndarray:

@@ -28,7 +28,7 @@ import numpy as np
 from evolve.config import TrainConfig
 from evolve.cppn import CPPN
 from evolve.ensemble import Ensemble
-from evolve.baselines import DESCRIPTIONS, baselines
+from evolve.baselines import CLOSED_LOOP, DESCRIPTIONS, baselines, closed_loop_baselines
 from evolve.evaluate import Evaluator
 from evolve.executors import ExecutorError, LocalExecutor
 from evolve.ga import next_generation, rank
@@ -40,6 +40,8 @@ LOG_KEYS = ("generation", "best", "mean", "median", "worst", "seconds")
 """Numeric fields every log.jsonl line holds."""
 CHECKPOINT_FORMAT = "evolve.checkpoint/1"
 """Tag of checkpoint.json."""
+SOLVED = 0.1
+"""A task counts as solved below this score (closed-loop reports)."""
 STREAMS = {"init": 0, "tasks": 1, "ga": 2, "final": 3, "lamarck": 4, "select": 5}
 """Independent random streams of a run, spawned from its seed."""
 
@@ -232,13 +234,14 @@ class Run:
                        + (f", starting from the population of {cfg.init_from}" if cfg.init_from and not start else ""))
         for generation in range(start, cfg.generations):
             began = time.perf_counter()
-            tasks = make_tasks(backend, cfg.tasks_per_generation, moves=cfg.moves, rng=generators["tasks"], threshold=cfg.threshold)
+            tasks = make_tasks(backend, cfg.tasks_per_generation, moves=cfg.moves, rng=generators["tasks"], threshold=cfg.threshold,
+                               goals=cfg.goals)
             try:
                 rollout = executor.rollout(population, tasks)
             except ExecutorError as exc:
                 raise RunError(f"{exc}; {self.folder} keeps its checkpoint after generation {generation}: "
                                f"continue with --resume") from None
-            fitness = rollout.fitness
+            fitness = episode_fitness(cfg, rollout)
             selection = rollout.scores.clip(max=cfg.fitness_clip).mean(axis=1) if cfg.fitness_clip else fitness
             if cfg.elite_memory:  # an elite's record: the sum and count of its scores in earlier generations
                 memory = memory + np.stack([selection, np.ones_like(selection)])
@@ -299,8 +302,9 @@ class Run:
             if end >= since and ensemble not in seen:
                 candidates.append((generation, ensemble))
                 seen.add(ensemble)
-        tasks = make_tasks(backend, cfg.select_tasks, moves=cfg.moves, rng=stream(cfg.seed, "select"), threshold=cfg.threshold)
-        fitness = executor.rollout([e for _, e in candidates], tasks).fitness
+        tasks = make_tasks(backend, cfg.select_tasks, moves=cfg.moves, rng=stream(cfg.seed, "select"), threshold=cfg.threshold,
+                           goals=cfg.goals)
+        fitness = episode_fitness(cfg, executor.rollout([e for _, e in candidates], tasks))
         best = int(rank(fitness)[0])
         return candidates[best][1], {
             "tasks": cfg.select_tasks, "since_generation": since, "chosen_generation": candidates[best][0],
@@ -340,9 +344,10 @@ class Run:
     # ---- evaluation --------------------------------------------------------------------
 
     def evaluate(self, ensemble: Ensemble, backend: Backend, *, tasks: int, seed: int, moves: int | None = None,
-                 compare: Ensemble | None = None) -> dict:
+                 compare: Ensemble | None = None, actions: int | None = None, goals: str | None = None) -> dict:
         """`evaluate(self.config, ...)`: the run's settings."""
-        return evaluate(self.config, ensemble, backend, tasks=tasks, seed=seed, moves=moves, compare=compare)
+        return evaluate(self.config, ensemble, backend, tasks=tasks, seed=seed, moves=moves, compare=compare,
+                        actions=actions, goals=goals)
 
 
 def config_backend(config: TrainConfig, name: str | None = None) -> Backend:
@@ -352,30 +357,60 @@ def config_backend(config: TrainConfig, name: str | None = None) -> Backend:
     return make_backend(name)
 
 
-def config_evaluator(config: TrainConfig, backend: Backend) -> Evaluator:
-    """An evaluator with the resolution, device and policy options of `config`."""
-    return Evaluator(backend, resolution=config.resolution, device=config.device, policy=config.policy_config)
+def config_evaluator(config: TrainConfig, backend: Backend, actions: int | None = None) -> Evaluator:
+    """An evaluator with the resolution, device, policy options and episode length of `config`."""
+    return Evaluator(backend, resolution=config.resolution, device=config.device, policy=config.policy_config,
+                     actions=config.actions if actions is None else actions)
+
+
+def episode_fitness(config: TrainConfig, rollout) -> np.ndarray:
+    """What selection minimises, (P,): the mean final score, or with fitness "per_action" the
+    mean over every action's score."""
+    return rollout.per_action.mean(axis=(1, 2)) if config.fitness == "per_action" else rollout.fitness
 
 
 def evaluate(config: TrainConfig, ensemble: Ensemble, backend: Backend, *, tasks: int, seed: int,
-             moves: int | None = None, compare: Ensemble | None = None) -> dict:
+             moves: int | None = None, compare: Ensemble | None = None, actions: int | None = None,
+             goals: str | None = None) -> dict:
     """Score `ensemble` (trained with `config`) on `tasks` fresh tasks (drawn from the "final" stream
     of `seed`; `moves` each, default the config's) beside the baselines: a JSON-ready dict.
-    `compare`: another ensemble scored on the same tasks ("compare")."""
+    `compare`: another ensemble scored on the same tasks ("compare"). `actions` and `goals`
+    (default the config's): episodes of K actions (closed loop) on goals of that kind; then every
+    entry also holds the mean score after each action (`per_action`), the share solved (score
+    < 0.1) and the actions used, beside the closed-loop baselines (`CLOSED_LOOP`)."""
     began = time.perf_counter()
     moves = config.moves if moves is None else moves
-    batch = make_tasks(backend, tasks, moves=moves, rng=stream(seed, "final"), threshold=config.threshold)
-    rollout = config_evaluator(config, backend).rollout([ensemble] + ([compare] if compare is not None else []), batch)
-    every = {"policy": rollout.scores[0], **baselines(backend, batch, seed=seed, resolution=config.resolution)}
+    actions = config.actions if actions is None else actions
+    goals = config.goals if goals is None else goals
+    batch = make_tasks(backend, tasks, moves=moves, rng=stream(seed, "final"), threshold=config.threshold, goals=goals)
+    rollout = config_evaluator(config, backend, actions).rollout([ensemble] + ([compare] if compare is not None else []), batch)
     extra = {} if compare is None else {"compare": {**_summary(rollout.scores[1]),
                                                    "scores": [float(v) for v in rollout.scores[1]]}}
+    if not actions and goals == "moves":
+        every = {"policy": rollout.scores[0], **baselines(backend, batch, seed=seed, resolution=config.resolution)}
+        return {
+            "backend": backend.name, "moves": moves, "tasks": tasks, "seed": seed,
+            **{name: _summary(s) for name, s in every.items()},
+            "no_manipulation": float((rollout.nodes[0] < 0).mean()),
+            "seconds": round(time.perf_counter() - began, 2),
+            "baselines": DESCRIPTIONS,
+            "scores": {name: [float(v) for v in s] for name, s in every.items()},
+            **extra,
+        }
+    steps = {"policy": rollout.per_action[0],
+             **closed_loop_baselines(backend, batch, actions=actions, seed=seed, resolution=config.resolution,
+                                     stop_below=config.policy_config.stop_below),
+             "envelope": np.minimum.accumulate(rollout.per_action[0], axis=1)}
+    used = {"policy": rollout.taken[0]}
     return {
-        "backend": backend.name, "moves": moves, "tasks": tasks, "seed": seed,
-        **{name: _summary(s) for name, s in every.items()},
-        "no_manipulation": float((rollout.nodes[0] < 0).mean()),
+        "backend": backend.name, "moves": moves, "tasks": tasks, "seed": seed, "actions": actions, "goals": goals,
+        "score": "order-free" if batch.order_free else "paper",
+        **{name: {**_summary(s[:, -1]), "per_action": [float(v) for v in s.mean(axis=0)],
+                  "solved": float((s[:, -1] < SOLVED).mean()),
+                  **({"actions": float(used[name].mean())} if name in used else {})} for name, s in steps.items()},
         "seconds": round(time.perf_counter() - began, 2),
-        "baselines": DESCRIPTIONS,
-        "scores": {name: [float(v) for v in s] for name, s in every.items()},
+        "baselines": CLOSED_LOOP,
+        "scores": {name: [float(v) for v in s[:, -1]] for name, s in steps.items()},
         **extra,
     }
 
@@ -483,13 +518,20 @@ def _cpu_model() -> str | None:
 
 def format_evaluation(result: dict) -> str:
     """A short table of an evaluation dict."""
-    lines = [f"evaluation on {result['tasks']} fresh {result['moves']}-move tasks ({result['backend']} backend, "
-             f"seed {result['seed']}); score 0 = solved, 1 = unchanged:"]
-    for name in ("policy", "heuristic", "random", "oracle", "oracle_cells"):
+    closed = "actions" in result
+    what = (f"{result['goals']}-goal tasks in episodes of up to {result['actions']} actions" if closed
+            else f"{result['moves']}-move tasks")
+    lines = [f"evaluation on {result['tasks']} fresh {what} ({result['backend']} backend, seed {result['seed']}); "
+             f"{result.get('score', 'paper')} score, 0 = solved, 1 = unchanged:"]
+    rules = result.get("baselines", DESCRIPTIONS)
+    for name in ("policy", "heuristic", "random", "oracle", "oracle_cells", "greedy_oracle", "envelope"):
         if name in result:
             s = result[name]
-            rule = f"  {DESCRIPTIONS[name]}" if name in DESCRIPTIONS else ""
+            rule = f"  {rules[name]}" if name in rules else ""
             lines.append(f"  {name:13s} {s['mean']:.3f} +- {s['std']:.3f}  (median {s['median']:.3f}){rule}")
+            if closed:
+                lines.append(f"  {'':13s} after each action: {' '.join(f'{v:.3f}' for v in s['per_action'])}; "
+                             f"solved {100 * s['solved']:.0f}%" + (f", {s['actions']:.2f} actions" if "actions" in s else ""))
     if "no_manipulation" in result:
         lines.append(f"  the policy's picks that grasped no node: {100 * result['no_manipulation']:.1f}% of moves")
     return "\n".join(lines)

@@ -56,22 +56,28 @@ def policy_video(path, ensemble: Ensemble, evaluator: Evaluator | Backend, tasks
     rollout = evaluator.rollout([ensemble], tasks, keep_maps=True)
     frames: list[np.ndarray] = []
     K, size = len(tasks), layout.panel
+    actions = rollout.nodes.shape[2]
+    closed = actions != tasks.moves  # an episode: actions after it stopped are not shown
     for t in range(K):
         start, goal = tasks.start[t], tasks.goal[t]
-        for move in range(tasks.moves):
+        for move in range(actions):
             maps = rollout.maps[move][0, t]
             before = rollout.states[move][0, t]
             node, target = int(rollout.nodes[0, t, move]), rollout.targets[0, t, move]
             marks = (before[node] if node >= 0 else None, target)
             side = [heatmap(maps[0], size), heatmap(maps[1], size)]
-            label = f"task {t + 1}/{K}  move {move + 1}/{tasks.moves}  " + (f"pick node {node}" if node >= 0 else "no node near the pick")
+            label = f"task {t + 1}/{K}  {'action' if closed else 'move'} {move + 1}/{actions}  " + (
+                f"pick node {node}" if node >= 0 else "no node near the pick")
             if move == 0:
                 still = _overlay(field_images(backend, start[None], size)[0], start, goal, *marks)
                 frames += [_frame(still, side, f"task {t + 1}/{K}  start (white) and goal (green)")] * layout.hold
+            if closed and node < 0:
+                continue
             for image in manipulation_images(backend, before, node, target, layout.frames_per_move, size):
                 frames.append(_frame(_overlay(image, start, goal, *marks), side, label))
         end = _overlay(field_images(backend, rollout.states[-1][0, t][None], size)[0], start, goal, None, None)
-        score = f"task {t + 1}/{K}  score {rollout.scores[0, t]:.3f}  (0 = solved, 1 = unchanged)"
+        used = f"after {int(rollout.taken[0, t])} actions  " if closed else ""
+        score = f"task {t + 1}/{K}  {used}score {rollout.scores[0, t]:.3f}  (0 = solved, 1 = unchanged)"
         frames += [_frame(end, side, score)] * layout.hold
     return write_video(path, frames, fps=layout.fps)
 

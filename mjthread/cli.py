@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from mjthread import make_backend, make_tasks
+from mjthread.tasks import GOALS
 from mjthread.files import write_image
 from mjthread.render import grid, task_panel
 
@@ -20,12 +21,14 @@ def tasks_command(args: argparse.Namespace) -> None:
     if args.out.suffix.lower() not in (".png", ".jpg", ".jpeg"):
         raise ValueError(f"--out {args.out}: the picture must end in .png or .jpg")
     backend = make_backend(args.backend)
-    tasks = make_tasks(backend, args.count, moves=args.moves, rng=np.random.default_rng(args.seed), threshold=args.threshold)
+    tasks = make_tasks(backend, args.count, moves=args.moves, rng=np.random.default_rng(args.seed), threshold=args.threshold,
+                       goals=args.goals)
     panels = [task_panel(s, g, size=args.size) for s, g in zip(tasks.start, tasks.goal)]
     image = grid(panels, columns=min(args.columns, len(panels)))
     write_image(args.out, image)
     d = tasks.initial_distance
-    print(f"wrote {args.out}: {len(tasks)} {args.moves}-move tasks on {args.backend} (seed {args.seed}); "
+    kind = f"{args.moves}-move" if args.goals == "moves" else f"{args.goals}-goal"
+    print(f"wrote {args.out}: {len(tasks)} {kind} tasks on {args.backend} (seed {args.seed}); "
           f"D(start, goal) mean {d.mean():.3f}, min {d.min():.3f}")
 
 
@@ -56,6 +59,7 @@ def parser() -> argparse.ArgumentParser:
     t = sub.add_parser("tasks", help="write a PNG of example tasks (start white, goal green)")
     t.add_argument("--backend", default="kinematic", help="thread backend (default kinematic)")
     t.add_argument("--moves", type=bounded_int(1, 100), default=1, help="random moves from start to goal (default 1)")
+    t.add_argument("--goals", choices=GOALS, default="moves", help="goals: moves from the start (default), random or shapes")
     t.add_argument("--count", type=bounded_int(1, 10_000), default=8, help="tasks to draw (default 8)")
     t.add_argument("--seed", type=bounded_int(0, 2**63), default=0, help="random seed (default 0)")
     t.add_argument("--threshold", type=float, default=0.1, help="viability threshold on D(start, goal) (default 0.1)")

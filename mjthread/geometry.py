@@ -66,12 +66,22 @@ def distance(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.sqrt(((a - b) ** 2).sum(axis=-1)).mean(axis=-1)
 
 
-def task_score(final: np.ndarray, start: np.ndarray, goal: np.ndarray) -> np.ndarray:
+def order_free_distance(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The smaller of D(a, b) and D(a, b with its nodes in reverse order): (..., n, 2) x2 -> (...,).
+
+    A binary raster does not show which end of a thread is which; this distance does not either.
+    """
+    return np.minimum(distance(a, b), distance(a, np.flip(np.asarray(b), axis=-2)))
+
+
+def task_score(final: np.ndarray, start: np.ndarray, goal: np.ndarray, *, order_free: bool = False) -> np.ndarray:
     """The paper's score D(final, goal) / D(start, goal): 0 perfect, 1 no improvement, >1 worse.
 
-    All three are (..., n, 2); returns (...,). Not clipped.
+    All three are (..., n, 2); returns (...,). Not clipped. `order_free`: with
+    `order_free_distance` for D (the score of goals not made by moves from the start).
     """
-    return distance(final, goal) / distance(start, goal)
+    d = order_free_distance if order_free else distance
+    return d(final, goal) / d(start, goal)
 
 
 def segment_lengths(states: np.ndarray) -> np.ndarray:

@@ -37,3 +37,50 @@ def random_walks(count: int, n_nodes: int, spacing: float, max_angle: float, rng
     slack = np.clip(2.0 * FIELD_HALF - (high - low), 0.0, None)
     offset = -FIELD_HALF - low + rng.uniform(size=(count, 2)) * slack
     return np.clip(walks + offset[:, None, :], -FIELD_HALF, FIELD_HALF)
+
+
+SHAPES = ("line", "arc", "u", "s", "zigzag", "loop")
+"""The named goal shapes of `make_tasks(goals="shapes")`."""
+
+
+def shape_turns(name: str, turns: int, limit: float) -> np.ndarray:
+    """The turning angle (radians) at each of `turns` interior nodes of a named shape, each
+    within [-limit, limit]: line (straight), arc (a third of a circle), u (half a circle between
+    straight legs), s (two opposite arcs), zigzag (alternating bends), loop (a full circle)."""
+    j = np.arange(turns)
+    bend = lambda total, count: np.full(count, np.sign(total) * min(limit, abs(total) / max(count, 1)))
+    if name == "line":
+        return np.zeros(turns)
+    if name == "arc":
+        return bend(2 * np.pi / 3, turns)
+    if name == "u":
+        middle = min(turns, max(int(np.ceil(np.pi / limit)), turns // 3))
+        out = np.zeros(turns)
+        lo = (turns - middle) // 2
+        out[lo:lo + middle] = bend(np.pi, middle)
+        return out
+    if name == "s":
+        half = turns // 2
+        return np.concatenate([bend(0.75 * np.pi, half), bend(-0.75 * np.pi, turns - half)])
+    if name == "zigzag":
+        return 0.9 * limit * np.where((j // 3) % 2 == 0, 1.0, -1.0)
+    if name == "loop":
+        return bend(2 * np.pi, turns)
+    raise ValueError(f"shape must be one of {', '.join(SHAPES)}, got {name!r}")
+
+
+def named_shapes(count: int, n_nodes: int, spacing: float, limit: float, rng: np.random.Generator) -> np.ndarray:
+    """`count` goal shapes (count, n_nodes, 2): each a uniformly drawn name of SHAPES, mirrored
+    with probability 1/2, turned uniformly and placed uniformly where its bounding box fits in
+    the field, its turning angles within `limit` radians and its steps `spacing` long."""
+    names = rng.integers(len(SHAPES), size=count)
+    mirror = np.where(rng.uniform(size=count) < 0.5, -1.0, 1.0)
+    heading0 = rng.uniform(0.0, 2.0 * np.pi, size=(count, 1))
+    turns = np.stack([shape_turns(SHAPES[k], max(n_nodes - 2, 0), limit) for k in names]) * mirror[:, None]
+    headings = heading0 + np.concatenate([np.zeros((count, 1)), np.cumsum(turns, axis=1)], axis=1)
+    steps = spacing * np.stack([np.cos(headings), np.sin(headings)], axis=-1)
+    walks = np.concatenate([np.zeros((count, 1, 2)), np.cumsum(steps, axis=1)], axis=1)
+    low, high = walks.min(axis=1), walks.max(axis=1)
+    slack = np.clip(2.0 * FIELD_HALF - (high - low), 0.0, None)
+    offset = -FIELD_HALF - low + rng.uniform(size=(count, 2)) * slack
+    return np.clip(walks + offset[:, None, :], -FIELD_HALF, FIELD_HALF)

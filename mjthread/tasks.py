@@ -1,4 +1,5 @@
-"""Tasks: a start state and a goal state reached from it by N random moves of a backend."""
+"""Tasks: a start state and a goal state, reached from it by N random moves of a backend (the
+paper's tasks), or drawn apart from it: an independent random thread, or a named shape."""
 
 from __future__ import annotations
 
@@ -9,12 +10,15 @@ import numpy as np
 
 from mjthread import validate
 from mjthread.backends.base import Backend
-from mjthread.geometry import FIELD_HALF, distance
+from mjthread.geometry import FIELD_HALF, distance, order_free_distance
 
 OVERSAMPLE = 1.25
 """Candidate tasks drawn per round, relative to the number still missing."""
 MAX_DRAWS_PER_TASK = 50
 """Give up (ValueError) when this many candidates per wanted task yielded no viable task."""
+GOALS = ("moves", "random", "shapes")
+"""Kinds of goal: N random moves from the start (the paper's), an independent random thread
+anywhere on the table, or a named shape (`mjthread.shapes.SHAPES`) at a random pose."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -26,7 +30,8 @@ class Tasks:
     goal: np.ndarray
     """Goal states, (count, n, 2)."""
     nodes: np.ndarray
-    """Node moved at each step of the goal's making, (count, moves) int64."""
+    """Node moved at each step of the goal's making, (count, moves) int64; moves = 0 for goals
+    not made from the start."""
     targets: np.ndarray
     """Where that node was put down, (count, moves, 2)."""
 
@@ -39,23 +44,34 @@ class Tasks:
         return self.nodes.shape[1]
 
     @property
+    def order_free(self) -> bool:
+        """Goals not made by moves from the start (random, shapes) are scored order-free
+        (`mjthread.geometry.task_score`): their node order means nothing."""
+        return self.moves == 0
+
+    @property
     def initial_distance(self) -> np.ndarray:
         """D(start, goal), (count,): the denominator of the task score."""
-        return distance(self.start, self.goal)
+        return (order_free_distance if self.order_free else distance)(self.start, self.goal)
 
     def subset(self, index) -> "Tasks":
         """The tasks at `index` (any numpy index)."""
         return Tasks(self.start[index], self.goal[index], self.nodes[index], self.targets[index])
 
 
-def make_tasks(backend: Backend, count: int, *, moves: int, rng: np.random.Generator, threshold: float = 0.1) -> Tasks:
-    """`count` tasks whose goals lie `moves` random moves from their starts.
+def make_tasks(backend: Backend, count: int, *, moves: int, rng: np.random.Generator, threshold: float = 0.1,
+               goals: str = "moves") -> Tasks:
+    """`count` tasks whose goals lie `moves` random moves from their starts (`goals` "moves").
 
     Each move picks a node uniformly and a target uniformly in the field and applies it
-    with `backend`, so every goal is reachable by that backend. Tasks with
+    with `backend`, so every goal is reachable by that backend. With `goals` "random" each
+    goal is an independent random state of the backend, with "shapes" a named shape at a
+    random pose (`Backend.shape_states`), `moves` unused and the tasks order-free. Tasks with
     D(start, goal) <= `threshold` are discarded and re-drawn. Deterministic for a given
     backend and rng state.
     """
+    if goals not in GOALS:
+        raise ValueError(f"goals must be one of {', '.join(GOALS)}, got {goals!r}")
     if not isinstance(backend, Backend):
         raise ValueError(f"backend must be a Backend (see mjthread.make_backend), got {backend!r}")
     if not isinstance(rng, np.random.Generator):
@@ -73,13 +89,16 @@ def make_tasks(backend: Backend, count: int, *, moves: int, rng: np.random.Gener
         batch = max(8, math.ceil((count - have) * OVERSAMPLE))
         start = backend.random_states(batch, rng)
         state = start
-        nodes = np.empty((batch, moves), dtype=np.int64)
-        targets = np.empty((batch, moves, 2))
-        for k in range(moves):
+        made = moves if goals == "moves" else 0
+        nodes = np.empty((batch, made), dtype=np.int64)
+        targets = np.empty((batch, made, 2))
+        for k in range(made):
             nodes[:, k] = rng.integers(0, n, size=batch)
             targets[:, k] = rng.uniform(-FIELD_HALF, FIELD_HALF, size=(batch, 2))
             state = backend.apply(state, nodes[:, k], targets[:, k])
-        viable = np.flatnonzero(distance(start, state) > threshold)[: count - have]
+        if goals != "moves":
+            state = backend.random_states(batch, rng) if goals == "random" else backend.shape_states(batch, rng)
+        viable = np.flatnonzero((distance if made else order_free_distance)(start, state) > threshold)[: count - have]
         kept.append(Tasks(start[viable], state[viable], nodes[viable], targets[viable]))
         have += viable.size
         drawn += batch

@@ -34,8 +34,8 @@ FORMAT = "evolve.policy/1"
 """Tag of a policy file."""
 HERE = Path(__file__).resolve().parent
 """The shipped shelf."""
-SUMMARY_KEYS = ("policy", "heuristic", "random", "oracle", "oracle_cells")
-"""Evaluation entries a policy file records (each mean, std, median)."""
+SUMMARY_KEYS = ("policy", "heuristic", "random", "oracle", "oracle_cells", "greedy_oracle", "envelope")
+"""Evaluation entries a policy file records (each mean, std, median; closed loop: also per_action, solved)."""
 
 
 class PolicyError(ValueError):
@@ -64,19 +64,23 @@ class Policy:
         return config_backend(self.config, name or self.evaluation.get("backend"))
 
     def evaluate(self, backend: Backend | None = None, *, tasks: int | None = None, seed: int | None = None,
-                 moves: int | None = None) -> dict:
+                 moves: int | None = None, actions: int | None = None, goals: str | None = None) -> dict:
         """`evolve.run.evaluate` of this policy; by default on its recorded tasks (backend, count,
-        seed, moves), so that `policy.evaluate()["policy"]["mean"]` re-measures its recorded mean."""
+        seed, moves, actions, goals), so that `policy.evaluate()["policy"]["mean"]` re-measures
+        its recorded mean."""
         recorded = self.evaluation
         return evaluate(self.config, self.ensemble, backend or self.backend(),
                         tasks=tasks or recorded.get("tasks", self.config.eval_tasks),
                         seed=recorded.get("seed", self.config.seed) if seed is None else seed,
-                        moves=moves or recorded.get("moves"))
+                        moves=moves or recorded.get("moves"),
+                        actions=recorded.get("actions", self.config.actions) if actions is None else actions,
+                        goals=goals or recorded.get("goals", self.config.goals))
 
     def summary(self) -> dict:
         """The `evolve policies --json` entry."""
         e = self.evaluation
-        return {"name": self.name, "backend": e.get("backend"), "moves": e.get("moves"), "tasks": e.get("tasks"),
+        return {"name": self.name, "backend": e.get("backend"), "moves": e.get("moves"), "actions": e.get("actions", e.get("moves")),
+                "goals": e.get("goals", "moves"), "tasks": e.get("tasks"),
                 "seed": e.get("seed"), "mean": e.get("policy", {}).get("mean"),
                 "std": e.get("policy", {}).get("std"), "heuristic": e.get("heuristic", {}).get("mean"),
                 "trained_on": self.config.backend, "results": self.provenance.get("results")}
@@ -177,6 +181,7 @@ def from_run(folder: str | Path, name: str | None = None, results: str | None = 
     if final is not None:
         options = run.config.backend_options if final["backend"] == run.config.backend else {}
         evaluation = {"backend": final["backend"], "backend_options": options, "moves": final["moves"],
+                      **{k: final[k] for k in ("actions", "goals", "score") if k in final},
                       "tasks": final["tasks"], "seed": final.get("seed", run.config.seed),
                       **{k: final[k] for k in SUMMARY_KEYS if k in final},
                       **({"no_manipulation": final["no_manipulation"]} if "no_manipulation" in final else {})}

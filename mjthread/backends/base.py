@@ -32,6 +32,11 @@ class Backend(abc.ABC):
     def random_states(self, count: int, rng: np.random.Generator) -> np.ndarray:
         """`count` random initial states, (count, n, 2), reproducible from `rng`."""
 
+    @abc.abstractmethod
+    def shape_states(self, count: int, rng: np.random.Generator) -> np.ndarray:
+        """`count` named shapes (`mjthread.shapes.SHAPES`) at random poses, each a state this
+        backend holds: (count, n, 2), reproducible from `rng`."""
+
     def apply(self, states: np.ndarray, node: np.ndarray, target: np.ndarray) -> np.ndarray:
         """Pick up `node` of each state and put it down at `target`.
 

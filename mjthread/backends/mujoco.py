@@ -31,7 +31,7 @@ from mjthread.backends.mujoco_camera import Camera
 from mjthread.backends.mujoco_program import PARKED, pick_and_place, settle_program
 from mjthread.backends.mujoco_scene import MujocoConfig, Scene
 from mjthread.geometry import FIELD_HALF, RESOLUTION
-from mjthread.shapes import random_walks
+from mjthread.shapes import named_shapes, random_walks
 
 log = logging.getLogger(__name__)
 
@@ -93,6 +93,13 @@ class MujocoBackend(Backend):
         walks = random_walks(count, cfg.n_nodes, cfg.spacing, math.radians(cfg.shape_angle), rng)
         outcome = self._run(walks, settle_program(count), "settle")
         return self._result(walks, outcome)
+
+    def shape_states(self, count: int, rng: np.random.Generator) -> np.ndarray:
+        """Named shapes (`mjthread.shapes`) laid on the table and settled: (count, n, 2)."""
+        count = validate.positive_int(count, "count")
+        cfg = self.config
+        shapes = named_shapes(count, cfg.n_nodes, cfg.spacing, math.radians(cfg.shape_angle), rng)
+        return self._result(shapes, self._run(shapes, settle_program(count), "settle"))
 
     def apply(self, states: np.ndarray, node: np.ndarray, target: np.ndarray) -> np.ndarray:
         """Pick up `node` of each state and put it down at `target` (see `Backend.apply`).
