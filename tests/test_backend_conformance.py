@@ -32,6 +32,13 @@ def test_random_states_are_seeded_inside_the_field_and_full_length(backend):
     assert np.allclose(segment_lengths(a), backend.spacing, rtol=0.02)
 
 
+def test_shape_states_are_seeded_holdable_goals(backend):
+    a = backend.shape_states(6, np.random.default_rng(4))
+    b = backend.shape_states(6, np.random.default_rng(4))
+    assert a.shape == (6, N, 2) and np.array_equal(a, b) and (np.abs(a) <= 1).all()
+    assert np.allclose(segment_lengths(a), backend.spacing, rtol=0.02)
+
+
 def test_apply_moves_the_node_leaves_no_ops_alone_and_keeps_its_inputs(backend):
     rng = np.random.default_rng(1)
     states = backend.random_states(4, rng)
