@@ -7,30 +7,32 @@ The public API (README, docs/policy.md), stable across versions:
 - the pieces: `Ensemble`, `Architecture`, `CPPN`, `CPPNConfig`, `PolicyConfig`,
   `input_maps`, `cnn_forward`, `decode`.
 
-Everything else lives in the submodules and may change.
+Everything else lives in the submodules and may change. The names load on first use, so that
+`import evolve` (and `evolve --help`) does not wait for torch.
 """
 
-from evolve.config import TrainConfig, preset
-from evolve.cppn import CPPN, CPPNConfig
-from evolve.ensemble import Architecture, Ensemble
-from evolve.policy import PolicyConfig, cnn_forward, decode, input_maps
-from evolve.run import Run
-from evolve.shelf import Policy, policies
-from evolve.shelf import load as load_policy
+import importlib
 
-__all__ = [
-    "Architecture",
-    "CPPN",
-    "CPPNConfig",
-    "Ensemble",
-    "Policy",
-    "PolicyConfig",
-    "Run",
-    "TrainConfig",
-    "cnn_forward",
-    "decode",
-    "input_maps",
-    "load_policy",
-    "policies",
-    "preset",
-]
+PUBLIC = {
+    "TrainConfig": "evolve.config", "preset": "evolve.presets", "Run": "evolve.run",
+    "Policy": "evolve.shelf", "load_policy": ("evolve.shelf", "load"), "policies": "evolve.shelf",
+    "Ensemble": "evolve.ensemble", "Architecture": "evolve.ensemble", "CPPN": "evolve.cppn",
+    "CPPNConfig": "evolve.cppn", "PolicyConfig": "evolve.policy", "input_maps": "evolve.policy",
+    "cnn_forward": "evolve.policy", "decode": "evolve.policy",
+}
+"""Public name -> the module that defines it (or module and name there)."""
+
+__all__ = sorted(PUBLIC)
+
+
+def __getattr__(name: str):
+    if name not in PUBLIC:
+        raise AttributeError(f"module 'evolve' has no attribute {name!r}")
+    module, attribute = PUBLIC[name] if isinstance(PUBLIC[name], tuple) else (PUBLIC[name], name)
+    value = getattr(importlib.import_module(module), attribute)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted(set(globals()) | set(PUBLIC))

@@ -23,18 +23,19 @@ from pathlib import Path
 
 import numpy as np
 
-from evolve.config import PRESETS, ConfigError, TrainConfig, assign, load_toml, preset
-from evolve.executors import EXECUTORS, EvaluatorSpec, make_executor
-from evolve.run import Run, RunError, check_runnable, config_evaluator, format_evaluation
+from evolve.presets import EXECUTORS, PRESETS, ConfigError
 from mjthread import BACKENDS
-from mjthread.tasks import GOALS
 from mjthread.cli import OneLineParser, bounded_int
-from mjthread.files import write_json
+from mjthread.tasks import GOALS
 
 TRAIN_FLAGS = ("backend", "moves", "actions", "goals", "generations", "population", "tasks", "seed", "device")
 
 
 def train(args: argparse.Namespace) -> None:
+    from evolve.config import TrainConfig, assign, load_toml, preset
+    from evolve.run import Run, check_runnable
+    from mjthread.files import write_json
+
     if args.resume:
         if args.out is None:
             raise ConfigError("--resume needs --out RUN, the folder of the run to continue")
@@ -77,8 +78,10 @@ def train(args: argparse.Namespace) -> None:
     print(run.folder / "final.json")
 
 
-def _executor(args: argparse.Namespace, config: TrainConfig):
+def _executor(args: argparse.Namespace, config):
     """The evaluation executor the flags ask for (None: the run's own, in this process)."""
+    from evolve.executors import EvaluatorSpec, make_executor
+
     if args.executor == "local":
         if args.workers is not None or args.ray_address:
             raise ConfigError("--workers and --ray-address need --executor processes or ray")
@@ -104,6 +107,8 @@ def _policy(args: argparse.Namespace):
 
 
 def evaluate(args: argparse.Namespace) -> None:
+    from evolve.run import format_evaluation
+
     policy = _policy(args)
     result = policy.evaluate(policy.backend(args.backend), tasks=args.tasks, seed=args.seed, moves=args.moves,
                              actions=args.actions, goals=args.goals)
@@ -111,6 +116,7 @@ def evaluate(args: argparse.Namespace) -> None:
 
 
 def video(args: argparse.Namespace) -> None:
+    from evolve.run import config_evaluator
     from evolve.video import VideoLayout, policy_video
     from mjthread import make_tasks
     from mjthread.video import FORMATS
@@ -138,6 +144,7 @@ def video(args: argparse.Namespace) -> None:
 
 def figures(args: argparse.Namespace) -> None:
     from evolve import figures as fig
+    from evolve.run import config_evaluator
     from mjthread import make_tasks
     from mjthread.files import write_image
 
@@ -237,6 +244,7 @@ def shelve(args: argparse.Namespace) -> None:
 def compare(args: argparse.Namespace) -> None:
     """The run's final evaluation beside a shelf policy's on the same tasks, and a GIF of the latter."""
     from evolve import shelf
+    from evolve.run import Run, config_evaluator, format_evaluation
     from evolve.run import evaluate as score
     from evolve.video import VideoLayout, policy_video
     from mjthread import make_tasks
@@ -289,7 +297,9 @@ def _writable(folder: Path) -> None:
         raise ConfigError(f"output folder {folder} is not writable")
 
 
-def _replace(config: TrainConfig, **changes) -> TrainConfig:
+def _replace(config, **changes):
+    from evolve.config import TrainConfig
+
     data = config.to_dict()
     data.update(changes)
     return TrainConfig.from_dict(data)
@@ -416,7 +426,7 @@ def main(argv: list[str] | None = None) -> int:
     previous = signal.signal(signal.SIGTERM, _interrupt) if threading.current_thread() is threading.main_thread() else None
     try:
         args.handler(args)
-    except (ConfigError, RunError, ValueError, OSError, RuntimeError) as exc:  # RuntimeError: no offscreen GL
+    except (ValueError, OSError, RuntimeError) as exc:  # ConfigError, RunError, PolicyError; RuntimeError: no offscreen GL
         print(f"evolve {args.command}: error: {exc}", file=sys.stderr)
         return 2
     except Mismatch as exc:

@@ -24,10 +24,9 @@ import numpy as np
 from evolve.ensemble import Ensemble
 from evolve.evaluate import Evaluator, Rollout
 from evolve.policy import PolicyConfig
+from evolve.presets import EXECUTORS
 from mjthread import Tasks, make_backend
 
-EXECUTORS = ("local", "processes", "ray")
-"""Executor names, as `--executor` takes them."""
 
 
 class ExecutorError(RuntimeError):

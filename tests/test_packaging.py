@@ -71,3 +71,13 @@ def test_the_shelf_is_package_data():
     assert "evolve.shelf" in tool["packages"] and tool["package-data"]["evolve.shelf"] == ["*.json"]
     shipped = [p.name for p in (importlib.resources.files("evolve.shelf")).iterdir() if p.name.endswith(".json")]
     assert shipped and sorted(shipped) == sorted(p.name for p in (ROOT / "evolve" / "shelf").glob("*.json"))
+
+
+def test_the_command_line_help_needs_no_torch():
+    assert run_python("import sys, evolve, evolve.cli\nevolve.cli.parser()\nprint('torch' in sys.modules)") == "False"
+
+
+def test_a_reader_that_stops_early_ends_the_output_quietly():
+    done = subprocess.run(f"{sys.executable} -m evolve policies --json | head -c 1", shell=True, capture_output=True,
+                          text=True, timeout=120, cwd=ROOT)
+    assert done.stdout == "[" and done.stderr == ""

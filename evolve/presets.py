@@ -1,0 +1,54 @@
+"""What a user picks by name: the presets of `evolve train --preset` and the executors of
+`--executor`. Plain data, quick to import (the command line's help needs nothing heavier)."""
+
+from __future__ import annotations
+
+
+class ConfigError(ValueError):
+    """A configuration value or file is wrong; the message names it."""
+
+
+EXECUTORS = ("local", "processes", "ray")
+"""Where generations are evaluated (`evolve.executors.make_executor`)."""
+
+IMPROVED = dict(layers=[[4, 2]],
+                policy={"inputs": ["current", "goal", "current_only", "goal_only"], "pick_on_thread": True, "place_on_goal": True})
+"""What the improved presets change (docs/results.md): one layer of CPPN-painted kernels over four
+input maps, picks on the thread, places on the goal; 95 x 95 kernels (each reaches the whole
+field) and a mutation rate of 0.1 for one-step tasks; 33 x 33 kernels for two-step ones (95 x 95
+measured worse there) and 128 tasks per generation, 4x the paper's 32."""
+
+HEURISTIC_RANKS = ["current_from_goal", "goal_from_current"]
+"""The heuristic's ranks as input maps: on each thread cell its distance to the goal, on each
+goal cell its distance to the thread, scaled to [0, 1] (what `improved-one-step-physics` adds)."""
+
+IMPROVED_ONE_STEP = dict(backend="kinematic", moves=1, generations=200, population=64, tasks=64, kernel_size=95,
+                         mutation_rate=0.1, **IMPROVED)
+
+CLOSED_LOOP = dict(fitness="per_action", policy={**IMPROVED["policy"], "stop": "observed"})
+"""What the closed-loop presets add to improved-one-step: episodes of several actions (each
+preset's `actions`), the observed stop rule, and selection on the mean score over the actions."""
+
+PRESETS = {
+    "paper-one-step": dict(backend="kinematic", moves=1, generations=200, population=64, tasks=64),
+    "paper-two-step": dict(backend="kinematic", moves=2, generations=200, population=64, tasks=32),
+    "improved-one-step": IMPROVED_ONE_STEP,
+    "improved-two-step": dict(backend="kinematic", moves=2, generations=200, population=64, tasks=128, kernel_size=33, **IMPROVED),
+    "improved-one-step-physics": {**IMPROVED_ONE_STEP, "backend": "mujoco", "generations": 100, "layers": [[6, 2]],
+                                  "policy": {**IMPROVED["policy"], "inputs": [*IMPROVED["policy"]["inputs"], *HEURISTIC_RANKS]}},
+    "closed-loop-one-step": {**IMPROVED_ONE_STEP, **CLOSED_LOOP, "actions": 4},
+    "closed-loop-two-step": {**IMPROVED_ONE_STEP, **CLOSED_LOOP, "moves": 2, "actions": 6},
+    "closed-loop-random": {**IMPROVED_ONE_STEP, **CLOSED_LOOP, "goals": "random", "actions": 10},
+    "closed-loop-physics": {**IMPROVED_ONE_STEP, **CLOSED_LOOP, "backend": "mujoco", "generations": 100, "actions": 4},
+    "quick": dict(backend="mujoco", moves=1, generations=12, population=16, tasks=16, eval_tasks=128, kernel_size=95, **IMPROVED),
+}
+"""Named starting points; command-line options and config files override them."""
+
+
+def preset(name: str) -> dict:
+    """The settings of a preset; unknown names raise ConfigError listing the valid ones."""
+    if name not in PRESETS:
+        raise ConfigError(f"unknown preset {name!r}; valid presets: {', '.join(PRESETS)}")
+    return dict(PRESETS[name])
+
+
