@@ -54,6 +54,7 @@ def train(args: argparse.Namespace) -> None:
             raise ConfigError(f"{run.folder} has finished its {done} generations (final.json); "
                               f"pass --generations N > {done} to extend it")
         check_runnable(run.config, starting=state is None)  # a started run holds its population
+        run.recorded_environment()
         if generations != run.config.generations:
             run = Run(run.folder, _replace(run.config, generations=generations))
             write_json(run.folder / "config.json", run.config.to_dict())
@@ -62,9 +63,15 @@ def train(args: argparse.Namespace) -> None:
         if args.config:
             settings.update(load_toml(args.config))
         settings.update({name: getattr(args, name) for name in TRAIN_FLAGS if getattr(args, name) is not None})
+        where = str(args.config) if args.config else "options"
+        if args.set:
+            TrainConfig.from_dict(settings, where=where)  # the preset, file and flags alone are sound
         for assignment in args.set or ():
             assign(settings, assignment)
-        config = TrainConfig.from_dict(settings, where=str(args.config) if args.config else "options")
+        try:
+            config = TrainConfig.from_dict(settings, where=where)
+        except ConfigError as exc:
+            raise _blame(exc, args.set or [], where) from None
         check_runnable(config)
         out = args.out or Path("runs") / f"{args.preset or 'train'}-{config.backend}-{config.moves}move-seed{config.seed}"
     executor = _executor(args, run.config if args.resume else config)  # Ray's absence stops here, before any write
@@ -76,6 +83,17 @@ def train(args: argparse.Namespace) -> None:
         if executor is not None:
             executor.close()
     print(run.folder / "final.json")
+
+
+def _blame(error: Exception, assignments: list[str], where: str) -> ConfigError:
+    """The config error `error`, named by the --set KEY=VALUE that caused it (the one whose key
+    the message names, else all of them)."""
+    message = str(error).removeprefix(f"{where}: ")
+    keys = [a for a in assignments if a.partition("=")[0].strip().split(".")[-1] in message]
+    culprits = keys[-1:] or assignments
+    if not culprits:
+        return ConfigError(str(error))
+    return ConfigError(f"--set {' '.join(culprits)}: {message}")
 
 
 def _executor(args: argparse.Namespace, config):
@@ -315,7 +333,20 @@ def _version() -> str:
 
 
 positive = bounded_int(1, 10**7)
+eval_tasks = bounded_int(1, 100_000)
+"""--tasks of evaluate: fresh evaluation tasks (beyond 100,000 one evaluation would take hours)."""
+video_tasks = bounded_int(1, 1000)
+"""--tasks of video: tasks shown."""
+frames = bounded_int(1, 1000)
+pixels = bounded_int(16, 2048)
 non_negative = bounded_int(0, 2**63 - 1)
+
+
+def output_path(text: str) -> Path:
+    """An argparse type: a path that is not empty."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError("an empty path names nothing: give a file or folder")
+    return Path(text)
 
 
 def positive_float(text: str) -> float:
@@ -349,7 +380,7 @@ def parser() -> argparse.ArgumentParser:
     t.add_argument("--set", action="append", metavar="KEY=VALUE",
                    help="override any config field, e.g. --set mutation_rate=0.1 --set policy.pick_on_thread=true "
                         "--set backend_options.n_nodes=16 (TOML values; applied after the preset, file and flags)")
-    t.add_argument("--out", type=Path, help="run folder (default runs/PRESET-BACKEND-NmoveS-seedS)")
+    t.add_argument("--out", type=output_path, help="run folder (default runs/PRESET-BACKEND-NmoveS-seedS)")
     t.add_argument("--resume", action="store_true", help="continue the run in --out from its checkpoint")
     t.add_argument("--quiet", action="store_true", help="no progress output")
     t.add_argument("--executor", choices=EXECUTORS, default="local",
@@ -363,10 +394,10 @@ def parser() -> argparse.ArgumentParser:
     e = sub.add_parser("evaluate", help="score a run's best policy on fresh tasks, with baselines")
     e.add_argument("run", type=Path, nargs="?", help="run folder (or --policy)")
     e.add_argument("--policy", metavar="NAME_OR_FILE", help="a shelf policy by name (`evolve policies`), a policy file, or a run's best.json, instead of RUN")
-    e.add_argument("--tasks", type=positive, help="fresh evaluation tasks (default: as many as the recorded evaluation, else 512)")
+    e.add_argument("--tasks", type=eval_tasks, help="fresh evaluation tasks, at most 100,000 (default: as many as the recorded evaluation, else 512)")
     e.add_argument("--backend", choices=sorted(BACKENDS), help="evaluate on this backend (default: the run's)")
     e.add_argument("--seed", type=non_negative, help="seed of the tasks (default: that of the recorded evaluation, final.json's)")
-    e.add_argument("--moves", type=positive, help="moves per task (default: the run's; e.g. a one-step policy on two-step tasks)")
+    e.add_argument("--moves", type=bounded_int(1, 100), help="moves per task, at most 100 (default: the run's; e.g. a one-step policy on two-step tasks)")
     e.add_argument("--actions", type=bounded_int(0, 1000), help="actions per episode, closed loop (default: the policy's)")
     e.add_argument("--goals", choices=GOALS, help="goals of the tasks: moves, random or shapes (default: the policy's)")
     e.add_argument("--json", action="store_true", help="print JSON instead of a table")
@@ -375,22 +406,22 @@ def parser() -> argparse.ArgumentParser:
     v.add_argument("run", type=Path, nargs="?", help="run folder (or --policy)")
     v.add_argument("--policy", metavar="NAME_OR_FILE", help="a shelf policy by name (`evolve policies`), a policy file, or a run's best.json, instead of RUN")
     v.add_argument("--backend", choices=sorted(BACKENDS), help="simulate on this backend (default: the run's)")
-    v.add_argument("--tasks", type=positive, default=3, help="tasks to show (default 3)")
-    v.add_argument("--moves", type=positive, help="moves per task (default: the run's)")
+    v.add_argument("--tasks", type=video_tasks, default=3, help="fresh tasks to show, at most 1000 (default 3)")
+    v.add_argument("--moves", type=bounded_int(1, 100), help="moves per task, at most 100 (default: the run's)")
     v.add_argument("--actions", type=bounded_int(0, 1000), help="actions per episode, closed loop (default: the policy's)")
     v.add_argument("--goals", choices=GOALS, help="goals of the tasks: moves, random or shapes (default: the policy's)")
     v.add_argument("--seed", type=non_negative, default=0, help="seed of the tasks (default 0)")
-    v.add_argument("--out", type=Path, default=Path("policy.mp4"), help="output .mp4 or .gif (default policy.mp4)")
-    v.add_argument("--panel", type=positive, default=240, help="pixels per panel side (default 240)")
+    v.add_argument("--out", type=output_path, default=Path("policy.mp4"), help="output .mp4 or .gif (default policy.mp4)")
+    v.add_argument("--panel", type=pixels, default=240, help="pixels per panel side, 16..2048 (default 240)")
     v.add_argument("--fps", type=float, default=20.0, help="frames per second (default 20)")
-    v.add_argument("--frames-per-move", type=positive, default=30, help="frames per manipulation (default 30)")
-    v.add_argument("--hold", type=positive, default=10, help="frames on each task's start and end (default 10)")
+    v.add_argument("--frames-per-move", type=frames, default=30, help="frames per manipulation, at most 1000 (default 30)")
+    v.add_argument("--hold", type=frames, default=10, help="frames on each task's start and end, at most 1000 (default 10)")
     v.set_defaults(handler=video)
 
     f = sub.add_parser("figures", help="PNG figures of a run: tasks, outcomes, kernels, learning curve, scores")
     f.add_argument("run", type=Path, nargs="?", help="run folder (or --policy)")
     f.add_argument("--policy", metavar="NAME_OR_FILE", help="a shelf policy by name (`evolve policies`), a policy file, or a run's best.json, instead of RUN")
-    f.add_argument("--out", type=Path, help="output folder (default RUN/figures)")
+    f.add_argument("--out", type=output_path, help="output folder (default RUN/figures)")
     f.add_argument("--backend", choices=sorted(BACKENDS), help="simulate on this backend (default: the run's)")
     f.add_argument("--seed", type=non_negative, default=0, help="seed of the example tasks (default 0)")
     f.set_defaults(handler=figures)
@@ -433,7 +464,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"evolve {args.command}: {exc}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
-        print(f"evolve {args.command}: interrupted; resume with --resume", file=sys.stderr)
+        print(f"evolve {args.command}: interrupted" + ("; resume with --resume" if args.command == "train" else ""), file=sys.stderr)
         return 130
     finally:
         if previous is not None:

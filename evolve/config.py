@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import math
 import tomllib
 from pathlib import Path
 
@@ -14,7 +13,7 @@ from evolve.ga import GAConfig
 from evolve.lamarck import LamarckConfig
 from evolve.policy import PolicyConfig
 from evolve.presets import CLOSED_LOOP, HEURISTIC_RANKS, IMPROVED, IMPROVED_ONE_STEP, PRESETS, ConfigError, preset  # noqa: F401
-from mjthread import BACKENDS
+from mjthread import BACKENDS, validate
 from mjthread.tasks import GOALS
 
 
@@ -92,15 +91,16 @@ class TrainConfig:
     def __post_init__(self):
         if self.backend not in BACKENDS:
             raise ConfigError(f"backend {self.backend!r} is unknown; valid backends: {', '.join(sorted(BACKENDS))}")
-        for name, (low, high) in LIMITS.items():
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
-                raise ConfigError(f"{name} must be an integer in {low}..{high}, got {value!r}")
-        if isinstance(self.threshold, bool) or not isinstance(self.threshold, (int, float)) or not 0 <= self.threshold < math.inf:
-            raise ConfigError(f"threshold must be a finite number >= 0, got {self.threshold!r}")
-        if isinstance(self.fitness_clip, bool) or not isinstance(self.fitness_clip, (int, float)) \
-                or not 0 <= self.fitness_clip < math.inf:
-            raise ConfigError(f"fitness_clip must be a finite number >= 0 (0: off), got {self.fitness_clip!r}")
+        try:
+            for name, (low, high) in LIMITS.items():  # numpy integers are welcome, and stored as ints
+                object.__setattr__(self, name, validate.integer(getattr(self, name), name, low, high))
+            for name in ("threshold", "fitness_clip"):
+                given = getattr(self, name)
+                value = validate.number(given, name, 0.0, 1e9)
+                if not isinstance(given, (int, float)):  # a numpy number, stored as a float
+                    object.__setattr__(self, name, value)
+        except ValueError as exc:
+            raise ConfigError(str(exc)) from None
         if not isinstance(self.elite_memory, bool):
             raise ConfigError(f"elite_memory must be true or false, got {self.elite_memory!r}")
         if self.goals not in GOALS:

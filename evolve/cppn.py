@@ -20,12 +20,18 @@ from typing import Union
 
 import numpy as np
 
+from mjthread import validate
+
 INPUTS = ("x", "y", "r", "theta")
 """Names of the CPPN inputs, in index order."""
 OPS = ("sin", "cos", "gauss", "tanh")
 """Names of the hidden-node functions, in index order."""
 
 Tree = Union[int, tuple]
+
+
+MAX_DEPTH, MAX_HIDDEN, MAX_RANGE = 16, 1024, 1e6
+"""Limits of CPPNConfig's depth, hidden nodes and ranges (beyond them no tree paints in time)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -52,14 +58,13 @@ class CPPNConfig:
     """Standard deviation of that weight perturbation."""
 
     def __post_init__(self):
-        if not 0.0 <= self.grow < 1.0:
-            raise ValueError(f"grow must be in [0, 1), got {self.grow}")
-        for name in ("max_depth", "max_hidden"):
-            if getattr(self, name) < 1:
-                raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}")
+        validate.number(self.grow, "grow", 0.0, 1.0, open_high=True)
+        validate.integer(self.max_depth, "max_depth", 1, MAX_DEPTH)
+        validate.integer(self.max_hidden, "max_hidden", 1, MAX_HIDDEN)
         for name in ("weight_range", "scale_range", "shift_range", "value_sigma", "weight_sigma"):
-            if not getattr(self, name) >= 0.0:
-                raise ValueError(f"{name} must be >= 0, got {getattr(self, name)}")
+            validate.number(getattr(self, name), name, 0.0, MAX_RANGE)
+        if not isinstance(self.perturb_weights, bool):
+            raise ValueError(f"perturb_weights must be true or false, got {self.perturb_weights!r}")
 
 
 @dataclasses.dataclass(frozen=True)

@@ -11,9 +11,14 @@ import torch
 
 from evolve.cppn import CPPN, CPPNConfig, random_cppn
 from evolve.paint import PaintCache, TorchPainter, paint
+from mjthread import validate
 
 FORMAT = "evolve.ensemble/1"
 """Tag of the ensemble JSON format."""
+
+
+MAX_LAYERS, MAX_MAPS, MAX_KERNEL = 64, 1024, 255
+"""Limits of an Architecture: layers, maps per layer, kernel side."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -27,17 +32,20 @@ class Architecture:
     """Kernel side at the 48x48 field resolution (odd)."""
 
     def __post_init__(self):
-        layers = tuple(tuple(int(v) for v in layer) for layer in self.layers)
+        if not isinstance(self.layers, (list, tuple)) or not self.layers or len(self.layers) > MAX_LAYERS or any(
+                not isinstance(layer, (list, tuple)) or len(layer) != 2 for layer in self.layers):
+            raise ValueError(f"layers must be 1..{MAX_LAYERS} (in, out) pairs, got {self.layers!r}")
+        layers = tuple(tuple(validate.integer(v, "layers", 1, MAX_MAPS) for v in layer) for layer in self.layers)
         object.__setattr__(self, "layers", layers)
-        if not layers or any(len(layer) != 2 or min(layer) < 1 for layer in layers):
-            raise ValueError(f"architecture layers must be (in, out) pairs of positive ints, got {self.layers}")
         if layers[-1][1] != 2:
             raise ValueError(f"architecture: the last layer must give 2 maps (pick, place), got {layers[-1][1]}")
         for k, (a, b) in enumerate(zip(layers, layers[1:])):
             if a[1] != b[0]:
                 raise ValueError(f"architecture: layer {k} gives {a[1]} maps but layer {k + 1} takes {b[0]}")
-        if self.kernel_size < 1 or self.kernel_size % 2 == 0:
-            raise ValueError(f"architecture: kernel_size must be a positive odd number, got {self.kernel_size}")
+        validate.integer(self.kernel_size, "kernel_size", 1, MAX_KERNEL)
+        if self.kernel_size % 2 == 0:
+            raise ValueError(f"kernel_size must be odd, got {self.kernel_size}")
+        object.__setattr__(self, "kernel_size", int(self.kernel_size))
 
     @property
     def slots(self) -> int:
@@ -117,7 +125,7 @@ class Ensemble:
         if not isinstance(arch, dict) or set(arch) != {"layers", "kernel_size"}:
             raise ValueError("ensemble JSON: architecture must have layers and kernel_size")
         try:
-            architecture = Architecture(tuple(tuple(layer) for layer in arch["layers"]), int(arch["kernel_size"]))
+            architecture = Architecture(arch["layers"], arch["kernel_size"])
         except (TypeError, ValueError) as exc:
             raise ValueError(f"ensemble JSON: {exc}") from None
         cppns = data.get("cppns")

@@ -191,13 +191,20 @@ class Run:
         """An evaluator with the run's resolution, device and policy options."""
         return config_evaluator(self.config, backend)
 
+    def recorded_environment(self) -> dict:
+        """environment.json (versions, machine, command, resumes), checked to be a JSON object; {} if absent."""
+        path = self.folder / "environment.json"
+        record = _read_json(path) if path.is_file() else {}
+        if not isinstance(record, dict) or not isinstance(record.get("resumed", []), list):
+            raise RunError(f"{path} is not an environment record (a JSON object)")
+        return record
+
     def _record_resume(self, generation: int) -> None:
         """Add this machine to environment.json's `resumed` list: a run resumed on another CPU
         may drift from one trained in one go (docs/runs.md)."""
-        path = self.folder / "environment.json"
-        record = _read_json(path) if path.is_file() else {}
+        record = self.recorded_environment()
         record.setdefault("resumed", []).append({"generation": generation, **environment()})
-        write_json(path, record)
+        write_json(self.folder / "environment.json", record)
 
     # ---- training ----------------------------------------------------------------------
 

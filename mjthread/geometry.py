@@ -80,8 +80,27 @@ def task_score(final: np.ndarray, start: np.ndarray, goal: np.ndarray, *, order_
     All three are (..., n, 2); returns (...,). Not clipped. `order_free`: with
     `order_free_distance` for D (the score of goals not made by moves from the start).
     """
+    final, start, goal = (_states(x, name) for x, name in ((final, "final"), (start, "start"), (goal, "goal")))
+    for name, arr in (("start", start), ("goal", goal)):
+        if arr.shape[-2] != final.shape[-2]:
+            raise ValueError(f"{name} has {arr.shape[-2]} nodes per thread but final has {final.shape[-2]}")
     d = order_free_distance if order_free else distance
     return d(final, goal) / d(start, goal)
+
+
+def _states(value, name: str) -> np.ndarray:
+    """Real, finite (..., n, 2) node positions as float64, or one ValueError naming the argument."""
+    if np.iscomplexobj(value):
+        raise ValueError(f"{name} must hold real numbers, got complex values")
+    try:
+        arr = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a numeric array of node positions (..., n, 2)") from None
+    if arr.ndim < 2 or arr.shape[-1] != 2 or arr.shape[-2] < 2:
+        raise ValueError(f"{name} must have shape (..., n, 2) with n >= 2, got {arr.shape}")
+    if not np.isfinite(arr).all():
+        raise ValueError(f"{name} contains NaN or infinite values")
+    return arr
 
 
 def segment_lengths(states: np.ndarray) -> np.ndarray:

@@ -47,9 +47,28 @@ def targets(value, *, batch: int, name: str = "target") -> np.ndarray:
     return arr
 
 
+def integer(value, name: str, low: int, high: int) -> int:
+    """An integer (Python or numpy, not bool) in [low, high]."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
+        raise ValueError(f"{name} must be an integer in {low}..{high}, got {value!r}")
+    if not low <= value <= high:
+        raise ValueError(f"{name} must be an integer in {low}..{high}, got {value}")
+    return int(value)
+
+
+def number(value, name: str, low: float = -np.inf, high: float = np.inf, *, open_high: bool = False) -> float:
+    """A finite real number (Python or numpy, not bool or complex) in [low, high] (or [low, high))."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise ValueError(f"{name} must be a number, got {value!r}")
+    bound = f"[{low:g}, {high:g}{')' if open_high else ']'}"
+    if not (np.isfinite(value) and low <= value and (value < high if open_high else value <= high)):
+        raise ValueError(f"{name} must be a finite number in {bound}, got {value!r}")
+    return float(value)
+
+
 def positive_int(value, name: str, minimum: int = 1) -> int:
     """An integer >= minimum."""
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
         raise ValueError(f"{name} must be an integer, got {value!r}")
     if value < minimum:
         raise ValueError(f"{name} must be >= {minimum}, got {value}")
@@ -57,6 +76,8 @@ def positive_int(value, name: str, minimum: int = 1) -> int:
 
 
 def _float_array(value, name: str) -> np.ndarray:
+    if np.iscomplexobj(value):
+        raise ValueError(f"{name} must hold real numbers, got complex values")
     try:
         arr = np.asarray(value, dtype=np.float64)
     except (TypeError, ValueError) as exc:

@@ -118,6 +118,39 @@ CLI = [
     ("tasks unknown backend", lambda w, r: ["tasks", "--backend", "rope", "--out", "t.png"], "mjthread", "rope"),
     ("tasks threshold nan", lambda w, r: ["tasks", "--threshold", "nan", "--out", "t.png"], "mjthread", "threshold"),
     ("tasks unknown picture format", lambda w, r: ["tasks", "--out", "t.txt"], "mjthread", "--out"),
+    ("tasks unknown goals", lambda w, r: ["tasks", "--goals", "circle", "--out", "t.png"], "mjthread", "--goals"),
+    ("train an infinite --set", lambda w, r: ["train", "--backend", "kinematic", "--set", "cppn.weight_range=inf", "--out", "new"],
+     "evolve", "--set cppn.weight_range=inf"),
+    ("train a --set that breaks the network", lambda w, r: ["train", "--backend", "kinematic", "--set", "kernel_size=4", "--out", "new"],
+     "evolve", "--set kernel_size=4"),
+    ("train float layers", lambda w, r: ["train", "--backend", "kinematic", "--set", "layers=[[2.5, 2]]", "--out", "new"], "evolve", "layers"),
+    ("train into an empty --out", lambda w, r: ["train", "--backend", "kinematic", "--out", ""], "evolve", "--out"),
+    ("train random goals without actions", lambda w, r: ["train", "--backend", "kinematic", "--goals", "random", "--out", "new"],
+     "evolve", "actions"),
+    ("train an unknown stop rule", lambda w, r: ["train", "--backend", "kinematic", "--set", "policy.stop=maybe", "--out", "new"],
+     "evolve", "stop"),
+    ("train an unknown fitness", lambda w, r: ["train", "--backend", "kinematic", "--set", "fitness=best", "--out", "new"], "evolve", "fitness"),
+    ("train too many actions", lambda w, r: ["train", "--backend", "kinematic", "--actions", "5000", "--out", "new"], "evolve", "--actions"),
+    ("resume with a corrupt environment.json", lambda w, r: (r.joinpath("environment.json").write_text("[1]"),
+                                                             ["train", "--out", "run", "--resume", "--generations", "5"])[1],
+     "evolve", "environment.json"),
+    ("evaluate huge --tasks", lambda w, r: ["evaluate", "run", "--tasks", "10000000"], "evolve", "--tasks"),
+    ("evaluate huge --moves", lambda w, r: ["evaluate", "run", "--moves", "1000"], "evolve", "--moves"),
+    ("evaluate shapes without actions", lambda w, r: ["evaluate", "run", "--goals", "shapes"], "evolve", "actions"),
+    ("evaluate a best.json of another network", lambda w, r: (edit_json(r / "config.json", lambda c: c.update(kernel_size=7)),
+                                                               ["evaluate", "run"])[1], "evolve", "kernel"),
+    ("evaluate a policy name with a typo", lambda w, r: ["evaluate", "--policy", "improved-one-stp-s0"], "evolve", "did you mean"),
+    ("evaluate both a run and a policy", lambda w, r: ["evaluate", "run", "--policy", "improved-one-step-s0"], "evolve", "not both"),
+    ("evaluate a truncated policy file", lambda w, r: (w.joinpath("p.json").write_text('{"format": "evolve.pol'),
+                                                       ["evaluate", "--policy", "p.json"])[1], "evolve", "p.json"),
+    ("video huge --panel", lambda w, r: ["video", "run", "--panel", "100000", "--out", "v.mp4"], "evolve", "--panel"),
+    ("video huge --tasks", lambda w, r: ["video", "run", "--tasks", "100000", "--out", "v.mp4"], "evolve", "--tasks"),
+    ("video an empty --out", lambda w, r: ["video", "run", "--out", ""], "evolve", "--out"),
+    ("figures an empty --out", lambda w, r: ["figures", "run", "--out", " "], "evolve", "--out"),
+    ("verify an unknown policy", lambda w, r: ["verify", "no-such-policy"], "evolve", "no-such-policy"),
+    ("shelve without a shelf folder", lambda w, r: ["shelve", "run"], "evolve", "--out"),
+    ("shelve with a name holding a folder", lambda w, r: ["shelve", "run", "--name", "a/b", "--out", "."], "evolve", "--name"),
+    ("compare a run that has not finished", lambda w, r: ((r / "final.json").unlink(), ["compare", "run"])[1], "evolve", "final.json"),
 ]
 
 
@@ -176,6 +209,30 @@ API = [
     ("ensemble JSON broken", lambda: evolve.Ensemble.from_json("{"), "ensemble JSON"),
     ("policy inputs empty", lambda: PolicyConfig(inputs=[]), "inputs"),
     ("config wrong type", lambda: TrainConfig.from_dict({"population": "x"}), "population"),
+    ("config unknown goals", lambda: TrainConfig.from_dict({"goals": "circles"}), "goals"),
+    ("config float population", lambda: TrainConfig.from_dict({"population": 8.0}), "population"),
+    ("config NaN threshold", lambda: TrainConfig.from_dict({"threshold": float("nan")}), "threshold"),
+    ("config bool generations", lambda: TrainConfig.from_dict({"generations": True}), "generations"),
+    ("config negative actions", lambda: TrainConfig.from_dict({"actions": -1}), "actions"),
+    ("tasks unknown goals", lambda: mjthread.make_tasks(backend, 2, moves=1, rng=np.random.default_rng(0), goals="lines"), "goals"),
+    ("score NaN states", lambda: mjthread.task_score(states * np.nan, states, states), "final"),
+    ("score complex states", lambda: mjthread.task_score(states + 0j, states, states), "final"),
+    ("score goal of another thread", lambda: mjthread.task_score(states, states, states[:, :5]), "goal"),
+    ("score strings", lambda: mjthread.task_score("x", states, states), "final"),
+    ("apply complex states", lambda: backend.apply(states + 1j, np.array([0, 0]), np.zeros((2, 2))), "states"),
+    ("architecture float map counts", lambda: evolve.Architecture(((2.5, 2),), 5), "layers"),
+    ("architecture even kernel", lambda: evolve.Architecture(((2, 2),), 4), "kernel_size"),
+    ("architecture huge kernel", lambda: evolve.Architecture(((2, 2),), 100_001), "kernel_size"),
+    ("architecture bool kernel", lambda: evolve.Architecture(((2, 2),), True), "kernel_size"),
+    ("architecture layers not pairs", lambda: evolve.Architecture(((2, 2, 2),), 5), "layers"),
+    ("cppn config infinite range", lambda: evolve.CPPNConfig(weight_range=float("inf")), "weight_range"),
+    ("cppn config NaN grow", lambda: evolve.CPPNConfig(grow=float("nan")), "grow"),
+    ("cppn config huge depth", lambda: evolve.CPPNConfig(max_depth=10**6), "max_depth"),
+    ("cppn config float depth", lambda: evolve.CPPNConfig(max_depth=2.5), "max_depth"),
+    ("policy config unknown stop", lambda: PolicyConfig(stop="sometimes"), "stop"),
+    ("policy config stop_below above 1", lambda: PolicyConfig(stop_below=2.0), "stop_below"),
+    ("policy name with a typo", lambda: evolve.load_policy("improved-one-step-s9x"), "--policy"),
+    ("policy file missing", lambda: evolve.load_policy("gone/policy.json"), "policy file"),
 ]
 
 
@@ -187,3 +244,11 @@ def test_bad_api_input(tmp_path, monkeypatch, name, call, match):
         call()
     assert "\n" not in str(info.value)
     assert list(tmp_path.iterdir()) == []
+
+
+def test_numpy_scalars_are_good_input():
+    config = TrainConfig.from_dict({**TINY, "population": np.int64(4), "threshold": np.float64(0.2), "seed": np.uint8(3)})
+    assert (config.population, config.seed) == (4, 3) and type(config.population) is int
+    assert json.loads(json.dumps(config.to_dict()))["threshold"] == 0.2
+    assert len(mjthread.make_tasks(backend, np.int32(3), moves=np.int64(1), rng=np.random.default_rng(0))) == 3
+    assert evolve.Architecture(((np.int64(2), 2),), np.int16(5)).kernel_size == 5

@@ -21,7 +21,8 @@ def test_table_one_has_160_slots_in_four_layers():
 @pytest.mark.parametrize("layers, match", [
     (((2, 8), (4, 2)), "layer 0 gives 8 maps but layer 1 takes 4"),
     (((2, 3),), "last layer"),
-    (((2, 0), (0, 2)), "positive"),
+    (((2, 0), (0, 2)), "layers must be an integer in 1..1024"),
+    (((2.5, 2),), "layers must be an integer"),
 ])
 def test_layers_that_do_not_chain_are_rejected(layers, match):
     with pytest.raises(ValueError, match=match):
