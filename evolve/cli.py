@@ -275,11 +275,11 @@ def compare(args: argparse.Namespace) -> None:
     if args.policy:
         other, note = shelf.load(args.policy), ""
     else:
-        other = shelf.best(run.config.backend, run.config.moves)
+        other = shelf.best(run.config.backend, run.config.moves, run.config.backend_options)
         note = f"the shelf's best trained on {run.config.backend}"
         if other is None:
-            other = shelf.best("kinematic", run.config.moves)
-            note = f"the shelf has no {run.config.backend}-trained policy yet: its best kinematic-trained one"
+            other = shelf.best("kinematic", run.config.moves, {})
+            note = f"the shelf has no {run.config.backend}-trained policy yet: its best on the default kinematic thread"
         if other is None:
             raise ConfigError(f"the shelf has no policy for {run.config.moves}-move tasks; pass --policy NAME_OR_FILE")
     theirs = score(other.config, other.ensemble, backend, tasks=final["tasks"], seed=final["seed"], moves=final["moves"])

@@ -23,6 +23,8 @@ import numpy as np
 
 PAPER = {1: (0.330, 0.16), 2: (0.387, 0.13)}
 """Table II of the paper: (score average, standard deviation) per number of moves."""
+SCORES = ("policy", "heuristic", "random", "oracle_cells", "greedy_oracle", "envelope")
+"""The per-task scores a result keeps (closed-loop runs have the last two instead of oracle_cells)."""
 HERE = Path(__file__).resolve().parent.parent / "results"
 """The results folder."""
 
@@ -39,9 +41,9 @@ def summarise(folder: Path) -> dict:
         "generations": config["generations"], "population": config["population"],
         "tasks_per_generation": config["tasks"] or (64 if config["moves"] == 1 else 32),
         "backend_options": config["backend_options"], "policy_options": config.get("policy", {}),
-        "final": {k: final[k] for k in ("tasks", "policy", "heuristic", "random", "oracle", "oracle_cells", "no_manipulation")
-                  if k in final},
-        **{f"{name}_scores": [round(v, 6) for v in final["scores"][name]] for name in ("policy", "heuristic", "random", "oracle_cells")},
+        "final": {k: final[k] for k in ("tasks", "actions", "goals", "score", "policy", "heuristic", "random", "oracle",
+                                        "oracle_cells", "greedy_oracle", "envelope", "no_manipulation") if k in final},
+        **{f"{name}_scores": [round(v, 6) for v in final["scores"][name]] for name in SCORES if name in final["scores"]},
         "curve": {"best": [round(e["best"], 4) for e in log], "median": [round(e["median"], 4) for e in log]},
         "training_seconds": round(sum(e["seconds"] for e in log), 1), "machines": machines(folder),
         "seconds_per_generation": round(float(np.mean([e["seconds"] for e in log])), 2),
@@ -73,7 +75,7 @@ def table(results: list[dict]) -> str:
         pooled = np.concatenate([r["policy_scores"] for r in group])
         heur = np.concatenate([r["heuristic_scores"] for r in group])
         rand = np.concatenate([r["random_scores"] for r in group])
-        cells = np.concatenate([r["oracle_cells_scores"] for r in group])
+        cells = np.concatenate([r.get("oracle_cells_scores", r.get("greedy_oracle_scores")) for r in group])
         seeds = ", ".join(f"{r['final']['policy']['mean']:.3f}" for r in sorted(group, key=lambda r: r["seed"]))
         minutes = np.mean([r["training_seconds"] for r in group]) / 60
         name = {1: "one-step", 2: "two-step"}.get(moves, f"{moves}-step")

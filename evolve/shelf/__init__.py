@@ -208,9 +208,11 @@ def write(policy: Policy, folder: str | Path) -> Path:
     return path
 
 
-def best(backend: str, moves: int) -> Policy | None:
-    """The shelf policy with the lowest recorded mean among those trained on `backend` and
-    recorded on `moves`-move tasks there (None: the shelf has none)."""
+def best(backend: str, moves: int, options: dict | None = None) -> Policy | None:
+    """The shelf policy with the lowest recorded mean among those trained on `backend` (with
+    these backend options, when given) and recorded on `moves`-move tasks there, one action per
+    move (None: the shelf has none)."""
     fits = [p for p in policies() if p.config.backend == backend and p.evaluation.get("backend") == backend
-            and p.evaluation.get("moves") == moves and "policy" in p.evaluation]
+            and p.evaluation.get("moves") == moves and "policy" in p.evaluation and not p.evaluation.get("actions")
+            and (options is None or p.config.backend_options == options)]
     return min(fits, key=lambda p: p.evaluation["policy"]["mean"], default=None)
