@@ -267,6 +267,7 @@ def compare(args: argparse.Namespace) -> None:
     from evolve.video import VideoLayout, policy_video
     from mjthread import make_tasks
 
+    shelf.from_run(args.run)  # every file of the run folder is sound
     run = Run.open(args.run)
     final = run.final()
     if final is None:

@@ -154,6 +154,26 @@ CLI = [
 ]
 
 
+BROKEN_FILES = {  # file of a run folder -> (how it is broken, what the error line names)
+    "config.json not JSON": (lambda r: r.joinpath("config.json").write_text("{"), "config.json"),
+    "config.json a list": (lambda r: r.joinpath("config.json").write_text("[1]"), "config.json"),
+    "config.json of another network": (lambda r: edit_json(r / "config.json", lambda c: c.update(kernel_size=7)), "kernel"),
+    "config.json with an unknown key": (lambda r: edit_json(r / "config.json", lambda c: c.update(colour=1)), "colour"),
+    "best.json not JSON": (lambda r: r.joinpath("best.json").write_text("{"), "best.json"),
+    "best.json of another format": (lambda r: r.joinpath("best.json").write_text('{"format": "evolve.policy/1"}'), "best.json"),
+    "best.json with a CPPN short": (lambda r: edit_json(r / "best.json", lambda b: b["cppns"].pop()), "best.json"),
+    "log.jsonl corrupt": (lambda r: r.joinpath("log.jsonl").write_text("{\n"), "log.jsonl"),
+    "final.json without scores": (lambda r: r.joinpath("final.json").write_text('{"tasks": 3}'), "final.json"),
+    "environment.json not an object": (lambda r: r.joinpath("environment.json").write_text("[]"), "environment.json"),
+}
+"""Every file a RUN folder's reader checks before anything is written."""
+READERS = {"evaluate": ["evaluate", "run"], "video": ["video", "run", "--out", "v.gif"],
+           "figures": ["figures", "run", "--out", "figs"], "shelve": ["shelve", "run", "--out", "shelf"],
+           "compare": ["compare", "run", "--video", "c.gif"]}
+CLI += [(f"{command} with {broken}", (lambda b, a: lambda w, r: (b(r), a)[1])(damage, argv), "evolve", named)
+        for command, argv in READERS.items() for broken, (damage, named) in BROKEN_FILES.items()]
+
+
 @pytest.mark.parametrize("name, setup, which, match", [pytest.param(*row, id=row[0], marks=[NO_CUDA] if "CUDA" in row[3] else [])
                                                        for row in CLI])
 def test_bad_command_line_input(tmp_path, monkeypatch, capsys, finished, name, setup, which, match):

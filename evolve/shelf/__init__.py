@@ -187,8 +187,7 @@ def from_run(folder: str | Path, name: str | None = None, results: str | None = 
                       **({"no_manipulation": final["no_manipulation"]} if "no_manipulation" in final else {})}
         scores = {k: [round(v, 6) for v in final["scores"][k]] for k in ("policy", "heuristic") if k in final["scores"]}
     log = run.log()
-    env_path = run.folder / "environment.json"
-    environment = json.loads(env_path.read_text()) if env_path.is_file() else {}
+    environment = run.recorded_environment()
     provenance = {
         "run": run.folder.name, "commit": environment.get("git_commit"), "machines": machines(run.folder),
         "torch_threads": environment.get("torch_threads"), "command": environment.get("command"),
