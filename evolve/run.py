@@ -243,11 +243,13 @@ class Run:
             began = time.perf_counter()
             tasks = make_tasks(backend, cfg.tasks_per_generation, moves=cfg.moves, rng=generators["tasks"], threshold=cfg.threshold,
                                goals=cfg.goals)
+            drawn = time.perf_counter()
             try:
                 rollout = executor.rollout(population, tasks)
             except ExecutorError as exc:
                 raise RunError(f"{exc}; {self.folder} keeps its checkpoint after generation {generation}: "
                                f"continue with --resume") from None
+            played = time.perf_counter()
             fitness = episode_fitness(cfg, rollout)
             selection = rollout.scores.clip(max=cfg.fitness_clip).mean(axis=1) if cfg.fitness_clip else fitness
             if cfg.elite_memory:  # an elite's record: the sum and count of its scores in earlier generations
@@ -266,10 +268,12 @@ class Run:
                                                      cfg.policy_config, moves=cfg.moves, resolution=cfg.resolution,
                                                      threshold=cfg.threshold)
             seconds = time.perf_counter() - began
+            serial = {"tasks": drawn - began, "breed": seconds - (played - began)}  # in this process, whatever the executor
             entry = {
                 "generation": generation, "best": float(fitness.min()), "mean": float(fitness.mean()),
                 "median": float(np.median(fitness)), "worst": float(fitness.max()), "seconds": round(seconds, 3),
-                "timings": {k: round(v, 3) for k, v in rollout.timings.items()},
+                "timings": {**{k: round(v, 3) for k, v in rollout.timings.items()}, **{k: round(v, 3) for k, v in serial.items()},
+                            "serial_share": round(sum(serial.values()) / seconds, 3) if seconds > 0 else 0.0},
                 "simulated": rollout.simulated, "failed": rollout.failed,
                 "no_manipulation": float((rollout.nodes < 0).mean()),
                 "mutations": {"modified": breeding.modified, "replaced": breeding.replaced, "copied": breeding.copied},

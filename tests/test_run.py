@@ -324,3 +324,12 @@ def test_select_tasks_picks_the_champion_best_on_held_out_tasks_without_changing
         kill_and_resume(monkeypatch, killed, kill_during)
         assert_same_run(run, killed)
         assert killed.final()["selection"] == selection and killed.checkpoint()["champions"] == champions
+
+
+def test_the_log_holds_the_serial_share_of_each_generation(tmp_path):
+    run = Run.create(tmp_path / "run", tiny())
+    run.train(out=None)
+    for entry in run.log():
+        t = entry["timings"]
+        assert {"tasks", "breed", "serial_share"} <= set(t) and 0 <= t["serial_share"] <= 1
+        assert t["tasks"] + t["breed"] <= entry["seconds"] + 1e-3
