@@ -3,8 +3,8 @@
 A policy plays an episode of K actions (by default K = N, the moves that made the goal),
 looking at (current, goal) before each; with a stop rule (`PolicyConfig.stop`) it may end
 the episode early. The final state is scored (score = D(final, goal) / D(start, goal), lower
-is better; order-free for goals not made by moves), and the score after every action is kept. Everything here is
-deterministic given its inputs and draws no random numbers (the random baseline seeds each
+is better; order-free for goals not made by moves), and the score after every action is
+kept. Everything here is deterministic given its inputs and draws no random numbers (the random baseline seeds each
 task on its own), so an evaluation can be split into chunks of individuals and recombined
 exactly (`evolve.executors` does).
 """
@@ -125,6 +125,14 @@ class Evaluator:
                 active &= (seen > policy.stop_below) & (True if mismatch is None else seen < mismatch)
                 mismatch = seen
             lap("observe")
+            if not active.any():  # every episode has stopped: the rest of them changes nothing
+                nodes[:, :, move:], targets[:, :, move:] = -1, 0.0
+                score = task_score(current, tasks.start[None], tasks.goal[None], order_free=tasks.order_free)
+                per_action[:, :, move:] = score[..., None]
+                states += [current] * (actions - move)
+                if keep_maps:
+                    maps_kept += [maps_kept[-1] if maps_kept else np.zeros((P, T, 2, R, R), np.float32)] * (actions - move)
+                break
             maps = cnn_forward(kernels, observations, device=self.device, activation=policy.activation,
                                logits=pick_input is not None)
             lap("cnn")

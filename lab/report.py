@@ -239,9 +239,25 @@ def shelf() -> str:
     return "\n".join(rows)
 
 
+def closed_loop() -> str:
+    """Closed-loop results (results/closed-loop-*.json): each run's mean score after each action,
+    beside the closed-loop baselines on the same tasks (privileged ones marked)."""
+    rows = ["| run | tasks, score | policy after each action | actions taken | solved | heuristic iterated | "
+            "greedy oracle (privileged) | policy's envelope (privileged) |", "|---|---|---|---|---|---|---|---|"]
+    for path in sorted(HERE.glob("closed-loop-*.json")):
+        d = load(path.name)
+        f = d.get("final", d)  # a run's summary (lab.collect) or an evaluation (evolve evaluate --json)
+        curve = lambda name: " / ".join(f"{v:.3f}" for v in f[name]["per_action"])
+        rows.append(f"| `{d.get('run', path.stem)}` ({d.get('backend') or f['backend']}) | {f['tasks']} {f.get('goals', 'moves')}-goal tasks, {f['actions']} actions, "
+                    f"{f.get('score', 'paper')} | {curve('policy')} | {f['policy']['actions']:.2f} | {100 * f['policy']['solved']:.0f}% | "
+                    f"{f['heuristic']['mean']:.3f} | {f['greedy_oracle']['mean']:.3f} | {f['envelope']['mean']:.3f} |")
+    return "\n".join(rows)
+
+
 TABLES = {"supervised": supervised, "sweep": sweep, "main": main_table, "transfer": transfer, "resolution": resolution,
           "transfer-full-budget": lambda: transfer("transfer-full-budget"), "direct": direct, "scale": scale,
-          "setting": lambda: main_table("setting-", "16 extensible nodes, 60 degrees"), "headline": headline, "shelf": shelf, "summary": summary}
+          "setting": lambda: main_table("setting-", "16 extensible nodes, 60 degrees"), "headline": headline, "shelf": shelf, "summary": summary,
+          "closed-loop": closed_loop}
 """Table name -> its printer; any other name is a study's (results/NAME.json)."""
 
 

@@ -138,3 +138,8 @@ def test_closed_loop_training_runs_and_resumes_its_config(tmp_path):
     assert policy.evaluate()["scores"]["policy"] == final["scores"]["policy"]  # --actions and --goals come from the record
     assert main(["figures", "--policy", str(tmp_path / "loop-s0.json"), "--out", str(tmp_path / "figs")]) == 0
     assert (tmp_path / "figs" / "actions.png").is_file()
+
+
+def test_episodes_that_all_stop_at_once_end_the_rollout_early():
+    tasks, r = rollout(PolicyConfig(stop="observed", stop_below=1.0), 3)  # every mismatch is at most 1: stop at once
+    assert (r.nodes == -1).all() and np.allclose(r.per_action, 1.0) and (r.taken == 0).all() and len(r.states) == 4
