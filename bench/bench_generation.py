@@ -7,6 +7,12 @@ a temporary folder and reports, per generation after the first, the time spent m
 tasks, painting, in the CNN, observing, decoding, simulating, and in GA bookkeeping
 (breeding, checkpoint and log writes), beside the time the per-individual conv2d CNN alone
 takes for the same forwards (measured on 4 individuals in the same run).
+
+    .venv/bin/python bench/bench_generation.py --load
+
+instead times whole generations in fresh processes, quiet and beside a process that keeps one
+core busy, with the default threads (which follow the load, `evolve.threads`) and with one
+torch thread (OMP_NUM_THREADS=1): needs an otherwise quiet machine.
 """
 
 from __future__ import annotations
@@ -47,13 +53,53 @@ def conv2d_seconds_per_generation(tasks_per_generation: int, moves: int, individ
     return (time.perf_counter() - start) * 64 / individuals
 
 
+def generation_seconds(config: TrainConfig) -> float:
+    """Mean seconds of the generations after the first of a real run of `config`."""
+    with tempfile.TemporaryDirectory() as folder:
+        run = Run.create(Path(folder) / "run", config)
+        run.train(out=None)
+        return float(np.mean([e["seconds"] for e in run.log()[1:]]))
+
+
+def under_load(args) -> None:
+    """Generation seconds quiet and beside one busy process, default threads against one thread."""
+    import subprocess
+    import sys
+
+    rows = {}
+    for busy in (False, True):
+        spinner = subprocess.Popen([sys.executable, "-c", "while True: pass"]) if busy else None
+        try:
+            for label, extra in (("default threads", {}), ("one thread", {"OMP_NUM_THREADS": "1"})):
+                env = {k: v for k, v in os.environ.items() if k != "OMP_NUM_THREADS"} | extra
+                done = subprocess.run([sys.executable, __file__, "--measure", "--generations", str(args.generations),
+                                       "--moves", str(args.moves), "--backend", args.backend],
+                                      env=env, capture_output=True, text=True, check=True)
+                rows[(busy, label)] = float(done.stdout.strip().splitlines()[-1])
+        finally:
+            if spinner is not None:
+                spinner.kill()
+    print(f"machine: {os.cpu_count()} cores; seconds per {args.backend} generation ({args.moves}-move, paper scale):")
+    for busy in (False, True):
+        d, o = rows[(busy, "default threads")], rows[(busy, "one thread")]
+        print(f"  {'beside a busy process' if busy else 'quiet':22s} default {d:6.2f}   one thread {o:6.2f}   default / one thread {d / o:.2f}x")
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--generations", type=int, default=6)
     p.add_argument("--moves", type=int, default=1)
     p.add_argument("--backend", default="kinematic")
+    p.add_argument("--load", action="store_true", help="quiet and beside a busy process, default threads and one thread")
+    p.add_argument("--measure", action="store_true", help=argparse.SUPPRESS)
     args = p.parse_args()
     config = TrainConfig(backend=args.backend, moves=args.moves, generations=args.generations, eval_tasks=1)
+    if args.measure:
+        print(generation_seconds(config))
+        return
+    if args.load:
+        under_load(args)
+        return
     print(f"machine: {os.cpu_count()} cores; {config.backend} backend, {config.moves}-move tasks, population "
           f"{config.population}, {config.tasks_per_generation} tasks/generation")
     with tempfile.TemporaryDirectory() as folder:

@@ -24,6 +24,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import torch
 
 from evolve.config import TrainConfig
 from evolve.cppn import CPPN
@@ -33,6 +34,7 @@ from evolve.evaluate import Evaluator
 from evolve.executors import ExecutorError, LocalExecutor
 from evolve.ga import next_generation, rank
 from evolve.lamarck import tune_population
+from evolve.threads import ThreadGovernor
 from mjthread import Backend, make_backend, make_tasks
 from mjthread.files import write_json, write_npz, write_text
 
@@ -239,7 +241,10 @@ class Run:
                        + (f"{cfg.islands} islands, " if cfg.islands > 1 else "") + f"seed {cfg.seed}"
                        + (f", resuming at generation {start}" if start else "")
                        + (f", starting from the population of {cfg.init_from}" if cfg.init_from and not start else ""))
+        governor = ThreadGovernor() if isinstance(executor, LocalExecutor) and "OMP_NUM_THREADS" not in os.environ else None
         for generation in range(start, cfg.generations):
+            if governor is not None:  # torch's threads follow the load (results do not depend on them)
+                torch.set_num_threads(governor.threads())
             began = time.perf_counter()
             tasks = make_tasks(backend, cfg.tasks_per_generation, moves=cfg.moves, rng=generators["tasks"], threshold=cfg.threshold,
                                goals=cfg.goals)
@@ -514,7 +519,8 @@ def environment() -> dict:
         "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "command": sys.argv, "mjthread": version("mjthread"),
         "git_commit": commit, "python": platform.python_version(), "platform": platform.platform(),
         "cpu": _cpu_model() or platform.machine(), "cpus": os.cpu_count(), "numpy": np.__version__,
-        "torch": torch.__version__, "torch_threads": torch.get_num_threads(), "mujoco": mujoco.__version__,
+        "torch": torch.__version__, "torch_threads": torch.get_num_threads(),
+        "threads_follow_load": "OMP_NUM_THREADS" not in os.environ, "mujoco": mujoco.__version__,
         "dm_control": version("dm_control") or version("dm-control"),
     }
 
