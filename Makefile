@@ -11,7 +11,7 @@ STAMP := $(VENV)/.installed
 SEEDS ?= 0 1 2
 STAMP_TIME := $(shell date +%Y%m%d-%H%M%S)
 
-.PHONY: run test shelf docs bench paper improved physics physics-start paper-setting supervised studies direct clean
+.PHONY: run test shelf docs bench paper improved closed-loop physics physics-start paper-setting supervised studies direct clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -66,6 +66,14 @@ improved: $(STAMP)
 	  $(call train-or-resume,runs/improved-$$task-s$$s,--preset improved-$$task --seed $$s) || exit 1; \
 	done; done
 	$(PY) -m lab.collect runs/improved-one-step-s* runs/improved-two-step-s*
+
+# The closed loop (episodes of up to 4 actions, one-step tasks): closed-loop-one-step started from
+# the last population of make improved's one-step run of the same seed (train that first).
+closed-loop: $(STAMP)
+	for s in $(SEEDS); do \
+	  $(call train-or-resume,runs/closed-loop-one-step-warm-s$$s,--preset closed-loop-one-step --set init_from=runs/improved-one-step-s$$s --seed $$s) || exit 1; \
+	done
+	$(PY) -m lab.collect runs/closed-loop-one-step-warm-s*
 
 # The improved one-step preset trained on the physics backend (64 x 100 x 64), 3 seeds, collected the same way.
 physics: $(STAMP)

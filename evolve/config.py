@@ -27,34 +27,43 @@ LIMITS = {"moves": (1, 100), "generations": (1, 10**7), "population": (2, 100_00
 class TrainConfig:
     """Everything that determines a training run (with its seed, the whole run)."""
 
+    # What a run is: the task, the budget, the seed (what most runs set)
     backend: str = "mujoco"
     """Thread simulator: one of mjthread.BACKENDS (the physics-grounded variant by default)."""
     backend_options: dict = dataclasses.field(default_factory=dict)
     """Keyword options for the backend (e.g. n_nodes, max_angle)."""
     moves: int = 1
     """Moves per task (N): 1 = one-step, 2 = two-step."""
+    actions: int = 0
+    """Actions per episode, K: the policy observes and acts again up to K times, or stops (0: K = moves, the paper's)."""
+    goals: str = "moves"
+    """Goals of the tasks: "moves" (N random moves from the start), "random" or "shapes" (order-free; see mjthread.make_tasks)."""
     generations: int = 200
     """Generations to evolve."""
     population: int = 64
     """Individuals per generation."""
     tasks: int = 0
-    """Fresh tasks per generation; 0 means the paper's 64 (one-step) or 32 (more moves)."""
-    actions: int = 0
-    """Actions per episode, K: the policy observes and acts again up to K times, or stops (0: K = moves, the paper's)."""
-    goals: str = "moves"
-    """Goals of the tasks: "moves" (N random moves from the start), "random" or "shapes" (order-free; see mjthread.make_tasks)."""
-    fitness: str = "final"
-    """What selection minimises: "final" (the score at the episode's end) or "per_action" (the mean over its actions)."""
+    """Fresh training tasks per generation (every individual plays them); 0 means the paper's 64 (one-step) or 32 (more moves)."""
     seed: int = 0
     """Seed of every random draw of the run."""
-    threshold: float = 0.1
-    """Viability threshold on D(start, goal)."""
+    policy: dict = dataclasses.field(default_factory=dict)
+    """Overrides of evolve.policy.PolicyConfig fields (inputs, activation, pick_on_thread, place_on_goal)."""
+    init_from: str = ""
+    """Run folder whose last population starts this run instead of random CPPNs, e.g. a kinematic run before a physics one (same population and network; empty: random, the paper's)."""
+    eval_tasks: int = 512
+    """Fresh tasks of the final evaluation of the best individual."""
+    device: str = "cpu"
+    """Torch device for the CNN ("cpu", "cuda")."""
+
+    # The network and the GA (the paper's values by default)
     resolution: int = 48
     """Cells per side of the CNN's input and output maps."""
     layers: tuple = Architecture().layers
     """CNN layers as (in, out) maps per convolution."""
     kernel_size: int = Architecture().kernel_size
     """Kernel side at resolution 48."""
+    threshold: float = 0.1
+    """Viability threshold on D(start, goal)."""
     elite: float = GAConfig().elite
     """Fraction of the population kept as parents."""
     mutation_rate: float = GAConfig().mutation_rate
@@ -63,30 +72,26 @@ class TrainConfig:
     """Share of mutations that modify a CPPN."""
     replace_share: float = GAConfig().replace_share
     """Share of mutations that replace a CPPN (the rest copy another slot)."""
+    cppn: dict = dataclasses.field(default_factory=dict)
+    """Overrides of evolve.cppn.CPPNConfig fields (grow, max_depth, ...)."""
+    fitness: str = "final"
+    """What selection minimises: "final" (the score at the episode's end) or "per_action" (the mean over its actions)."""
+
+    # Knobs of the studies (docs/results.md)
     distinct_elite: bool = GAConfig().distinct_elite
     """Keep only distinct ensembles in the elite (off: clones may fill it, as in the paper)."""
     islands: int = GAConfig().islands
     """Sub-populations bred apart (docs/policy.md); 1: one population, the paper's."""
     migration_every: int = 0
     """With islands: every this many generations each island's best joins the next island in a ring (0: never)."""
-    cppn: dict = dataclasses.field(default_factory=dict)
-    """Overrides of evolve.cppn.CPPNConfig fields (grow, max_depth, ...)."""
     elite_memory: bool = False
     """Rank a surviving elite by its mean score over every generation it was evaluated in (off: this generation's only, the paper's)."""
     fitness_clip: float = 0.0
     """Selection sees each task score clipped at this value (0: unclipped, the paper's); logs and evaluations do not."""
-    policy: dict = dataclasses.field(default_factory=dict)
-    """Overrides of evolve.policy.PolicyConfig fields (inputs, activation, pick_on_thread, place_on_goal)."""
     lamarck: dict = dataclasses.field(default_factory=dict)
     """Overrides of evolve.lamarck.LamarckConfig fields (steps, individuals, ...): Lamarckian tuning from labelled moves; off by default."""
-    init_from: str = ""
-    """Run folder whose last population starts this run instead of random CPPNs, e.g. a kinematic run before a physics one (same population and network; empty: random, the paper's)."""
-    eval_tasks: int = 512
-    """Fresh tasks of the final evaluation of the best individual."""
     select_tasks: int = 0
     """Held-out tasks on which the distinct champions of the run's second half are scored to choose the final policy (0: the last generation's best, the paper's)."""
-    device: str = "cpu"
-    """Torch device for the CNN ("cpu", "cuda")."""
 
     def __post_init__(self):
         if self.backend not in BACKENDS:

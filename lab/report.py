@@ -191,6 +191,11 @@ def headline() -> str:
     physics = load("physics-search.json")["variants"]["kinematic_start"]["pooled"]
     rows.append(f"| the MuJoCo cable, one-step | | | **{physics['policy']['mean']:.3f} (`physics-one-step-s*`)** | "
                 f"{physics['heuristic']['mean']:.3f} |")
+    loops = [load(f.name) for f in sorted(HERE.glob("closed-loop-one-step-warm-s*.json"))]
+    if loops:
+        mean = lambda key: np.mean([r["final"][key]["mean"] for r in loops])
+        rows.append(f"| 32 nodes, one-step, closed loop (up to 4 actions; {len(loops)} of 3 seeds) | | | "
+                    f"{mean('policy'):.3f} (`closed-loop-one-step-warm-s*`) | {mean('heuristic'):.3f} (iterated) |")
     return "\n".join(rows)
 
 
@@ -232,7 +237,8 @@ def shelf() -> str:
     for group, members in groups.items():
         here = [(n, r, v) for n, r, v in members if n in on_shelf]
         means = ", ".join(f"{shipped.read(on_shelf[n]).evaluation['policy']['mean']:.3f}" for n, _, _ in here)
-        theirs = ", ".join(f"{recorded_mean(HERE.parent / r, v, int(n.rsplit('-s', 1)[1])):.3f}" for n, r, v in members)
+        recorded = [recorded_mean(HERE.parent / r, v, int(n.rsplit("-s", 1)[1])) for n, r, v in members]
+        theirs = ", ".join("not run" if m is None else f"{m:.3f}" for m in recorded)
         status = "all 3" if len(here) == len(members) else (", ".join(n.rsplit("-", 1)[1] for n, _, _ in here) or "none yet")
         results = members[0][1] if members[0][2] else f"results/{group}-s*.json"
         rows.append(f"| `{group}-s*` | {status} | {means} | {theirs} | `{results}` |")

@@ -32,6 +32,8 @@ def runs_behind_numbers(runs: Path) -> list[tuple[Path, str, str, str | None]]:
                      for s in SEEDS]
     rows += [(runs / "physics-search" / f"kinematic_start-s{s}", f"physics-one-step-s{s}", "results/physics-search.json",
               "kinematic_start") for s in SEEDS]
+    rows += [(runs / f"closed-loop-one-step-warm-s{s}", f"closed-loop-one-step-warm-s{s}",
+              f"results/closed-loop-one-step-warm-s{s}.json", None) for s in SEEDS]
     return rows
 
 
