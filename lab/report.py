@@ -191,7 +191,7 @@ def headline() -> str:
     physics = load("physics-search.json")["variants"]["kinematic_start"]["pooled"]
     rows.append(f"| the MuJoCo cable, one-step | | | **{physics['policy']['mean']:.3f} (`physics-one-step-s*`)** | "
                 f"{physics['heuristic']['mean']:.3f} |")
-    loops = [load(f.name) for f in sorted(HERE.glob("closed-loop-one-step-warm-s*.json"))]
+    loops = [load(f.name) for f in sorted(HERE.glob("closed-loop-one-step-warm-s*.json")) if f.stem[-1].isdigit()]
     if loops:
         mean = lambda key: np.mean([r["final"][key]["mean"] for r in loops])
         rows.append(f"| 32 nodes, one-step, closed loop (up to 4 actions; {len(loops)} of 3 seeds) | | | "
