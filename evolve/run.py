@@ -210,10 +210,12 @@ class Run:
 
     # ---- training ----------------------------------------------------------------------
 
-    def train(self, *, out=sys.stderr, executor=None) -> dict:
+    def train(self, *, out=sys.stderr, executor=None, threads: int | None = None) -> dict:
         """Evolve until config.generations, checkpointing every generation, then evaluate.
 
         executor: where each generation is evaluated (`evolve.executors`; default here).
+        threads: torch threads in this process; None follows the load (`evolve.threads`) unless
+        OMP_NUM_THREADS pins them (results do not depend on threads).
         """
         cfg = self.config
         backend = self.backend()
@@ -241,7 +243,10 @@ class Run:
                        + (f"{cfg.islands} islands, " if cfg.islands > 1 else "") + f"seed {cfg.seed}"
                        + (f", resuming at generation {start}" if start else "")
                        + (f", starting from the population of {cfg.init_from}" if cfg.init_from and not start else ""))
-        governor = ThreadGovernor() if isinstance(executor, LocalExecutor) and "OMP_NUM_THREADS" not in os.environ else None
+        if threads is not None:
+            torch.set_num_threads(threads)
+        governor = ThreadGovernor() if threads is None and "OMP_NUM_THREADS" not in os.environ \
+            and isinstance(executor, LocalExecutor) else None
         for generation in range(start, cfg.generations):
             if governor is not None:  # torch's threads follow the load (results do not depend on them)
                 torch.set_num_threads(governor.threads())

@@ -191,18 +191,15 @@ def settings(study: dict, variant: str, seed: int, runs: Path = Path("runs")) ->
 def train_one(folder: str, data: dict, source: str | None = None) -> str:
     """Train (or resume, or keep) the run in `folder`, starting from a copy of the shorter finished
     run in `source` when `folder` is new and `source` holds one; returns the folder."""
-    import torch
-
     from evolve.run import Run
 
-    torch.set_num_threads(1)
     path = Path(folder)
     if (path / "final.json").is_file():
         return folder
     if source is not None and not (path / "config.json").is_file() and (Path(source) / "final.json").is_file():
         extend(Path(source), path, data["generations"])
     run = Run.open(path) if (path / "config.json").is_file() else Run.create(path, TrainConfig.from_dict(data))
-    run.train(out=None)
+    run.train(out=None, threads=1)  # pinned: changing threads in a forked process can hang OpenMP
     return folder
 
 
