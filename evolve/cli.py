@@ -205,9 +205,9 @@ def policies(args: argparse.Namespace) -> None:
     if args.json:
         _print(json.dumps(entries, indent=2))
         return
-    lines = [f"{'name':34s} {'trained':9s} {'backend':9s} moves  tasks  mean   heuristic"]
-    lines += [f"{e['name']:34s} {e['trained_on']:9s} {e['backend']:9s} {e['moves']:5d} {e['tasks']:6d}  {e['mean']:.3f}  {e['heuristic']:.3f}"
-              for e in entries]
+    lines = [f"{'name':34s} {'trained':9s} {'backend':9s} moves actions goals   tasks  mean   heuristic"]
+    lines += [f"{e['name']:34s} {e['trained_on']:9s} {e['backend']:9s} {e['moves']:5d} {e['actions']:7d} {e['goals']:7s}"
+              f"{e['tasks']:5d}  {e['mean']:.3f}  {e['heuristic']:.3f}" for e in entries]
     _print("\n".join(lines + [f"{len(entries)} policies on the shelf ({', '.join(str(f) for f in shelf.folders())})"]))
 
 

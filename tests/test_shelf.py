@@ -118,6 +118,9 @@ def test_every_shipped_policy_loads_and_paints():
         assert {"backend", "moves", "tasks", "seed", "policy", "heuristic"} <= set(e)
         assert len(policy.scores["policy"]) == e["tasks"] and np.isclose(np.mean(policy.scores["policy"]), e["policy"]["mean"], atol=1e-5)
         assert (REPO / policy.provenance["results"]).is_file()
+        curve = e["policy"].get("per_action")
+        if curve:  # a closed-loop policy: its stop rule keeps each action from raising the mean by more than 0.01
+            assert len(curve) == e["actions"] and all(b <= a + 0.01 for a, b in zip(curve, curve[1:])), policy.name
         kernels = policy.ensemble.kernels(5)
         assert [k.shape[:2] for k in kernels] == [(o, i) for i, o in policy.config.layers]
         assert all(np.isfinite(k).all() for k in kernels)
