@@ -30,13 +30,7 @@ def random_walks(count: int, n_nodes: int, spacing: float, max_angle: float, rng
     for k in range(noise.shape[1]):
         prev = np.clip(TURN_MEMORY * prev + innovation * noise[:, k], -max_angle, max_angle)
         turns[:, k] = prev
-    headings = heading0 + np.concatenate([np.zeros((count, 1)), np.cumsum(turns, axis=1)], axis=1)
-    steps = spacing * np.stack([np.cos(headings), np.sin(headings)], axis=-1)
-    walks = np.concatenate([np.zeros((count, 1, 2)), np.cumsum(steps, axis=1)], axis=1)
-    low, high = walks.min(axis=1), walks.max(axis=1)
-    slack = np.clip(2.0 * FIELD_HALF - (high - low), 0.0, None)
-    offset = -FIELD_HALF - low + rng.uniform(size=(count, 2)) * slack
-    return np.clip(walks + offset[:, None, :], -FIELD_HALF, FIELD_HALF)
+    return placed(heading0, turns, spacing, rng)
 
 
 SHAPES = ("line", "arc", "u", "s", "zigzag", "loop")
@@ -77,6 +71,14 @@ def named_shapes(count: int, n_nodes: int, spacing: float, limit: float, rng: np
     mirror = np.where(rng.uniform(size=count) < 0.5, -1.0, 1.0)
     heading0 = rng.uniform(0.0, 2.0 * np.pi, size=(count, 1))
     turns = np.stack([shape_turns(SHAPES[k], max(n_nodes - 2, 0), limit) for k in names]) * mirror[:, None]
+    return placed(heading0, turns, spacing, rng)
+
+
+def placed(heading0: np.ndarray, turns: np.ndarray, spacing: float, rng: np.random.Generator) -> np.ndarray:
+    """Threads (count, n, 2) from their first headings (count, 1) and turning angles (count, n - 2),
+    steps `spacing` long, each translated to a uniformly drawn position among those that keep
+    its bounding box inside the field."""
+    count = turns.shape[0]
     headings = heading0 + np.concatenate([np.zeros((count, 1)), np.cumsum(turns, axis=1)], axis=1)
     steps = spacing * np.stack([np.cos(headings), np.sin(headings)], axis=-1)
     walks = np.concatenate([np.zeros((count, 1, 2)), np.cumsum(steps, axis=1)], axis=1)
