@@ -120,7 +120,7 @@ def _policy(args: argparse.Namespace):
     from evolve import shelf
 
     if (args.run is None) == (args.policy is None):
-        raise ConfigError("give a RUN folder or --policy NAME_OR_FILE (`evolve policies` lists the shelf), not both")
+        raise ConfigError("give a RUN folder or --policy NAME_OR_FILE (`evolve policies` lists the shelf): one of the two")
     return shelf.from_run(args.run) if args.run is not None else shelf.load(args.policy)
 
 

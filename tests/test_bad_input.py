@@ -140,7 +140,7 @@ CLI = [
     ("evaluate a best.json of another network", lambda w, r: (edit_json(r / "config.json", lambda c: c.update(kernel_size=7)),
                                                                ["evaluate", "run"])[1], "evolve", "kernel"),
     ("evaluate a policy name with a typo", lambda w, r: ["evaluate", "--policy", "improved-one-stp-s0"], "evolve", "did you mean"),
-    ("evaluate both a run and a policy", lambda w, r: ["evaluate", "run", "--policy", "improved-one-step-s0"], "evolve", "not both"),
+    ("evaluate both a run and a policy", lambda w, r: ["evaluate", "run", "--policy", "improved-one-step-s0"], "evolve", "one of the two"),
     ("evaluate a truncated policy file", lambda w, r: (w.joinpath("p.json").write_text('{"format": "evolve.pol'),
                                                        ["evaluate", "--policy", "p.json"])[1], "evolve", "p.json"),
     ("video huge --panel", lambda w, r: ["video", "run", "--panel", "100000", "--out", "v.mp4"], "evolve", "--panel"),

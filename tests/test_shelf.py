@@ -147,8 +147,8 @@ def test_bad_names_and_files_give_one_line(personal, tmp_path, capsys):
     (tmp_path / "net.json").write_text(json.dumps(data))
     assert "kernel" in _error(["figures", "--policy", str(tmp_path / "net.json"), "--out", str(tmp_path / "f")], capsys)
     assert "No such file" in _error(["evaluate", "--policy", str(tmp_path / "gone.json")], capsys)
-    assert "not both" in _error(["evaluate", str(path.parent), "--policy", "tiny-s0"], capsys)
-    assert "not both" in _error(["evaluate"], capsys)
+    assert "one of the two" in _error(["evaluate", str(path.parent), "--policy", "tiny-s0"], capsys)
+    assert "one of the two" in _error(["evaluate"], capsys)
     assert not (tmp_path / "f").exists() and not (tmp_path / "v.gif").exists()
 
 
