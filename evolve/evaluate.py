@@ -55,6 +55,14 @@ class Rollout:
         """Mean score per individual, (P,)."""
         return self.scores.mean(axis=1)
 
+    def select(self, index: Sequence[int]) -> "Rollout":
+        """The rollout of the individuals at `index` (repeats allowed), in that order."""
+        index = np.asarray(index, dtype=np.int64)
+        pick = lambda a: None if a is None else a[index]
+        return dataclasses.replace(self, scores=pick(self.scores), states=[pick(s) for s in self.states], nodes=pick(self.nodes),
+                                   targets=pick(self.targets), maps=[pick(m) for m in self.maps],
+                                   per_action=pick(self.per_action), taken=pick(self.taken))
+
 
 class Evaluator:
     """Runs populations of ensembles on tasks with one backend; caches kernels between calls."""
@@ -74,7 +82,14 @@ class Evaluator:
         return ensemble.architecture.kernel_size_at(self.resolution)
 
     def rollout(self, population: Sequence[Ensemble], tasks: Tasks, *, keep_maps: bool = False) -> Rollout:
-        """Play every task with every individual."""
+        """Play every task with every individual (each distinct ensemble once: clones share its play)."""
+        distinct = list(dict.fromkeys(population))
+        if len(distinct) < len(population):
+            place = {ensemble: k for k, ensemble in enumerate(distinct)}
+            return self._play(distinct, tasks, keep_maps).select([place[e] for e in population])
+        return self._play(population, tasks, keep_maps)
+
+    def _play(self, population: Sequence[Ensemble], tasks: Tasks, keep_maps: bool) -> Rollout:
         start = time.perf_counter()
         kernels = population_kernels(population, self.kernel_size(population[0]), self.paint_cache, device=self.device)
         paint_seconds = time.perf_counter() - start

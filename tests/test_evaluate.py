@@ -1,4 +1,5 @@
 import numpy as np
+import pytest
 
 from evolve import Architecture, Ensemble
 from evolve.baselines import oracle, oracle_in_cells, random_policy
@@ -108,3 +109,24 @@ def test_the_pick_map_shows_the_place_map_the_grasped_node_as_a_second_pass_woul
     no_pick = plain.rollout_kernels([kernels], tasks)
     one_pass = Evaluator(backend, resolution=R, policy=PolicyConfig(inputs=names[:2], pick_on_thread=True))
     assert np.array_equal(no_pick.targets, one_pass.rollout_kernels([kernels[:, :, :2]], tasks).targets)
+
+
+@pytest.mark.parametrize("actions", [0, 3])
+def test_clones_share_one_play_and_change_no_number(actions):
+    from evolve.ensemble import population_kernels
+    from evolve.policy import PolicyConfig
+    from mjthread import make_backend, make_tasks
+
+    backend = make_backend("kinematic", n_nodes=10)
+    tasks = make_tasks(backend, 5, moves=1, rng=np.random.default_rng(4))
+    arch = Architecture(((2, 2), (2, 2)), 5)
+    a, b = (Ensemble.random(np.random.default_rng(k), arch) for k in (1, 2))
+    evaluator = Evaluator(backend, policy=PolicyConfig(stop="observed" if actions else "never"), actions=actions)
+    population = [a, b, a, a]
+    shared = evaluator.rollout(population, tasks, keep_maps=True)
+    alone = evaluator.rollout_kernels(population_kernels(population, 5), tasks, keep_maps=True)  # every clone played
+    for name in ("scores", "nodes", "targets", "per_action", "taken"):
+        assert np.array_equal(getattr(shared, name), getattr(alone, name)), name
+    assert all(np.array_equal(x, y) for x, y in zip(shared.states, alone.states))
+    assert all(np.array_equal(x, y) for x, y in zip(shared.maps, alone.maps))
+    assert shared.simulated <= alone.simulated
