@@ -266,7 +266,10 @@ def compare(args: argparse.Namespace) -> None:
     from evolve.run import evaluate as score
     from evolve.video import VideoLayout, policy_video
     from mjthread import make_tasks
+    from mjthread.video import FORMATS
 
+    if args.video is not None and args.video.suffix.lower() not in FORMATS:
+        raise ConfigError(f"--video {args.video}: the video file must end in {' or '.join(FORMATS)}")
     shelf.from_run(args.run)  # every file of the run folder is sound
     run = Run.open(args.run)
     final = run.final()
@@ -283,15 +286,20 @@ def compare(args: argparse.Namespace) -> None:
             note = f"the shelf has no {run.config.backend}-trained policy yet: its best on the default kinematic thread"
         if other is None:
             raise ConfigError(f"the shelf has no policy for {run.config.moves}-move tasks; pass --policy NAME_OR_FILE")
-    theirs = score(other.config, other.ensemble, backend, tasks=final["tasks"], seed=final["seed"], moves=final["moves"])
-    lines = [format_evaluation(final).replace("  policy       ", f"  this run     ", 1),
+    gif = args.video or run.folder / f"shelf-{other.name}.gif"
+    _writable(gif.parent)
+    actions, goals = final.get("actions", 0), final.get("goals", "moves")  # the run's own episodes and goals
+    theirs = score(other.config, other.ensemble, backend, tasks=final["tasks"], seed=final["seed"], moves=final["moves"],
+                   actions=actions, goals=goals)
+    lines = [format_evaluation(final).replace("  policy       ", "  this run     ", 1),
              f"  shelf policy  {theirs['policy']['mean']:.3f} +- {theirs['policy']['std']:.3f}  (median "
              f"{theirs['policy']['median']:.3f})  the shelf's policy {other.name} ({note or 'chosen by --policy'}; "
              f"recorded {other.evaluation['policy']['mean']:.3f} on its own {other.evaluation['tasks']} tasks)"]
     _print("\n".join(lines))
-    gif = args.video or run.folder / f"shelf-{other.name}.gif"
-    tasks = make_tasks(backend, 3, moves=final["moves"], rng=np.random.default_rng(0), threshold=other.config.threshold)
-    policy_video(gif, other.ensemble, config_evaluator(other.config, backend), tasks, VideoLayout(panel=160, frames_per_move=20, hold=6))
+    tasks = make_tasks(backend, 3, moves=final["moves"], rng=np.random.default_rng(0), threshold=other.config.threshold,
+                       goals=goals)
+    policy_video(gif, other.ensemble, config_evaluator(other.config, backend, actions), tasks,
+                 VideoLayout(panel=160, frames_per_move=20, hold=6))
     print(f"wrote {gif}: {other.name} playing 3 tasks on {backend.name}")
 
 

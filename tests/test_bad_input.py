@@ -150,6 +150,7 @@ CLI = [
     ("verify an unknown policy", lambda w, r: ["verify", "no-such-policy"], "evolve", "no-such-policy"),
     ("shelve without a shelf folder", lambda w, r: ["shelve", "run"], "evolve", "--out"),
     ("shelve with a name holding a folder", lambda w, r: ["shelve", "run", "--name", "a/b", "--out", "."], "evolve", "--name"),
+    ("compare into a video of another format", lambda w, r: ["compare", "run", "--video", "c.avi"], "evolve", "--video"),
     ("compare a run that has not finished", lambda w, r: ((r / "final.json").unlink(), ["compare", "run"])[1], "evolve", "final.json"),
 ]
 
