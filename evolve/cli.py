@@ -1,14 +1,5 @@
-"""The `evolve` command line (also `python -m evolve`).
-
-    evolve train [--preset quick] [--backend mujoco|kinematic] [--moves 1] [--generations 200] ...
-    evolve evaluate RUN [--tasks 512] [--backend ...] [--moves N] [--json]
-    evolve video RUN [--tasks 3] [--out policy.mp4|.gif] [--backend ...] [--seed 0]
-    evolve figures RUN [--out RUN/figures]
-    evolve evaluate|video|figures --policy NAME_OR_FILE ...     a shelf policy instead of a run
-    evolve policies [--json]          the shelf of trained policies
-    evolve verify [NAME ...]          re-measure shelf policies on their recorded tasks
-    evolve shelve RUN --name NAME --out FOLDER     a finished run's policy as a policy file
-    evolve compare RUN                a run beside the shelf's best policy for its task
+"""The `evolve` command line (also `python -m evolve`): train, evaluate, video, figures, and the
+shelf's policies, verify, shelve and compare; `evolve COMMAND --help` tells each one's options.
 """
 
 from __future__ import annotations

@@ -1,19 +1,11 @@
 """The shelf: trained policies shipped with the project, one JSON file each (`evolve policies`).
 
-A policy file (format `evolve.policy/1`, JSON only: opening one never executes code) holds what
-it takes to run the policy and to check its number:
-
-    name        the shelf name, e.g. improved-one-step-s0 (the file is NAME.json)
-    ensemble    the evolved ensemble, in best.json's format (evolve.ensemble/1)
-    config      the full TrainConfig it was trained with (its seed reproduces the run)
-    provenance  commit, CPUs, torch threads, training seconds, command, the results file it backs,
-                and the learning curve (best and median fitness per generation)
-    evaluation  its recorded evaluation: backend and options, moves, tasks, task seed, the policy's
-                and each baseline's mean, std and median on the same tasks
-    scores      the per-task scores of that evaluation, policy and heuristic
-
-The shelf is this package's folder, then every folder named in the environment variable
-EVOLVE_SHELF (separated by os.pathsep), in that order; a name found twice is the first one's.
+A policy file (format `evolve.policy/1`, JSON only: opening one never executes code) holds the
+ensemble (best.json's format), the full TrainConfig it was trained with, its provenance (commit,
+CPUs, versions, command, training seconds, the results file it backs, the learning curve) and its
+recorded evaluation (backend, moves, tasks, task seed, the policy's and each baseline's summary,
+per-task scores of the policy and the heuristic). The shelf is this package's folder, then every
+folder in EVOLVE_SHELF (os.pathsep-separated); a name found twice is the first one's.
 """
 
 from __future__ import annotations
