@@ -10,12 +10,12 @@ correlation of the two, and what the choice, the last best and the best candidat
 
 from __future__ import annotations
 
-import argparse
 from pathlib import Path
 
 import numpy as np
 
 from evolve.run import Run, stream
+from lab.cli import parser, run
 from mjthread import make_tasks
 from mjthread.files import write_json
 
@@ -24,7 +24,7 @@ HERE = Path(__file__).resolve().parent.parent / "results"
 
 
 def main() -> None:
-    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p = parser("python -m lab.champions", __doc__.split("\n\n")[0])
     p.add_argument("run", type=Path, help="a finished run folder trained with select_tasks")
     args = p.parse_args()
     run = Run.open(args.run)

@@ -21,6 +21,8 @@ from pathlib import Path
 
 import numpy as np
 
+from lab.cli import run
+
 PAPER = {1: (0.330, 0.16), 2: (0.387, 0.13)}
 """Table II of the paper: (score average, standard deviation) per number of moves."""
 SCORES = ("policy", "heuristic", "random", "oracle_cells", "greedy_oracle", "envelope")
@@ -109,4 +111,4 @@ def main(folders: list[str]) -> None:
 
 
 if __name__ == "__main__":
-    main(sys.argv[1:])
+    run(lambda: main(sys.argv[1:]), "python -m lab.collect")

@@ -15,7 +15,6 @@ GAs see the same tasks every generation and are evaluated on the same 512 fresh 
 
 from __future__ import annotations
 
-import argparse
 import sys
 import time
 
@@ -26,6 +25,7 @@ from evolve.config import ConfigError, TrainConfig, preset
 from evolve.evaluate import Evaluator
 from evolve.ga import GAConfig, two_parents, rank
 from evolve.run import stream
+from lab.cli import parser, run
 from mjthread import make_backend, make_tasks
 from mjthread.files import write_json
 
@@ -93,7 +93,7 @@ def evolve_direct(config: TrainConfig, *, sigma: float = 0.1, out=sys.stderr) ->
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m lab.direct", description=__doc__.split("\n\n")[0])
+    p = parser("python -m lab.direct", __doc__.split("\n\n")[0])
     p.add_argument("--preset", default="paper-one-step", help="settings to start from (default paper-one-step)")
     p.add_argument("--seed", type=int, default=0, help="seed (default 0)")
     p.add_argument("--generations", type=int, help="generations (default: the preset's)")
@@ -119,4 +119,4 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    run(main, "python -m lab.direct")

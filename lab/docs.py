@@ -12,11 +12,11 @@ A generated table sits between two markers, which the page keeps:
 
 from __future__ import annotations
 
-import argparse
 import re
 import sys
 from pathlib import Path
 
+from lab.cli import parser, run
 from lab.report import table
 from mjthread.files import write_text
 
@@ -35,7 +35,7 @@ def render(text: str) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m lab.docs", description=__doc__.split("\n\n")[0])
+    p = parser("python -m lab.docs", __doc__.split("\n\n")[0])
     p.add_argument("--check", action="store_true", help="write nothing; exit 1 if a page would change")
     args = p.parse_args(argv)
     stale = []
@@ -52,4 +52,4 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    run(main, "python -m lab.docs")

@@ -14,7 +14,6 @@ and the best node of the thread found by simulating every one (the ceiling of th
 
 from __future__ import annotations
 
-import argparse
 from pathlib import Path
 
 import numpy as np
@@ -22,6 +21,7 @@ import numpy as np
 from evolve.baselines import heuristic_action
 from evolve.policy import decode
 from evolve.run import stream
+from lab.cli import parser, run
 from mjthread import make_backend, make_tasks, task_score
 from mjthread.files import write_json
 from mjthread.geometry import cell_to_point
@@ -45,7 +45,7 @@ def gaussian_density(masks: np.ndarray, sources: np.ndarray, sigma: float, reach
 
 
 def main() -> None:
-    p = argparse.ArgumentParser(description="hand-written pick and place rules on seed 0's 512 final tasks")
+    p = parser("python -m lab.hand_rules", "hand-written pick and place rules on seed 0's 512 final tasks")
     p.add_argument("--backend", choices=("kinematic", "mujoco"), default="kinematic", help="the thread (default kinematic)")
     args = p.parse_args()
     out = HERE / ("hand-rules.json" if args.backend == "kinematic" else f"hand-rules-{args.backend}.json")

@@ -10,7 +10,6 @@ of {policy, heuristic, true} picks with {policy, heuristic, true} places.
 
 from __future__ import annotations
 
-import argparse
 import itertools
 from pathlib import Path
 
@@ -18,6 +17,7 @@ import numpy as np
 
 from evolve.baselines import heuristic_move
 from evolve.run import Run, stream
+from lab.cli import parser, run
 from mjthread import make_tasks, task_score
 from mjthread.files import write_json
 
@@ -26,7 +26,7 @@ HERE = Path(__file__).resolve().parent.parent / "results"
 
 
 def main() -> None:
-    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p = parser("python -m lab.pick_place", __doc__.split("\n\n")[0])
     p.add_argument("run", type=Path, help="a finished one-step run folder")
     p.add_argument("--tasks", type=int, default=512, help="final tasks (default 512, as final.json)")
     args = p.parse_args()

@@ -12,7 +12,6 @@ and "segments" (the cells the segments cross too: connected at every resolution)
 
 from __future__ import annotations
 
-import argparse
 import sys
 import time
 from pathlib import Path
@@ -22,6 +21,7 @@ import numpy as np
 from evolve.baselines import heuristic
 from evolve.evaluate import Evaluator
 from evolve.run import Run, RunError, stream
+from lab.cli import parser, run
 from mjthread import Backend, make_tasks, rasterize
 from mjthread.files import write_json
 
@@ -68,7 +68,7 @@ def study_run(folder: Path, resolutions, tasks: int | None = None) -> dict:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m lab.resolution", description=__doc__.split("\n\n")[0])
+    p = parser("python -m lab.resolution", __doc__.split("\n\n")[0])
     p.add_argument("runs", nargs="+", type=Path, help="run folders")
     p.add_argument("--resolutions", nargs="+", type=int, default=list(RESOLUTIONS), help="field resolutions (default 24 36 48 72 96)")
     p.add_argument("--tasks", type=int, help="tasks per run (default: the run's eval_tasks)")
@@ -94,4 +94,4 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    run(main, "python -m lab.resolution")

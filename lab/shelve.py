@@ -11,10 +11,11 @@ the run (lab/collect.py, or the study's --collect) so that every quoted number i
 
 from __future__ import annotations
 
-import argparse
 import json
 import sys
 from pathlib import Path
+
+from lab.cli import parser, run
 
 HERE = Path(__file__).resolve().parent.parent / "results"
 """The results folder."""
@@ -51,7 +52,7 @@ def recorded_mean(results: Path, variant: str | None, seed: int) -> float | None
 def main(argv: list[str] | None = None) -> int:
     from evolve import shelf
 
-    p = argparse.ArgumentParser(prog="python -m lab.shelve", description=__doc__.split("\n\n")[0])
+    p = parser("python -m lab.shelve", __doc__.split("\n\n")[0])
     p.add_argument("--runs", type=Path, default=Path("runs"), help="parent of the run folders (default runs)")
     args = p.parse_args(argv)
     differ = 0
@@ -70,4 +71,4 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    run(main, "python -m lab.shelve")

@@ -14,7 +14,6 @@ tasks per seed) and learning curve, and the pooled mean +- std over all seeds' t
 
 from __future__ import annotations
 
-import argparse
 import concurrent.futures
 import json
 import os
@@ -26,6 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from evolve.config import HEURISTIC_RANKS, IMPROVED, ConfigError, TrainConfig, preset, set_dotted
+from lab.cli import parser, run
 from mjthread.files import write_json
 
 FOUR_MAPS = IMPROVED["policy"]["inputs"]
@@ -297,7 +297,7 @@ def combine(parts: list[tuple[int, float, float]]) -> dict:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m lab.study", description=__doc__.split("\n\n")[0])
+    p = parser("python -m lab.study", __doc__.split("\n\n")[0])
     p.add_argument("name", choices=sorted(STUDIES), help="the study to run")
     p.add_argument("--runs", type=Path, default=Path("runs"), help="parent folder of the run folders (default runs)")
     p.add_argument("--out", type=Path, help="JSON output (default results/NAME.json)")
@@ -358,4 +358,4 @@ def sources(jobs: list, runs: Path) -> list:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    run(main, "python -m lab.study")

@@ -12,7 +12,6 @@ paper's GA never sees: the result bounds what the architecture can do, it is not
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import sys
 import time
@@ -26,6 +25,7 @@ from evolve.evaluate import Evaluator
 from evolve.labels import batch_maps, loss, samples
 from evolve.policy import ACTIVATIONS, INPUT_MAPS, PolicyConfig
 from evolve.run import stream
+from lab.cli import parser, run
 from mjthread import BACKENDS, Backend, make_backend, make_tasks
 from mjthread.files import write_json
 
@@ -131,7 +131,7 @@ def evaluate(kernels: list[np.ndarray], backend: Backend, *, policy: PolicyConfi
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m lab.supervised", description=__doc__.split("\n\n")[0])
+    p = parser("python -m lab.supervised", __doc__.split("\n\n")[0])
     p.add_argument("--tasks", type=int, default=12_800, help="training tasks (default 12800)")
     p.add_argument("--moves", type=int, default=1, help="moves per task (default 1)")
     p.add_argument("--epochs", type=int, default=4, help="passes over the samples (default 4)")
@@ -183,4 +183,4 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    run(main, "python -m lab.supervised")

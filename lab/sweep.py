@@ -9,7 +9,6 @@ one-step ones and the per-task spread is small; the GA then runs there (lab.stud
 
 from __future__ import annotations
 
-import argparse
 import itertools
 import sys
 import time
@@ -18,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from evolve.baselines import DESCRIPTIONS, heuristic, oracle_in_cells, random_policy
+from lab.cli import parser, run
 from mjthread import make_backend, make_tasks
 from mjthread.files import write_json
 
@@ -41,7 +41,7 @@ def point(options: dict, *, tasks: int, seed: int) -> dict:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m lab.sweep", description=__doc__.split("\n\n")[0])
+    p = parser("python -m lab.sweep", __doc__.split("\n\n")[0])
     p.add_argument("--tasks", type=int, default=512, help="tasks per point and task kind (default 512)")
     p.add_argument("--seed", type=int, default=0, help="seed of the tasks and the random policy (default 0)")
     p.add_argument("--n-nodes", type=int, nargs="+", default=list(GRID["n_nodes"]), help="n_nodes values")
@@ -65,4 +65,4 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    run(main, "python -m lab.sweep")

@@ -11,7 +11,6 @@ per-task scores of all its runs: mean +- std, with each run's mean beside it.
 
 from __future__ import annotations
 
-import argparse
 import sys
 import time
 from pathlib import Path
@@ -20,6 +19,7 @@ import numpy as np
 
 from evolve.baselines import DESCRIPTIONS, baselines
 from evolve.run import Run, RunError, stream
+from lab.cli import parser, run
 from mjthread import BACKENDS, make_backend, make_tasks
 from mjthread.files import write_json
 
@@ -53,7 +53,7 @@ def transfer(folders: list[Path], *, tasks: int = 512, seed: int = 0, out=sys.st
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m lab.transfer", description=__doc__.split("\n\n")[0])
+    p = parser("python -m lab.transfer", __doc__.split("\n\n")[0])
     p.add_argument("runs", nargs="+", type=Path, help="run folders (either backend, any moves)")
     p.add_argument("--tasks", type=int, default=512, help="tasks per backend and moves (default 512)")
     p.add_argument("--seed", type=int, default=0, help="seed of the tasks (default 0)")
@@ -81,4 +81,4 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    run(main, "python -m lab.transfer")
