@@ -101,6 +101,8 @@ def main(folders: list[str]) -> None:
         print(table(results))
         return
     for folder in map(Path, folders):
+        if not (folder / "config.json").is_file():
+            raise ValueError(f"{folder} is not a run folder (no config.json)")
         if not (folder / "final.json").is_file():
             print(f"skipping {folder}: no final.json (unfinished run)", file=sys.stderr)
             continue

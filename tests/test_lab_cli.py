@@ -17,6 +17,7 @@ ROOT = Path(__file__).resolve().parents[1]
     (["lab.supervised", "--activation", "tanh"], "--activation"),
     (["lab.direct", "--preset", "nope", "--out", "x.json"], "preset"),
     (["lab.docs", "--bogus"], "--bogus"),
+    (["lab.collect", "nowhere"], "nowhere"),
 ])
 def test_bad_lab_input_is_one_line(tmp_path, argv, named):
     done = subprocess.run([sys.executable, "-m", *argv], cwd=ROOT, capture_output=True, text=True, timeout=120,
