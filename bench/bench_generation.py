@@ -8,11 +8,12 @@ tasks, painting, in the CNN, observing, decoding, simulating, and in GA bookkeep
 (breeding, checkpoint and log writes), beside the time the per-individual conv2d CNN alone
 takes for the same forwards (measured on 4 individuals in the same run).
 
-    .venv/bin/python bench/bench_generation.py --load
+    .venv/bin/python bench/bench_generation.py --load [--json results/load.json]
 
 instead times whole generations in fresh processes, quiet and beside a process that keeps one
 core busy, with the default threads (which follow the load, `evolve.threads`) and with one
-torch thread (OMP_NUM_THREADS=1): needs an otherwise quiet machine.
+torch thread (OMP_NUM_THREADS=1), each the median of `--repeats` interleaved fresh processes:
+needs an otherwise quiet machine.
 """
 
 from __future__ import annotations
@@ -66,23 +67,34 @@ def under_load(args) -> None:
     import subprocess
     import sys
 
-    rows = {}
+    rows: dict = {}
     for busy in (False, True):
         spinner = subprocess.Popen([sys.executable, "-c", "while True: pass"]) if busy else None
         try:
-            for label, extra in (("default threads", {}), ("one thread", {"OMP_NUM_THREADS": "1"})):
-                env = {k: v for k, v in os.environ.items() if k != "OMP_NUM_THREADS"} | extra
-                done = subprocess.run([sys.executable, __file__, "--measure", "--generations", str(args.generations),
-                                       "--moves", str(args.moves), "--backend", args.backend],
-                                      env=env, capture_output=True, text=True, check=True)
-                rows[(busy, label)] = float(done.stdout.strip().splitlines()[-1])
+            for _ in range(args.repeats):  # interleaved, so that a slow stretch of the machine hits both
+                for label, extra in (("default threads", {}), ("one thread", {"OMP_NUM_THREADS": "1"})):
+                    env = {k: v for k, v in os.environ.items() if k != "OMP_NUM_THREADS"} | extra
+                    done = subprocess.run([sys.executable, __file__, "--measure", "--generations", str(args.generations),
+                                           "--moves", str(args.moves), "--backend", args.backend],
+                                          env=env, capture_output=True, text=True, check=True)
+                    rows.setdefault((busy, label), []).append(float(done.stdout.strip().splitlines()[-1]))
         finally:
             if spinner is not None:
                 spinner.kill()
-    print(f"machine: {os.cpu_count()} cores; seconds per {args.backend} generation ({args.moves}-move, paper scale):")
+    samples, rows = rows, {key: float(np.median(values)) for key, values in rows.items()}
+    cpu = next((line.split(":", 1)[1].strip() for line in open("/proc/cpuinfo") if line.startswith("model name")), "unknown")
+    print(f"machine: {os.cpu_count()} cores, {cpu}; seconds per {args.backend} generation ({args.moves}-move, paper scale):")
+    table = []
     for busy in (False, True):
         d, o = rows[(busy, "default threads")], rows[(busy, "one thread")]
-        print(f"  {'beside a busy process' if busy else 'quiet':22s} default {d:6.2f}   one thread {o:6.2f}   default / one thread {d / o:.2f}x")
+        table.append({"load": "beside a busy process" if busy else "quiet", "default": round(d, 3), "one_thread": round(o, 3),
+                      "default_over_one_thread": round(d / o, 3),
+                      "samples": {"default": samples[(busy, "default threads")], "one_thread": samples[(busy, "one thread")]}})
+        print(f"  {table[-1]['load']:22s} default {d:6.2f}   one thread {o:6.2f}   default / one thread {d / o:.2f}x")
+    if args.json:
+        Path(args.json).write_text(json.dumps({"cpu": cpu, "cores": os.cpu_count(), "backend": args.backend,
+                                               "generations": args.generations, "repeats": args.repeats,
+                                               "rows": table}, indent=1) + "\n")
 
 
 def main() -> None:
@@ -91,6 +103,8 @@ def main() -> None:
     p.add_argument("--moves", type=int, default=1)
     p.add_argument("--backend", default="kinematic")
     p.add_argument("--load", action="store_true", help="quiet and beside a busy process, default threads and one thread")
+    p.add_argument("--json", help="with --load: also write the rows as JSON")
+    p.add_argument("--repeats", type=int, default=3, help="with --load: fresh processes per case, the median is reported (default 3)")
     p.add_argument("--measure", action="store_true", help=argparse.SUPPRESS)
     args = p.parse_args()
     config = TrainConfig(backend=args.backend, moves=args.moves, generations=args.generations, eval_tasks=1)

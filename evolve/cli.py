@@ -5,6 +5,7 @@ shelf's policies, verify, shelve and compare; `evolve COMMAND --help` tells each
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import os
 import signal
@@ -16,7 +17,7 @@ import numpy as np
 
 from evolve.presets import EXECUTORS, PRESETS, ConfigError
 from mjthread import BACKENDS
-from mjthread.cli import OneLineParser, bounded_int
+from mjthread.cli import OneLineParser, bounded_int, output_path, positive_float
 from mjthread.tasks import GOALS
 
 TRAIN_FLAGS = ("backend", "moves", "actions", "goals", "generations", "population", "tasks", "seed", "device")
@@ -47,7 +48,7 @@ def train(args: argparse.Namespace) -> None:
         check_runnable(run.config, starting=state is None)  # a started run holds its population
         run.recorded_environment()
         if generations != run.config.generations:
-            run = Run(run.folder, _replace(run.config, generations=generations))
+            run = Run(run.folder, dataclasses.replace(run.config, generations=generations))
             write_json(run.folder / "config.json", run.config.to_dict())
     else:
         settings = preset(args.preset) if args.preset else {}
@@ -253,40 +254,34 @@ def shelve(args: argparse.Namespace) -> None:
 def compare(args: argparse.Namespace) -> None:
     """The run's final evaluation beside a shelf policy's on the same tasks, and a GIF of the latter."""
     from evolve import shelf
-    from evolve.run import Run, config_evaluator, format_evaluation
-    from evolve.run import evaluate as score
+    from evolve.run import config_evaluator, format_evaluation
     from evolve.video import VideoLayout, policy_video
     from mjthread import make_tasks
     from mjthread.video import FORMATS
 
     if args.video is not None and args.video.suffix.lower() not in FORMATS:
         raise ConfigError(f"--video {args.video}: the video file must end in {' or '.join(FORMATS)}")
-    shelf.from_run(args.run)  # every file of the run folder is sound
-    run = Run.open(args.run)
-    final = run.final()
-    if final is None:
-        raise ConfigError(f"{run.folder} has not finished training (no final.json)")
-    backend = run.backend()
-    if args.policy:
-        other, note = shelf.load(args.policy), ""
-    else:
-        other = shelf.best(run.config.backend, run.config.moves, run.config.backend_options)
-        note = f"the shelf's best trained on {run.config.backend}"
-        if other is None:
-            other = shelf.best("kinematic", run.config.moves, {})
-            note = f"the shelf has no {run.config.backend}-trained policy yet: its best on the default kinematic thread"
-        if other is None:
-            raise ConfigError(f"the shelf has no policy for {run.config.moves}-move tasks; pass --policy NAME_OR_FILE")
-    gif = args.video or run.folder / f"shelf-{other.name}.gif"
+    mine = shelf.from_run(args.run)  # every file of the run folder is checked
+    final, config = mine.evaluation, mine.config
+    if not final:
+        raise ConfigError(f"{args.run} has not finished training (no final.json)")
+    other, note = (shelf.load(args.policy), "chosen by --policy") if args.policy else \
+        (shelf.best(config.backend, config.moves, config.backend_options), f"the shelf's best trained on {config.backend}")
+    if other is None:
+        other = shelf.best("kinematic", config.moves, {})
+        note = f"the shelf has no {config.backend}-trained policy yet: its best on the default kinematic thread"
+    if other is None:
+        raise ConfigError(f"the shelf has no policy for {config.moves}-move tasks; pass --policy NAME_OR_FILE")
+    gif = args.video or Path(args.run) / f"shelf-{other.name}.gif"
     _writable(gif.parent)
+    backend = mine.backend()
     actions, goals = final.get("actions", 0), final.get("goals", "moves")  # the run's own episodes and goals
-    theirs = score(other.config, other.ensemble, backend, tasks=final["tasks"], seed=final["seed"], moves=final["moves"],
-                   actions=actions, goals=goals)
-    lines = [format_evaluation(final).replace("  policy       ", "  this run     ", 1),
-             f"  shelf policy  {theirs['policy']['mean']:.3f} +- {theirs['policy']['std']:.3f}  (median "
-             f"{theirs['policy']['median']:.3f})  the shelf's policy {other.name} ({note or 'chosen by --policy'}; "
-             f"recorded {other.evaluation['policy']['mean']:.3f} on its own {other.evaluation['tasks']} tasks)"]
-    _print("\n".join(lines))
+    theirs = other.evaluate(backend, tasks=final["tasks"], seed=final["seed"], moves=final["moves"], actions=actions,
+                            goals=goals)["policy"]
+    _print("\n".join([format_evaluation(final).replace("  policy       ", "  this run     ", 1),
+                      f"  shelf policy  {theirs['mean']:.3f} +- {theirs['std']:.3f}  (median {theirs['median']:.3f})  "
+                      f"the shelf's policy {other.name} ({note}; recorded {other.evaluation['policy']['mean']:.3f} "
+                      f"on its own {other.evaluation['tasks']} tasks)"]))
     tasks = make_tasks(backend, 3, moves=final["moves"], rng=np.random.default_rng(0), threshold=other.config.threshold,
                        goals=goals)
     policy_video(gif, other.ensemble, config_evaluator(other.config, backend, actions), tasks,
@@ -315,14 +310,6 @@ def _writable(folder: Path) -> None:
         raise ConfigError(f"output folder {folder} is not writable")
 
 
-def _replace(config, **changes):
-    from evolve.config import TrainConfig
-
-    data = config.to_dict()
-    data.update(changes)
-    return TrainConfig.from_dict(data)
-
-
 def _version() -> str:
     from importlib import metadata
 
@@ -342,22 +329,11 @@ pixels = bounded_int(16, 2048)
 non_negative = bounded_int(0, 2**63 - 1)
 
 
-def output_path(text: str) -> Path:
-    """An argparse type: a path that is not empty."""
-    if not text.strip():
-        raise argparse.ArgumentTypeError("an empty path names nothing: give a file or folder")
-    return Path(text)
-
-
-def positive_float(text: str) -> float:
-    """An argparse type: a finite number > 0."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-    if not 0 < value < float("inf"):
-        raise argparse.ArgumentTypeError(f"must be a finite number > 0, got {text}")
-    return value
+def _source(command: argparse.ArgumentParser) -> None:
+    """The policy a command plays: RUN or --policy."""
+    command.add_argument("run", type=Path, nargs="?", help="run folder (or --policy)")
+    command.add_argument("--policy", metavar="NAME_OR_FILE",
+                         help="a shelf policy by name (`evolve policies`), a policy file, or a run's best.json, instead of RUN")
 
 
 def parser() -> argparse.ArgumentParser:
@@ -392,8 +368,7 @@ def parser() -> argparse.ArgumentParser:
     t.set_defaults(handler=train)
 
     e = sub.add_parser("evaluate", help="score a run's best policy on fresh tasks, with baselines")
-    e.add_argument("run", type=Path, nargs="?", help="run folder (or --policy)")
-    e.add_argument("--policy", metavar="NAME_OR_FILE", help="a shelf policy by name (`evolve policies`), a policy file, or a run's best.json, instead of RUN")
+    _source(e)
     e.add_argument("--tasks", type=eval_tasks, help="fresh evaluation tasks, at most 100,000 (default: as many as the recorded evaluation, else 512)")
     e.add_argument("--backend", choices=sorted(BACKENDS), help="evaluate on this backend (default: the run's)")
     e.add_argument("--seed", type=non_negative, help="seed of the tasks (default: that of the recorded evaluation, final.json's)")
@@ -403,8 +378,7 @@ def parser() -> argparse.ArgumentParser:
     e.add_argument("--json", action="store_true", help="print JSON instead of a table")
     e.set_defaults(handler=evaluate)
     v = sub.add_parser("video", help="MP4 or GIF of a run's best policy solving tasks")
-    v.add_argument("run", type=Path, nargs="?", help="run folder (or --policy)")
-    v.add_argument("--policy", metavar="NAME_OR_FILE", help="a shelf policy by name (`evolve policies`), a policy file, or a run's best.json, instead of RUN")
+    _source(v)
     v.add_argument("--backend", choices=sorted(BACKENDS), help="simulate on this backend (default: the run's)")
     v.add_argument("--tasks", type=video_tasks, default=3, help="fresh tasks to show, at most 1000 (default 3)")
     v.add_argument("--moves", type=bounded_int(1, 100), help="moves per task, at most 100 (default: the run's)")
@@ -419,8 +393,7 @@ def parser() -> argparse.ArgumentParser:
     v.set_defaults(handler=video)
 
     f = sub.add_parser("figures", help="PNG figures of a run: tasks, outcomes, kernels, learning curve, scores")
-    f.add_argument("run", type=Path, nargs="?", help="run folder (or --policy)")
-    f.add_argument("--policy", metavar="NAME_OR_FILE", help="a shelf policy by name (`evolve policies`), a policy file, or a run's best.json, instead of RUN")
+    _source(f)
     f.add_argument("--out", type=output_path, help="output folder (default RUN/figures)")
     f.add_argument("--backend", choices=sorted(BACKENDS), help="simulate on this backend (default: the run's)")
     f.add_argument("--seed", type=non_negative, default=0, help="seed of the example tasks (default 0)")

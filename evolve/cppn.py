@@ -95,7 +95,7 @@ class CPPN:
         tree = _tree_from_dict(data["tree"], f"{where}.tree")
         if isinstance(tree, int):
             raise ValueError(f"{where}.tree: the root must be a hidden node")
-        return cls(tree, _four_floats(data["scale"], f"{where}.scale"), _four_floats(data["shift"], f"{where}.shift"))
+        return cls(tree, _floats(data["scale"], 4, f"{where}.scale"), _floats(data["shift"], 4, f"{where}.shift"))
 
 
 def random_cppn(rng: np.random.Generator, config: CPPNConfig = CPPNConfig()) -> CPPN:
@@ -247,6 +247,3 @@ def _floats(values, count: int, where: str) -> tuple:
         out.append(float(v))
     return tuple(out)
 
-
-def _four_floats(values, where: str) -> tuple:
-    return _floats(values, 4, where)

@@ -5,6 +5,8 @@ An executor plays a population on a batch of tasks and returns the same `Rollout
 fitness is bit-identical for every executor and worker count: the evaluation draws no random
 numbers, and a chunk of individuals computes exactly the numbers it would in the whole
 population. Each worker builds its own backend and evaluator once, from an `EvaluatorSpec`.
+Pool executors also run the physics of the generation's goals (`physics`, for
+`make_tasks(physics=...)`) split by rows; the random draws stay in the parent.
 
 Faults: a chunk whose worker dies, raises or runs past `timeout` seconds is retried (on a
 fresh worker) up to `retries` times; the generation's result is the same as without the
@@ -61,6 +63,8 @@ class LocalExecutor:
     """Evaluates in this process (the default)."""
 
     workers = 1
+    physics = None
+    """make_tasks simulates the goals with the run's own backend."""
 
     def __init__(self, evaluator: Evaluator):
         self.evaluator = evaluator
@@ -88,17 +92,43 @@ def combine(parts: Sequence[Rollout]) -> Rollout:
                    failed=sum(p.failed for p in parts))
 
 
+def worker_physics(executor) -> "WorkerPhysics | None":
+    """The goals' physics on the executor's workers, except on the kinematic thread (cheaper here than shipped)."""
+    return None if executor.spec.backend == "kinematic" else WorkerPhysics(executor)
+
+
+class WorkerPhysics:
+    """A backend's `settle` and `apply` with the rows split across an executor's workers (each
+    row's physics depends on that row alone, so the states are the same as in one process)."""
+
+    def __init__(self, executor):
+        self.executor = executor
+
+    def settle(self, states: np.ndarray) -> np.ndarray:
+        return self._split("settle", states)
+
+    def apply(self, states: np.ndarray, node: np.ndarray, target: np.ndarray) -> np.ndarray:
+        return self._split("apply", states, node, target)
+
+    def _split(self, method: str, *arrays: np.ndarray) -> np.ndarray:
+        pieces = chunks(len(arrays[0]), self.executor.workers)
+        return np.concatenate(self.executor.run(method, [tuple(a[p] for a in arrays) for p in pieces],
+                                                [f"goal rows {p.start}..{p.stop - 1}" for p in pieces]))
+
+
 _worker: dict = {}
 
 
-def _play_chunk(spec: EvaluatorSpec, population: Sequence[Ensemble], tasks: Tasks) -> Rollout:
-    """A worker's job: the chunk's rollout, with the evaluator built once per process (and spec)."""
+def _on_worker(spec: EvaluatorSpec, method: str, *args):
+    """A worker's job: the evaluator's `rollout` or its backend's `settle` or `apply` of `args`,
+    with the evaluator built once per process (and spec)."""
     if _worker.get("spec") != spec:
         import torch
 
         torch.set_num_threads(spec.threads)
         _worker.update(spec=spec, evaluator=spec.build())
-    return _worker["evaluator"].rollout(population, tasks)
+    evaluator = _worker["evaluator"]
+    return evaluator.rollout(*args) if method == "rollout" else getattr(evaluator.backend, method)(*args)
 
 
 class ProcessExecutor:
@@ -108,6 +138,7 @@ class ProcessExecutor:
         if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
             raise ValueError(f"--workers must be a positive integer, got {workers!r}")
         self.spec, self.workers, self.timeout, self.retries = spec, workers, timeout, retries
+        self.physics = worker_physics(self)
         self._pool = None
 
     def _fresh_pool(self):
@@ -123,21 +154,25 @@ class ProcessExecutor:
 
     def rollout(self, population: Sequence[Ensemble], tasks: Tasks) -> Rollout:
         pieces = chunks(len(population), self.workers)
-        results: dict[int, Rollout] = {}
-        tries = dict.fromkeys(range(len(pieces)), 0)
+        return combine(self.run("rollout", [(population[p], tasks) for p in pieces],
+                                [f"evaluation chunk {k} (individuals {p.start}..{p.stop - 1})" for k, p in enumerate(pieces)]))
+
+    def run(self, method: str, jobs: list[tuple], labels: list[str]) -> list:
+        """`_on_worker(spec, method, *job)` of each job, in order, retried as the module says."""
+        results: dict[int, object] = {}
+        tries = dict.fromkeys(range(len(jobs)), 0)
         errors: dict[int, str] = {}
-        while len(results) < len(pieces):
+        while len(results) < len(jobs):
             if self._pool is None:
                 self._fresh_pool()
-            pending = {self._pool.submit(_play_chunk, self.spec, population[pieces[k]], tasks): k
-                       for k in range(len(pieces)) if k not in results}
+            pending = {self._pool.submit(_on_worker, self.spec, method, *jobs[k]): k for k in range(len(jobs)) if k not in results}
             done, late = concurrent.futures.wait(pending, timeout=self.timeout)
             broken = bool(late)
             for future in done:
                 k = pending[future]
                 try:
                     results[k] = future.result()
-                except Exception as exc:  # a dead worker breaks the whole pool: every unfinished chunk is retried
+                except Exception as exc:  # a dead worker breaks the whole pool: every unfinished job is retried
                     errors[k] = f"{type(exc).__name__}: {exc}" if str(exc) else type(exc).__name__
                     broken = True
             for future in late:
@@ -146,11 +181,10 @@ class ProcessExecutor:
                 tries[k] += 1
                 if tries[k] > self.retries:
                     self._stop_pool()
-                    raise ExecutorError(f"evaluation chunk {k} (individuals {pieces[k].start}..{pieces[k].stop - 1}) "
-                                        f"failed {tries[k]} times, last: {errors.get(k, 'worker lost')}")
+                    raise ExecutorError(f"{labels[k]} failed {tries[k]} times, last: {errors.get(k, 'worker lost')}")
             if broken:
                 self._stop_pool()
-        return combine([results[k] for k in range(len(pieces))])
+        return [results[k] for k in range(len(jobs))]
 
     def close(self) -> None:
         self._stop_pool()
@@ -172,21 +206,27 @@ class RayExecutor:
         if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
             raise ValueError(f"--workers must be a positive integer, got {workers!r}")
         self.ray, self.spec, self.workers, self.timeout, self.retries = ray, spec, workers, timeout, retries
+        self.physics = worker_physics(self)
         self._started = not ray.is_initialized()
         if self._started:
             options = dict(address=address) if address else dict(num_cpus=workers, include_dashboard=False)
             ray.init(**options, log_to_driver=False, configure_logging=False)
-        self._play = ray.remote(num_cpus=spec.threads, max_retries=retries, retry_exceptions=True)(_play_chunk)
+        self._job = ray.remote(num_cpus=spec.threads, max_retries=retries, retry_exceptions=True)(_on_worker)
         self._spec_ref = ray.put(spec)
 
     def rollout(self, population: Sequence[Ensemble], tasks: Tasks) -> Rollout:
-        ray = self.ray
         pieces = chunks(len(population), self.workers)
-        tasks_ref = ray.put(tasks)
-        results: dict[int, Rollout] = {}
+        tasks_ref = self.ray.put(tasks)
+        return combine(self.run("rollout", [(list(population[p]), tasks_ref) for p in pieces],
+                                [f"evaluation chunk {k}" for k in range(len(pieces))]))
+
+    def run(self, method: str, jobs: list[tuple], labels: list[str]) -> list:
+        """`_on_worker(spec, method, *job)` of each job as Ray tasks, in order; a task past `timeout`
+        is cancelled and retried."""
+        ray = self.ray
+        results: dict[int, object] = {}
         for attempt in range(self.retries + 1):
-            refs = {self._play.remote(self._spec_ref, list(population[pieces[k]]), tasks_ref): k
-                    for k in range(len(pieces)) if k not in results}
+            refs = {self._job.remote(self._spec_ref, method, *jobs[k]): k for k in range(len(jobs)) if k not in results}
             ready, late = ray.wait(list(refs), num_returns=len(refs), timeout=self.timeout)
             last = None
             for ref in ready:
@@ -197,10 +237,10 @@ class RayExecutor:
             for ref in late:
                 ray.cancel(ref, force=True)
                 last = f"no result within {self.timeout:g} s"
-            if len(results) == len(pieces):
-                return combine([results[k] for k in range(len(pieces))])
-        missing = sorted(set(range(len(pieces))) - set(results))
-        raise ExecutorError(f"evaluation chunks {missing} failed {self.retries + 1} times, last: {last}")
+            if len(results) == len(jobs):
+                return [results[k] for k in range(len(jobs))]
+        missing = [labels[k] for k in range(len(jobs)) if k not in results]
+        raise ExecutorError(f"{', '.join(missing)} failed {self.retries + 1} times, last: {last}")
 
     def close(self) -> None:
         if self._started and self.ray.is_initialized():

@@ -58,13 +58,6 @@ def outcomes_figure(ensemble: Ensemble, evaluator: Evaluator | Backend, tasks: T
     return grid(columns, len(columns), GAP)
 
 
-def outcomes_shape(tasks: int, moves: int) -> tuple[int, int]:
-    """(height, width) of `outcomes_figure` for this many tasks and moves."""
-    rows = 1 + 3 * moves
-    column = rows * (PANEL + GAP) + CAPTION
-    return column + 2 * GAP, tasks * PANEL + (tasks + 1) * GAP
-
-
 def kernels_figure(ensemble: Ensemble, size: int | None = None) -> np.ndarray:
     """Every kernel of the ensemble: one block per layer (rows = output maps, columns = input
     maps), red negative, green positive, layers side by side."""
@@ -128,11 +121,6 @@ def actions_curve(evaluation: dict, path: Path) -> None:
     ax.grid(alpha=0.3)
     ax.legend()
     _save(fig, path)
-
-
-def plot_shape() -> tuple[int, int]:
-    """(height, width) of the plots in pixels."""
-    return int(PLOT_SIZE[1] * PLOT_DPI), int(PLOT_SIZE[0] * PLOT_DPI)
 
 
 def _pyplot():

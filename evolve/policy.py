@@ -6,8 +6,8 @@ instead, the last layer keeps its softmax). Convolutions run as FFT products (fl
 zero-padded to an N x N grid with N >= R + k // 2 (enough for the central R x R outputs to
 be free of wrap-around), multiplied per frequency and summed over input maps, and
 transformed back. For small kernels a grouped direct convolution is faster and is used
-instead. `reference_forward` is the slow, obviously correct per-individual `conv2d`
-version the tests compare against.
+instead. The tests compare both with a slow, obviously correct per-individual `conv2d`
+(tests/cnn_reference.py).
 """
 
 from __future__ import annotations
@@ -213,21 +213,6 @@ def _masked_argmax(values: np.ndarray, mask, B: int, R: int) -> np.ndarray:
     mask = np.asarray(mask).reshape(B, R * R) != 0
     mask |= ~mask.any(axis=-1, keepdims=True)
     return np.where(mask, values, -np.inf).argmax(axis=-1)
-
-
-def reference_forward(kernels: Sequence, observations, *, activation: str = "softmax") -> torch.Tensor:
-    """`cnn_forward` computed one individual at a time with `torch.nn.functional.conv2d`."""
-    weights = _check_kernels(kernels, torch.device("cpu"))
-    x, shared = _check_observations(observations, weights[0].shape[0], weights[0].shape[2], torch.device("cpu"))
-    maps = []
-    with torch.no_grad():
-        for p in range(weights[0].shape[0]):
-            h = x if shared else x[p]
-            for layer, w in enumerate(weights):
-                h = F.conv2d(h, w[p], padding=w.shape[-1] // 2)
-                h = _softmax_maps(h) if activation == "softmax" or layer == len(weights) - 1 else torch.relu(h)
-            maps.append(h)
-    return torch.stack(maps)
 
 
 def pick_term(kernels: np.ndarray, rows: np.ndarray, cols: np.ndarray, resolution: int) -> np.ndarray:

@@ -252,7 +252,7 @@ class Run:
                 torch.set_num_threads(governor.threads())
             began = time.perf_counter()
             tasks = make_tasks(backend, cfg.tasks_per_generation, moves=cfg.moves, rng=generators["tasks"], threshold=cfg.threshold,
-                               goals=cfg.goals)
+                               goals=cfg.goals, physics=getattr(executor, "physics", None))
             drawn = time.perf_counter()
             try:
                 rollout = executor.rollout(population, tasks)
@@ -301,8 +301,7 @@ class Run:
             self._write_best(chosen)
             _progress(out, f"chose the champion of generation {selection['chosen_generation']} of "
                            f"{len(selection['candidates'])} on {cfg.select_tasks} held-out tasks")
-        final = self.evaluate(chosen, backend, tasks=cfg.eval_tasks, seed=cfg.seed,
-                              compare=population[0] if selection else None)
+        final = evaluate(cfg, chosen, backend, tasks=cfg.eval_tasks, seed=cfg.seed, compare=population[0] if selection else None)
         if selection:
             final["selection"] = {**selection, "last_best": final.pop("compare")}
         final["training_seconds"] = round(sum(e["seconds"] for e in log), 1)
@@ -324,7 +323,7 @@ class Run:
                 candidates.append((generation, ensemble))
                 seen.add(ensemble)
         tasks = make_tasks(backend, cfg.select_tasks, moves=cfg.moves, rng=stream(cfg.seed, "select"), threshold=cfg.threshold,
-                           goals=cfg.goals)
+                           goals=cfg.goals, physics=getattr(executor, "physics", None))
         fitness = episode_fitness(cfg, executor.rollout([e for _, e in candidates], tasks))
         best = int(rank(fitness)[0])
         return candidates[best][1], {
@@ -361,14 +360,6 @@ class Run:
             "cppns": cppns, "population": slots, "memory": memory.tolist(),
             **({"champions": hall} if champions else {}),
         })
-
-    # ---- evaluation --------------------------------------------------------------------
-
-    def evaluate(self, ensemble: Ensemble, backend: Backend, *, tasks: int, seed: int, moves: int | None = None,
-                 compare: Ensemble | None = None, actions: int | None = None, goals: str | None = None) -> dict:
-        """`evaluate(self.config, ...)`: the run's settings."""
-        return evaluate(self.config, ensemble, backend, tasks=tasks, seed=seed, moves=moves, compare=compare,
-                        actions=actions, goals=goals)
 
 
 def config_backend(config: TrainConfig, name: str | None = None) -> Backend:
@@ -407,30 +398,29 @@ def evaluate(config: TrainConfig, ensemble: Ensemble, backend: Backend, *, tasks
     rollout = config_evaluator(config, backend, actions).rollout([ensemble] + ([compare] if compare is not None else []), batch)
     extra = {} if compare is None else {"compare": {**_summary(rollout.scores[1]),
                                                    "scores": [float(v) for v in rollout.scores[1]]}}
-    if not actions and goals == "moves":
-        every = {"policy": rollout.scores[0], **baselines(backend, batch, seed=seed, resolution=config.resolution)}
-        return {
-            "backend": backend.name, "moves": moves, "tasks": tasks, "seed": seed,
-            **{name: _summary(s) for name, s in every.items()},
-            "no_manipulation": float((rollout.nodes[0] < 0).mean()),
-            "seconds": round(time.perf_counter() - began, 2),
-            "baselines": DESCRIPTIONS,
-            "scores": {name: [float(v) for v in s] for name, s in every.items()},
-            **extra,
-        }
-    steps = {"policy": rollout.per_action[0],
-             **closed_loop_baselines(backend, batch, actions=actions, seed=seed, resolution=config.resolution,
-                                     stop_below=config.policy_config.stop_below),
-             "envelope": np.minimum.accumulate(rollout.per_action[0], axis=1)}
-    used = {"policy": rollout.taken[0]}
+    closed = bool(actions) or goals != "moves"
+    if closed:  # the score after each action, (tasks, K), of the policy and the closed-loop baselines
+        steps = {"policy": rollout.per_action[0],
+                 **closed_loop_baselines(backend, batch, actions=actions, seed=seed, resolution=config.resolution,
+                                         stop_below=config.policy_config.stop_below),
+                 "envelope": np.minimum.accumulate(rollout.per_action[0], axis=1)}
+    else:
+        steps = {name: s[:, None] for name, s in
+                 {"policy": rollout.scores[0], **baselines(backend, batch, seed=seed, resolution=config.resolution)}.items()}
+
+    def entry(name: str, s: np.ndarray) -> dict:
+        if not closed:
+            return _summary(s[:, -1])
+        return {**_summary(s[:, -1]), "per_action": [float(v) for v in s.mean(axis=0)], "solved": float((s[:, -1] < SOLVED).mean()),
+                **({"actions": float(rollout.taken[0].mean())} if name == "policy" else {})}
+
     return {
-        "backend": backend.name, "moves": moves, "tasks": tasks, "seed": seed, "actions": actions, "goals": goals,
-        "score": "order-free" if batch.order_free else "paper",
-        **{name: {**_summary(s[:, -1]), "per_action": [float(v) for v in s.mean(axis=0)],
-                  "solved": float((s[:, -1] < SOLVED).mean()),
-                  **({"actions": float(used[name].mean())} if name in used else {})} for name, s in steps.items()},
+        "backend": backend.name, "moves": moves, "tasks": tasks, "seed": seed,
+        **({"actions": actions, "goals": goals, "score": "order-free" if batch.order_free else "paper"} if closed else {}),
+        **{name: entry(name, s) for name, s in steps.items()},
+        **({} if closed else {"no_manipulation": float((rollout.nodes[0] < 0).mean())}),
         "seconds": round(time.perf_counter() - began, 2),
-        "baselines": CLOSED_LOOP,
+        "baselines": CLOSED_LOOP if closed else DESCRIPTIONS,
         "scores": {name: [float(v) for v in s[:, -1]] for name, s in steps.items()},
         **extra,
     }
@@ -545,7 +535,7 @@ def format_evaluation(result: dict) -> str:
             else f"{result['moves']}-move tasks")
     lines = [f"evaluation on {result['tasks']} fresh {what} ({result['backend']} backend, seed {result['seed']}); "
              f"{result.get('score', 'paper')} score, 0 = solved, 1 = unchanged:"]
-    rules = result.get("baselines", DESCRIPTIONS)
+    rules = result.get("baselines", CLOSED_LOOP if closed else DESCRIPTIONS)
     for name in ("policy", "heuristic", "random", "oracle", "oracle_cells", "greedy_oracle", "envelope"):
         if name in result:
             s = result[name]

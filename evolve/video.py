@@ -34,10 +34,6 @@ class VideoLayout:
     fps: float = 20.0
     """Frames per second."""
 
-    def frames(self, tasks: int, moves: int) -> int:
-        """Frames of a video of `tasks` tasks of `moves` moves."""
-        return tasks * (2 * self.hold + moves * self.frames_per_move)
-
     @property
     def size(self) -> tuple[int, int]:
         """(width, height) of a frame."""
@@ -69,27 +65,17 @@ def policy_video(path, ensemble: Ensemble, evaluator: Evaluator | Backend, tasks
             label = f"task {t + 1}/{K}  {'action' if closed else 'move'} {move + 1}/{actions}  " + (
                 f"pick node {node}" if node >= 0 else "no node near the pick")
             if move == 0:
-                still = _overlay(field_images(backend, start[None], size)[0], start, goal, *marks)
+                still = _overlay(backend.render(start[None], size=size)[0], start, goal, *marks)
                 frames += [_frame(still, side, f"task {t + 1}/{K}  start (white) and goal (green)")] * layout.hold
             if closed and node < 0:
                 continue
-            for image in manipulation_images(backend, before, node, target, layout.frames_per_move, size):
+            for image in backend.manipulation_images(before, node, target, count=layout.frames_per_move, size=size):
                 frames.append(_frame(_overlay(image, start, goal, *marks), side, label))
-        end = _overlay(field_images(backend, rollout.states[-1][0, t][None], size)[0], start, goal, None, None)
+        end = _overlay(backend.render(rollout.states[-1][0, t][None], size=size)[0], start, goal, None, None)
         used = f"after {int(rollout.taken[0, t])} actions  " if closed else ""
         score = f"task {t + 1}/{K}  {used}score {rollout.scores[0, t]:.3f}  (0 = solved, 1 = unchanged)"
         frames += [_frame(end, side, score)] * layout.hold
     return write_video(path, frames, fps=layout.fps)
-
-
-def manipulation_images(backend: Backend, state: np.ndarray, node: int, target: np.ndarray, count: int, size: int) -> list[np.ndarray]:
-    """`count` pictures (size, size, 3) of one manipulation, from the pick to the settled result."""
-    return list(backend.manipulation_images(state, node, target, count=count, size=size))
-
-
-def field_images(backend: Backend, states: np.ndarray, size: int) -> np.ndarray:
-    """Pictures of thread states (F, n, 2) as the backend shows them (its camera, or numpy lines)."""
-    return backend.render(states, size=size)
 
 
 def _overlay(image, start, goal, pick, place) -> np.ndarray:

@@ -46,6 +46,24 @@ def bounded_int(low: int, high: int):
     return parse
 
 
+def output_path(text: str) -> Path:
+    """An argparse type: a path that is not empty."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError("an empty path names nothing: give a file or folder")
+    return Path(text)
+
+
+def positive_float(text: str) -> float:
+    """An argparse type: a finite number > 0."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not 0 < value < float("inf"):
+        raise argparse.ArgumentTypeError(f"must be a finite number > 0, got {text}")
+    return value
+
+
 class OneLineParser(argparse.ArgumentParser):
     """An ArgumentParser whose errors are one line ("prog: error: ..."), exit 2; `evolve` uses it too."""
 
@@ -65,7 +83,7 @@ def parser() -> argparse.ArgumentParser:
     t.add_argument("--threshold", type=float, default=0.1, help="viability threshold on D(start, goal) (default 0.1)")
     t.add_argument("--size", type=bounded_int(16, 4096), default=192, help="pixels per panel side (default 192)")
     t.add_argument("--columns", type=bounded_int(1, 1000), default=4, help="panels per row (default 4)")
-    t.add_argument("--out", type=Path, default=Path("tasks.png"), help="output PNG (default tasks.png)")
+    t.add_argument("--out", type=output_path, default=Path("tasks.png"), help="output PNG (default tasks.png)")
     t.set_defaults(run=tasks_command)
     return p
 

@@ -74,6 +74,13 @@ def named_shapes(count: int, n_nodes: int, spacing: float, limit: float, rng: np
     return placed(heading0, turns, spacing, rng)
 
 
+def drawn(kind: str, count: int, n_nodes: int, spacing: float, max_angle: float, rng: np.random.Generator) -> np.ndarray:
+    """`random_walks` (kind "random") or `named_shapes` (kind "shapes"): (count, n_nodes, 2)."""
+    if kind not in DRAWS:
+        raise ValueError(f"kind must be one of {', '.join(DRAWS)}, got {kind!r}")
+    return DRAWS[kind](count, n_nodes, spacing, max_angle, rng)
+
+
 def placed(heading0: np.ndarray, turns: np.ndarray, spacing: float, rng: np.random.Generator) -> np.ndarray:
     """Threads (count, n, 2) from their first headings (count, 1) and turning angles (count, n - 2),
     steps `spacing` long, each translated to a uniformly drawn position among those that keep
@@ -86,3 +93,7 @@ def placed(heading0: np.ndarray, turns: np.ndarray, spacing: float, rng: np.rand
     slack = np.clip(2.0 * FIELD_HALF - (high - low), 0.0, None)
     offset = -FIELD_HALF - low + rng.uniform(size=(count, 2)) * slack
     return np.clip(walks + offset[:, None, :], -FIELD_HALF, FIELD_HALF)
+
+
+DRAWS = {"random": random_walks, "shapes": named_shapes}
+"""The kinds of drawn states (`Backend.draw`)."""

@@ -60,7 +60,7 @@ class Tasks:
 
 
 def make_tasks(backend: Backend, count: int, *, moves: int, rng: np.random.Generator, threshold: float = 0.1,
-               goals: str = "moves") -> Tasks:
+               goals: str = "moves", physics=None) -> Tasks:
     """`count` tasks whose goals lie `moves` random moves from their starts (`goals` "moves").
 
     Each move picks a node uniformly and a target uniformly in the field and applies it
@@ -69,6 +69,11 @@ def make_tasks(backend: Backend, count: int, *, moves: int, rng: np.random.Gener
     random pose (`Backend.shape_states`), `moves` unused and the tasks order-free. Tasks with
     D(start, goal) <= `threshold` are discarded and re-drawn. Deterministic for a given
     backend and rng state.
+
+    physics: what settles the drawn states and applies the drawn moves, an object with the
+    backend's `settle` and `apply` (default the backend itself; an executor passes one that
+    runs them on its workers). Every random number is drawn here, and each row's physics
+    depends on that row alone, so the tasks are the same whatever runs them.
     """
     if goals not in GOALS:
         raise ValueError(f"goals must be one of {', '.join(GOALS)}, got {goals!r}")
@@ -81,13 +86,14 @@ def make_tasks(backend: Backend, count: int, *, moves: int, rng: np.random.Gener
     if isinstance(threshold, bool) or not (isinstance(threshold, (int, float)) and math.isfinite(threshold) and threshold >= 0):
         raise ValueError(f"threshold must be a finite number >= 0, got {threshold!r}")
     n = backend.n_nodes
+    physics = backend if physics is None else physics
     kept: list[Tasks] = []
     have = drawn = 0
     while have < count:
         if drawn >= MAX_DRAWS_PER_TASK * count and have == 0:
             raise ValueError(f"threshold {threshold} is too high: none of {drawn} drawn tasks was viable")
         batch = max(8, math.ceil((count - have) * OVERSAMPLE))
-        start = backend.random_states(batch, rng)
+        start = physics.settle(backend.draw(batch, rng))
         state = start
         made = moves if goals == "moves" else 0
         nodes = np.empty((batch, made), dtype=np.int64)
@@ -95,9 +101,9 @@ def make_tasks(backend: Backend, count: int, *, moves: int, rng: np.random.Gener
         for k in range(made):
             nodes[:, k] = rng.integers(0, n, size=batch)
             targets[:, k] = rng.uniform(-FIELD_HALF, FIELD_HALF, size=(batch, 2))
-            state = backend.apply(state, nodes[:, k], targets[:, k])
+            state = physics.apply(state, nodes[:, k], targets[:, k])
         if goals != "moves":
-            state = backend.random_states(batch, rng) if goals == "random" else backend.shape_states(batch, rng)
+            state = physics.settle(backend.draw(batch, rng, goals))
         viable = np.flatnonzero((distance if made else order_free_distance)(start, state) > threshold)[: count - have]
         kept.append(Tasks(start[viable], state[viable], nodes[viable], targets[viable]))
         have += viable.size

@@ -15,6 +15,7 @@ class DyingOnce:
 
     def __init__(self, evaluator, marker: str):
         self.evaluator, self.marker = evaluator, marker
+        self.backend = evaluator.backend
 
     def rollout(self, *args, **kwargs):
         result = self.evaluator.rollout(*args, **kwargs)

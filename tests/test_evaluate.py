@@ -79,7 +79,8 @@ def test_oracle_solves_kinematic_tasks_and_beats_the_random_policy():
 def test_the_pick_map_shows_the_place_map_the_grasped_node_as_a_second_pass_would():
     import torch
 
-    from evolve.policy import PolicyConfig, decode, input_maps, reference_forward
+    from cnn_reference import reference_forward
+    from evolve.policy import PolicyConfig, decode, input_maps
     from mjthread.geometry import point_to_cell
 
     rng = np.random.default_rng(3)

@@ -118,6 +118,21 @@ def test_fitness_is_the_same_for_every_worker_count(straight):
         assert got.simulated >= expected.simulated
 
 
+@pytest.mark.parametrize("goals", ["moves", "random", "shapes"])
+def test_goal_physics_on_workers_makes_the_same_tasks(goals):
+    spec = spec_of(config("mujoco"))
+    backend = spec.build().backend
+    expected = make_tasks(backend, 5, moves=2, rng=np.random.default_rng(3), goals=goals)
+    executor = ProcessExecutor(spec, 2)
+    try:
+        assert executor.physics is not None
+        got = make_tasks(backend, 5, moves=2, rng=np.random.default_rng(3), goals=goals, physics=executor.physics)
+    finally:
+        executor.close()
+    assert np.array_equal(got.start, expected.start) and np.array_equal(got.goal, expected.goal)
+    assert ProcessExecutor(spec_of(config("kinematic")), 2).physics is None  # cheaper in the parent
+
+
 def test_a_chunk_that_keeps_failing_stops_the_run_after_its_checkpoint_and_resume_continues(tmp_path, capsys, straight):
     folder = tmp_path / "run"
     cfg = config("kinematic")

@@ -26,7 +26,7 @@ def test_video_has_the_frames_and_size_asked_for(run_folder, tmp_path, suffix):
                  "--frames-per-move", "5", "--hold", "3"]) == 0
     layout = VideoLayout(panel=64, frames_per_move=5, hold=3)
     frames, width, height = video_info(out)
-    assert frames == layout.frames(tasks=2, moves=2) == 2 * (2 * 3 + 2 * 5)
+    assert frames == 2 * (2 * 3 + 2 * 5)  # per task: hold on start and end, frames per move
     assert (width, height) == layout.size == (192, 64 + 24)
 
 
@@ -48,9 +48,11 @@ def test_figures_are_the_pictures_of_this_run(run_folder, tmp_path):
     }
     for name, image in recomputed.items():  # the PNG is lossless: what was drawn is what was written
         assert np.array_equal(mediapy.read_image(out / name), image), name
-    assert recomputed["outcomes.png"].shape[:2] == figures.outcomes_shape(6, 2)
+    column = (1 + 3 * 2) * (figures.PANEL + figures.GAP) + figures.CAPTION  # start and goal, then 3 panels per move
+    assert recomputed["outcomes.png"].shape[:2] == (column + 2 * figures.GAP, 6 * figures.PANEL + 7 * figures.GAP)
+    plot = (int(figures.PLOT_SIZE[1] * figures.PLOT_DPI), int(figures.PLOT_SIZE[0] * figures.PLOT_DPI))
     for name in ("learning.png", "scores.png"):
-        assert mediapy.read_image(out / name).shape[:2] == figures.plot_shape()
+        assert mediapy.read_image(out / name).shape[:2] == plot
 
 
 @pytest.mark.parametrize("command", ["video", "figures"])
@@ -103,4 +105,4 @@ def test_physics_video_comes_from_the_camera(tmp_path):
     Run.create(folder, TrainConfig.from_dict({**TINY, "backend": "mujoco", "backend_options": {"n_nodes": 10}})).train(out=None)
     out = tmp_path / "physics.gif"
     assert main(["video", str(folder), "--tasks", "1", "--out", str(out), "--panel", "64", "--frames-per-move", "4", "--hold", "2"]) == 0
-    assert video_info(out) == (VideoLayout(hold=2, frames_per_move=4).frames(1, 1), 192, 88)
+    assert video_info(out) == (2 * 2 + 4, 192, 88)

@@ -4,7 +4,7 @@ import torch
 
 from evolve import Architecture, Ensemble, cnn_forward, decode
 from evolve.ensemble import population_kernels
-from evolve.policy import reference_forward
+from cnn_reference import reference_forward
 from mjthread import make_backend, rasterize
 from mjthread.geometry import cell_to_point
 

@@ -28,14 +28,24 @@ class Backend(abc.ABC):
     failures: int = 0
     """Manipulations that failed (diverged and were left undone) since the backend was made."""
 
-    @abc.abstractmethod
     def random_states(self, count: int, rng: np.random.Generator) -> np.ndarray:
         """`count` random initial states, (count, n, 2), reproducible from `rng`."""
+        return self.settle(self.draw(count, rng))
 
-    @abc.abstractmethod
     def shape_states(self, count: int, rng: np.random.Generator) -> np.ndarray:
         """`count` named shapes (`mjthread.shapes.SHAPES`) at random poses, each a state this
         backend holds: (count, n, 2), reproducible from `rng`."""
+        return self.settle(self.draw(count, rng, "shapes"))
+
+    @abc.abstractmethod
+    def draw(self, count: int, rng: np.random.Generator, kind: str = "random") -> np.ndarray:
+        """The random part of `random_states` (kind "random") or `shape_states` ("shapes"): `count`
+        states as drawn, (count, n, 2), before `settle`. Only this draws random numbers."""
+
+    def settle(self, states: np.ndarray) -> np.ndarray:
+        """Drawn states (B, n, 2) as this backend holds them at rest (a kinematic thread: as drawn);
+        each row depends on its own input only."""
+        return validate.states(states, n_nodes=self.n_nodes)
 
     def apply(self, states: np.ndarray, node: np.ndarray, target: np.ndarray) -> np.ndarray:
         """Pick up `node` of each state and put it down at `target`.

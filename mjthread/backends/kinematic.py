@@ -32,7 +32,7 @@ import numpy as np
 from mjthread import validate
 from mjthread.backends.base import Backend
 from mjthread.geometry import FIELD_HALF, cell_size
-from mjthread.shapes import named_shapes, random_walks
+from mjthread.shapes import drawn
 
 DEGENERATE = 1e-9
 """Segments shorter than this (field units) are snapped to zero length."""
@@ -88,15 +88,11 @@ class KinematicBackend(Backend):
         self.n_nodes = self.config.n_nodes
         self.spacing = self.config.spacing
 
-    def random_states(self, count: int, rng: np.random.Generator) -> np.ndarray:
-        """Smooth random walks inside the field (see `mjthread.shapes`): (count, n, 2)."""
+    def draw(self, count: int, rng: np.random.Generator, kind: str = "random") -> np.ndarray:
+        """Smooth random walks inside the field, or named shapes within the angle limit, steps of
+        one spacing (`mjthread.shapes`): (count, n, 2)."""
         cfg = self.config
-        return random_walks(count, cfg.n_nodes, cfg.spacing, cfg.max_angle_rad, rng)
-
-    def shape_states(self, count: int, rng: np.random.Generator) -> np.ndarray:
-        """Named shapes within the angle limit, steps of one spacing (`mjthread.shapes`): (count, n, 2)."""
-        cfg = self.config
-        return named_shapes(validate.positive_int(count, "count"), cfg.n_nodes, cfg.spacing, cfg.max_angle_rad, rng)
+        return drawn(kind, validate.positive_int(count, "count"), cfg.n_nodes, cfg.spacing, cfg.max_angle_rad, rng)
 
     def drag_frames(self, states: np.ndarray, node: np.ndarray, target: np.ndarray) -> list[np.ndarray]:
         """The states after every drag sub-step, for pictures: list of (M, n, 2), one per sub-step.

@@ -31,7 +31,7 @@ from mjthread.backends.mujoco_camera import Camera
 from mjthread.backends.mujoco_program import PARKED, pick_and_place, settle_program
 from mjthread.backends.mujoco_scene import MujocoConfig, Scene
 from mjthread.geometry import FIELD_HALF, RESOLUTION
-from mjthread.shapes import named_shapes, random_walks
+from mjthread.shapes import drawn
 
 log = logging.getLogger(__name__)
 
@@ -86,20 +86,16 @@ class MujocoBackend(Backend):
         self._last: mujoco_rollout.Outcome | None = None
         self.scene.rest_height = self._rest_height()
 
-    def random_states(self, count: int, rng: np.random.Generator) -> np.ndarray:
-        """Kinematic random walks (`mjthread.shapes`) laid on the table and settled: (count, n, 2)."""
-        count = validate.positive_int(count, "count")
+    def draw(self, count: int, rng: np.random.Generator, kind: str = "random") -> np.ndarray:
+        """Kinematic random walks or named shapes (`mjthread.shapes`) within `shape_angle`, before
+        they are laid on the table: (count, n, 2)."""
         cfg = self.config
-        walks = random_walks(count, cfg.n_nodes, cfg.spacing, math.radians(cfg.shape_angle), rng)
-        outcome = self._run(walks, settle_program(count), "settle")
-        return self._result(walks, outcome)
+        return drawn(kind, validate.positive_int(count, "count"), cfg.n_nodes, cfg.spacing, math.radians(cfg.shape_angle), rng)
 
-    def shape_states(self, count: int, rng: np.random.Generator) -> np.ndarray:
-        """Named shapes (`mjthread.shapes`) laid on the table and settled: (count, n, 2)."""
-        count = validate.positive_int(count, "count")
-        cfg = self.config
-        shapes = named_shapes(count, cfg.n_nodes, cfg.spacing, math.radians(cfg.shape_angle), rng)
-        return self._result(shapes, self._run(shapes, settle_program(count), "settle"))
+    def settle(self, states: np.ndarray) -> np.ndarray:
+        """Drawn states (B, n, 2) laid on the table and simulated until they rest: (B, n, 2)."""
+        states = validate.states(states, n_nodes=self.n_nodes)
+        return self._result(states, self._run(states, settle_program(len(states)), "settle"))
 
     def apply(self, states: np.ndarray, node: np.ndarray, target: np.ndarray) -> np.ndarray:
         """Pick up `node` of each state and put it down at `target` (see `Backend.apply`).
