@@ -31,28 +31,27 @@ def pm(summary: dict) -> str:
 def study(name: str) -> str:
     data = load(f"{name}.json")
     rows = [f"| variant | policy (mean +- std over {len(data['seeds'])} x 512 tasks) | per seed | heuristic | "
-            "oracle (cells) | picks grasping nothing | minutes per run |", "|---|---|---|---|---|---|---|"]
+            "oracle (cells) | picks grasping nothing |", "|---|---|---|---|---|---|"]
     for variant, v in data["variants"].items():
         done = [s for s in v["per_seed"] if not s.get("unfinished")]
         if not done:
-            rows.append(f"| {variant} | unfinished (resume: the same command) | | | | | |")
+            rows.append(f"| {variant} | unfinished (resume: the same command) | | | | |")
             continue
         p = v["pooled"]
         seeds = ", ".join(f"{s['policy']['mean']:.3f}" for s in done)
-        minutes = np.mean([s["training_seconds"] for s in done]) / 60
         share = np.mean([s["no_manipulation"] for s in done])
         note = "" if v["finished"] else f" ({len(done)} of {len(v['per_seed'])} seeds)"
         rows.append(f"| {variant} | {pm(p['policy'])}{note} | {seeds} | {pm(p['heuristic'])} | {pm(p['oracle_cells'])} | "
-                    f"{100 * share:.0f}% | {minutes:.1f} |")
+                    f"{100 * share:.0f}% |")
         if "last_best" in p:  # the same runs' last best, before the choice on held-out tasks
             last = ", ".join(f"{s['last_best']['mean']:.3f}" for s in done)
-            rows.append(f"| {variant}, the last best instead | {pm(p['last_best'])}{note} | {last} | | | | |")
+            rows.append(f"| {variant}, the last best instead | {pm(p['last_best'])}{note} | {last} | | | |")
     return "\n".join(rows)
 
 
 def supervised() -> str:
-    rows = ["| network | training | hidden activation | supervised CNN | same, pick on the thread | heuristic | training minutes |",
-            "|---|---|---|---|---|---|---|"]
+    rows = ["| network | training | hidden activation | supervised CNN | same, pick on the thread | heuristic |",
+            "|---|---|---|---|---|---|"]
     for path in sorted(HERE.glob("supervised-*.json")):
         d = load(path.name)
         c = d["config"]
@@ -63,7 +62,7 @@ def supervised() -> str:
         if c["layers"] == [[2, 8], [8, 8], [8, 8], [8, 2]]:
             network = "Table I"
         rows.append(f"| {network} | {c['tasks']} one-step tasks x {c['epochs']} epochs | {c['activation']} | {pm(d['supervised'])} | "
-                    f"{pm(d['supervised_pick_on_thread'])} | {pm(d['heuristic'])} | {d['training_seconds'] / 60:.0f} |")
+                    f"{pm(d['supervised_pick_on_thread'])} | {pm(d['heuristic'])} |")
     return "\n".join(rows)
 
 
@@ -147,7 +146,7 @@ def resolution() -> str:
 
 def direct() -> str:
     rows = ["| encoding (paper-one-step settings: population 64, 64 tasks) | generations | final policy (3 x 512 tasks) | per seed | "
-            "best of generation 25 / 50 / 100 / 200 (same tasks) | heuristic | minutes per run |", "|---|---|---|---|---|---|---|"]
+            "best of generation 25 / 50 / 100 / 200 (same tasks) | heuristic |", "|---|---|---|---|---|---|"]
     for label, prefix, key in (("CPPN ensembles (the paper's)", "paper-one-step", "policy_scores"),
                                ("direct: the raw kernels", "direct-paper-one-step", None)):
         runs = [load(f.name) for f in sorted(HERE.glob(f"{prefix}-s*.json"))]
@@ -157,11 +156,10 @@ def direct() -> str:
         per_seed = ", ".join(f"{np.mean(r[key] if key else r['scores']['policy']):.3f}" for r in runs)
         curve = lambda g: np.mean([r["curve"]["best"][g - 1] for r in runs])
         heur = np.concatenate([r["heuristic_scores"] if key else r["scores"]["heuristic"] for r in runs])
-        minutes = np.mean([r["training_seconds"] for r in runs]) / 60
         generations = len(runs[0]["curve"]["best"])
         bests = " / ".join(f"{curve(g):.3f}" if g <= generations else "-" for g in (25, 50, 100, 200))
         rows.append(f"| {label} | {generations} | {scores.mean():.3f} +- {scores.std():.3f} | {per_seed} | "
-                    f"{bests} | {heur.mean():.3f} | {minutes:.0f} |")
+                    f"{bests} | {heur.mean():.3f} |")
     return "\n".join(rows)
 
 
