@@ -10,7 +10,6 @@ results/ (written by the commands that the documents name).
 from __future__ import annotations
 
 import json
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -270,5 +269,19 @@ def table(name: str) -> str:
     return TABLES.get(name, lambda: study(name))()
 
 
+def main(argv: list[str] | None = None) -> int:
+    from lab.cli import parser
+
+    p = parser("python -m lab.report", "Print one results table (markdown) from results/*.json.")
+    p.add_argument("name", nargs="?", default="main", help=f"a table ({', '.join(TABLES)}) or a study's results/NAME.json")
+    name = p.parse_args(argv).name
+    if name not in TABLES and not (HERE / f"{name}.json").is_file():
+        raise ValueError(f"no table {name!r}: name one of {', '.join(TABLES)} or a study with a results/NAME.json")
+    print(table(name), flush=True)
+    return 0
+
+
 if __name__ == "__main__":
-    print(table(sys.argv[1] if len(sys.argv) > 1 else "main"))
+    from lab.cli import run
+
+    run(main, "python -m lab.report")

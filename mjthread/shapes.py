@@ -78,6 +78,8 @@ def drawn(kind: str, count: int, n_nodes: int, spacing: float, max_angle: float,
     """`random_walks` (kind "random") or `named_shapes` (kind "shapes"): (count, n_nodes, 2)."""
     if kind not in DRAWS:
         raise ValueError(f"kind must be one of {', '.join(DRAWS)}, got {kind!r}")
+    if not isinstance(rng, np.random.Generator):
+        raise ValueError(f"rng must be a numpy Generator such as np.random.default_rng(seed), got {rng!r}")
     return DRAWS[kind](count, n_nodes, spacing, max_angle, rng)
 
 

@@ -87,6 +87,8 @@ def make_tasks(backend: Backend, count: int, *, moves: int, rng: np.random.Gener
         raise ValueError(f"threshold must be a finite number >= 0, got {threshold!r}")
     n = backend.n_nodes
     physics = backend if physics is None else physics
+    if not all(callable(getattr(physics, name, None)) for name in ("settle", "apply")):
+        raise ValueError(f"physics must have the backend's settle and apply methods (or be None), got {physics!r}")
     kept: list[Tasks] = []
     have = drawn = 0
     while have < count:
