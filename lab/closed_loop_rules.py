@@ -1,6 +1,6 @@
 """Hand-written rules in the closed loop: do linear pick and place rules improve a state they did not start from?
 
-    .venv/bin/python -m lab.closed_loop_rules        # writes results/closed-loop-hand-rules.json
+    .venv/bin/python -m lab.closed_loop_rules        # writes results/hand-rules-closed-loop.json
 
 On 256 one-step tasks of the 32-node thread (the "final" stream of seed 777), each rule acts
 6 times on what it observes, never stopping; the mean score after every action is recorded.
@@ -79,7 +79,7 @@ def main() -> None:
             curve.append(float(task_score(state, tasks.start, tasks.goal).mean()))
         rows[name] = curve
         print(f"{name:45s} " + " / ".join(f"{v:.3f}" for v in curve), flush=True)
-    write_json(HERE / "closed-loop-hand-rules.json", {
+    write_json(HERE / "hand-rules-closed-loop.json", {
         "tasks": T, "moves": 1, "seed": 777, "actions": ACTIONS, "backend": "kinematic",
         "command": "python -m lab.closed_loop_rules", "per_action": rows})
 
