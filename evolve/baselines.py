@@ -111,10 +111,15 @@ def random_policy(backend: Backend, tasks: Tasks, *, seed: int, resolution: int 
     draws = [np.random.default_rng([seed, int(t)]) for t in index]
     state = tasks.start
     for _ in range(tasks.moves):
-        node = np.array([g.integers(n) for g in draws])
-        cells = np.array([g.integers(resolution, size=2) for g in draws])
-        state = backend.apply(state, node, cell_to_point(cells[:, 0], cells[:, 1], resolution))
+        state = backend.apply(state, *_random_action(draws, n, resolution))
     return task_score(state, tasks.start, tasks.goal)
+
+
+def _random_action(draws: list[np.random.Generator], n: int, resolution: int) -> tuple[np.ndarray, np.ndarray]:
+    """Per task generator: a uniformly random node (B,) and the centre of a uniformly random cell (B, 2)."""
+    node = np.array([g.integers(n) for g in draws])
+    cells = np.array([g.integers(resolution, size=2) for g in draws])
+    return node, cell_to_point(cells[:, 0], cells[:, 1], resolution)
 
 
 def oracle(backend: Backend, tasks: Tasks) -> np.ndarray:
@@ -176,9 +181,7 @@ def closed_loop_baselines(backend: Backend, tasks: Tasks, *, actions: int, seed:
         mismatch = seen
         node, target = heuristic_move(view, goal_view, states["heuristic"])
         states["heuristic"] = backend.apply(states["heuristic"], np.where(active, node, -1), target)
-        node = np.array([g.integers(n) for g in draws])
-        cells = np.array([g.integers(resolution, size=2) for g in draws])
-        states["random"] = backend.apply(states["random"], node, cell_to_point(cells[:, 0], cells[:, 1], resolution))
+        states["random"] = backend.apply(states["random"], *_random_action(draws, n, resolution))
         far = np.sqrt(((states["greedy_oracle"] - goal) ** 2).sum(axis=-1)).argmax(axis=1)
         states["greedy_oracle"] = backend.apply(states["greedy_oracle"], far, goal[rows, far])
         for name, state in states.items():

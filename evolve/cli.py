@@ -36,9 +36,10 @@ def train(args: argparse.Namespace) -> None:
         if given:
             raise ConfigError(f"--resume continues a run with its own config (only --generations may change); drop {', '.join(given)}")
         run = Run.open(args.out)
-        state = run.checkpoint()  # a corrupt or foreign checkpoint or log stops here, before anything is rewritten
-        run.log()
+        state = run.checkpoint()  # a corrupt or foreign checkpoint, log or kernels file stops here, before anything is rewritten
         done = 0 if state is None else state["generation"]
+        run.log(done)
+        run.check_kernels()
         generations = run.config.generations if args.generations is None else args.generations
         if done > generations:
             raise ConfigError(f"--generations {generations}: {run.folder} has already run {done} generations")
@@ -51,7 +52,7 @@ def train(args: argparse.Namespace) -> None:
             run = Run(run.folder, dataclasses.replace(run.config, generations=generations))
             write_json(run.folder / "config.json", run.config.to_dict())
     else:
-        settings = preset(args.preset) if args.preset else {}
+        settings = preset(args.preset) if args.preset is not None else {}
         if args.config:
             settings.update(load_toml(args.config))
         settings.update({name: getattr(args, name) for name in TRAIN_FLAGS if getattr(args, name) is not None})
@@ -64,7 +65,10 @@ def train(args: argparse.Namespace) -> None:
             config = TrainConfig.from_dict(settings, where=where)
         except ConfigError as exc:
             raise _blame(exc, args.set or [], where) from None
-        check_runnable(config)
+        try:
+            check_runnable(config)
+        except ValueError as exc:
+            raise _blame(exc, args.set or [], where) if args.set else exc from None
         out = args.out or Path("runs") / f"{args.preset or 'train'}-{config.backend}-{config.moves}move-seed{config.seed}"
     executor = _executor(args, run.config if args.resume else config)  # Ray's absence stops here, before any write
     try:
@@ -182,11 +186,11 @@ def figures(args: argparse.Namespace) -> None:
     if policy.scores.get("policy"):
         fig.score_distribution({**policy.evaluation, "scores": policy.scores}, out / "scores.png")
         written.append("scores.png")
+    else:
+        print(f"note: {policy.name} has no final evaluation yet (finish training first); skipped scores.png", file=sys.stderr)
     if policy.evaluation.get("policy", {}).get("per_action"):
         fig.actions_curve(policy.evaluation, out / "actions.png")
         written.append("actions.png")
-    else:
-        print(f"note: {policy.name} has no final evaluation yet (finish training first); skipped scores.png", file=sys.stderr)
     print(f"wrote {', '.join(written)} to {out}")
 
 
@@ -244,11 +248,10 @@ def shelve(args: argparse.Namespace) -> None:
     out = args.out or next(iter(shelf.folders()[1:]), None)
     if out is None:
         raise ConfigError("--out: name the shelf folder to write into (or set EVOLVE_SHELF)")
-    policy = shelf.from_run(args.run, name=args.name or Path(args.run).resolve().name, results=args.results)
+    policy = shelf.from_run(args.run, name=Path(args.run).resolve().name if args.name is None else args.name, results=args.results)
     if not policy.evaluation:
         raise ConfigError(f"{args.run} has not finished training (no final.json): only evaluated policies go on a shelf")
-    _writable(Path(out))
-    print(f"wrote {shelf.write(policy, out)}")
+    print(f"wrote {shelf.write(policy, out)}")  # the name is checked before the folder is made
 
 
 def compare(args: argparse.Namespace) -> None:

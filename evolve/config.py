@@ -94,26 +94,21 @@ class TrainConfig:
     """Held-out tasks on which the distinct champions of the run's second half are scored to choose the final policy (0: the last generation's best, the paper's)."""
 
     def __post_init__(self):
-        if self.backend not in BACKENDS:
-            raise ConfigError(f"backend {self.backend!r} is unknown; valid backends: {', '.join(sorted(BACKENDS))}")
         try:
+            validate.choice(self.backend, "backend", sorted(BACKENDS))
             for name, (low, high) in LIMITS.items():  # numpy integers are welcome, and stored as ints
                 object.__setattr__(self, name, validate.integer(getattr(self, name), name, low, high))
             for name in ("threshold", "fitness_clip"):
-                given = getattr(self, name)
-                value = validate.number(given, name, 0.0, 1e9)
-                if not isinstance(given, (int, float)):  # a numpy number, stored as a float
+                value = validate.number(getattr(self, name), name, 0.0, 1e9)
+                if not isinstance(getattr(self, name), (int, float)):  # a numpy number, stored as a float
                     object.__setattr__(self, name, value)
+            validate.boolean(self.elite_memory, "elite_memory")
+            validate.choice(self.goals, "goals", GOALS)
+            validate.choice(self.fitness, "fitness", ("final", "per_action"))
         except ValueError as exc:
             raise ConfigError(str(exc)) from None
-        if not isinstance(self.elite_memory, bool):
-            raise ConfigError(f"elite_memory must be true or false, got {self.elite_memory!r}")
-        if self.goals not in GOALS:
-            raise ConfigError(f"goals must be one of {', '.join(GOALS)}, got {self.goals!r}")
         if self.goals != "moves" and not self.actions:
             raise ConfigError(f"goals {self.goals!r} are not made by moves: set actions (the episode's length) >= 1")
-        if self.fitness not in ("final", "per_action"):
-            raise ConfigError(f"fitness must be final or per_action, got {self.fitness!r}")
         if self.migration_every and self.islands == 1:
             raise ConfigError(f"migration_every {self.migration_every} needs islands > 1 (one population has nowhere to migrate to)")
         if self.elite_memory and self.islands > 1:
@@ -218,6 +213,8 @@ def load_toml(path: str | Path) -> dict:
     """Settings from a TOML file (flat keys as in TrainConfig; [backend_options], [cppn] and
     [policy] tables), or from a JSON file such as a run's own config.json."""
     path = Path(path)
+    if path.suffix.lower() not in (".toml", ".json"):
+        raise ConfigError(f"config file {path}: expected a .toml file (or a run's config.json)")
     try:
         with open(path, "rb") as f:
             if path.suffix.lower() == ".json":

@@ -15,7 +15,6 @@ share unchanged subtrees: a leaf is an int (the input index), a hidden node is t
 from __future__ import annotations
 
 import dataclasses
-import math
 from typing import Union
 
 import numpy as np
@@ -63,8 +62,7 @@ class CPPNConfig:
         validate.integer(self.max_hidden, "max_hidden", 1, MAX_HIDDEN)
         for name in ("weight_range", "scale_range", "shift_range", "value_sigma", "weight_sigma"):
             validate.number(getattr(self, name), name, 0.0, MAX_RANGE)
-        if not isinstance(self.perturb_weights, bool):
-            raise ValueError(f"perturb_weights must be true or false, got {self.perturb_weights!r}")
+        validate.boolean(self.perturb_weights, "perturb_weights")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -222,13 +220,10 @@ def _tree_to_dict(tree: Tree):
 
 def _tree_from_dict(data, where: str) -> Tree:
     if isinstance(data, dict) and set(data) == {"input"}:
-        if data["input"] not in INPUTS:
-            raise ValueError(f"{where}: unknown input {data['input']!r}; valid: {', '.join(INPUTS)}")
-        return INPUTS.index(data["input"])
+        return INPUTS.index(validate.choice(data["input"], f"{where}: input", INPUTS))
     if not isinstance(data, dict) or set(data) != {"op", "weights", "children"}:
         raise ValueError(f"{where}: expected {{'input': ...}} or {{'op', 'weights', 'children'}}")
-    if data["op"] not in OPS:
-        raise ValueError(f"{where}: unknown op {data['op']!r}; valid: {', '.join(OPS)}")
+    validate.choice(data["op"], f"{where}: op", OPS)
     weights, children = data["weights"], data["children"]
     if not isinstance(children, list) or len(children) != 2:
         raise ValueError(f"{where}.children: expected a list of two nodes")
@@ -240,10 +235,4 @@ def _tree_from_dict(data, where: str) -> Tree:
 def _floats(values, count: int, where: str) -> tuple:
     if not isinstance(values, list) or len(values) != count:
         raise ValueError(f"{where}: expected a list of {count} numbers")
-    out = []
-    for v in values:
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-            raise ValueError(f"{where}: {v!r} is not a finite number")
-        out.append(float(v))
-    return tuple(out)
-
+    return tuple(validate.number(v, where) for v in values)

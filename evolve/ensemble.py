@@ -91,6 +91,9 @@ class Ensemble:
     def random(cls, rng: np.random.Generator, architecture: Architecture = Architecture(),
                config: CPPNConfig = CPPNConfig()) -> "Ensemble":
         """A random individual."""
+        for value, name, kind in ((rng, "rng", np.random.Generator), (architecture, "architecture", Architecture), (config, "config", CPPNConfig)):
+            if not isinstance(value, kind):
+                raise ValueError(f"{name} must be of type {kind.__name__}, got {value!r}")
         return cls(tuple(random_cppn(rng, config) for _ in range(architecture.slots)), architecture)
 
     def kernels(self, size: int | None = None, cache: PaintCache | None = None) -> list[np.ndarray]:

@@ -27,7 +27,7 @@ from evolve.ensemble import Ensemble
 from evolve.evaluate import Evaluator, Rollout
 from evolve.policy import PolicyConfig
 from evolve.presets import EXECUTORS
-from mjthread import Tasks, make_backend
+from mjthread import Tasks, make_backend, validate
 
 
 
@@ -135,8 +135,7 @@ class ProcessExecutor:
     """A pool of local worker processes (spawned, each with its own backend and torch threads)."""
 
     def __init__(self, spec: EvaluatorSpec, workers: int, *, timeout: float = 600.0, retries: int = 2):
-        if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
-            raise ValueError(f"--workers must be a positive integer, got {workers!r}")
+        workers = validate.integer(workers, "--workers", 1, 10**6)
         self.spec, self.workers, self.timeout, self.retries = spec, workers, timeout, retries
         self.physics = worker_physics(self)
         self._pool = None
@@ -203,8 +202,7 @@ class RayExecutor:
             import ray
         except ImportError:
             raise ValueError('--executor ray needs Ray: pip install "mjthread[ray]"') from None
-        if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
-            raise ValueError(f"--workers must be a positive integer, got {workers!r}")
+        workers = validate.integer(workers, "--workers", 1, 10**6)
         self.ray, self.spec, self.workers, self.timeout, self.retries = ray, spec, workers, timeout, retries
         self.physics = worker_physics(self)
         self._started = not ray.is_initialized()

@@ -74,8 +74,7 @@ def kernels_figure(ensemble: Ensemble, size: int | None = None) -> np.ndarray:
 
 def learning_curve(log: list[dict], path: Path) -> None:
     """Best and median fitness per generation (lower is better), as a PNG."""
-    plt = _pyplot()
-    fig, ax = plt.subplots(figsize=PLOT_SIZE, dpi=PLOT_DPI)
+    fig, ax = _figure()
     generations = [e["generation"] + 1 for e in log]
     ax.plot(generations, [e["best"] for e in log], label="best")
     ax.plot(generations, [e["median"] for e in log], label="median")
@@ -88,8 +87,7 @@ def learning_curve(log: list[dict], path: Path) -> None:
 
 def score_distribution(final: dict, path: Path) -> None:
     """Histogram of the final per-task scores of the policy beside the baselines it was evaluated with."""
-    plt = _pyplot()
-    fig, ax = plt.subplots(figsize=PLOT_SIZE, dpi=PLOT_DPI)
+    fig, ax = _figure()
     scores = final["scores"]
     bins = np.linspace(0.0, 2.0, 41)
     if not isinstance(scores, dict) or not isinstance(scores.get("policy"), list):
@@ -108,8 +106,7 @@ def score_distribution(final: dict, path: Path) -> None:
 
 def actions_curve(evaluation: dict, path: Path) -> None:
     """A closed-loop evaluation's mean score after each action, the policy beside the baselines, as a PNG."""
-    plt = _pyplot()
-    fig, ax = plt.subplots(figsize=PLOT_SIZE, dpi=PLOT_DPI)
+    fig, ax = _figure()
     for name in ("policy", "heuristic", "random", "greedy_oracle", "envelope"):
         if isinstance(evaluation.get(name), dict) and evaluation[name].get("per_action"):
             curve = evaluation[name]["per_action"]
@@ -123,13 +120,13 @@ def actions_curve(evaluation: dict, path: Path) -> None:
     _save(fig, path)
 
 
-def _pyplot():
+def _figure():
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    return plt
+    return plt.subplots(figsize=PLOT_SIZE, dpi=PLOT_DPI)
 
 
 def _save(fig, path: Path) -> None:

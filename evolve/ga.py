@@ -23,6 +23,7 @@ import numpy as np
 
 from evolve.cppn import CPPNConfig, modify, random_cppn
 from evolve.ensemble import Ensemble
+from mjthread import validate
 
 
 @dataclasses.dataclass(frozen=True)
@@ -45,20 +46,15 @@ class GAConfig:
     """Sub-populations of population / islands individuals, each bred from its own elite (1: one population, the paper's)."""
 
     def __post_init__(self):
-        if isinstance(self.population, bool) or not isinstance(self.population, int) or self.population < 2:
-            raise ValueError(f"population must be an integer >= 2, got {self.population!r}")
+        validate.integer(self.population, "population", 2, 10**7)
         for name in ("elite", "mutation_rate", "modify_share", "replace_share"):
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and 0.0 <= value <= 1.0):
-                raise ValueError(f"{name} must be in [0, 1], got {value!r}")
+            validate.number(getattr(self, name), name, 0.0, 1.0)
         if self.modify_share + self.replace_share > 1.0 + 1e-12:
             raise ValueError("modify_share + replace_share must not exceed 1")
-        if not isinstance(self.distinct_elite, bool):
-            raise ValueError(f"distinct_elite must be true or false, got {self.distinct_elite!r}")
+        validate.boolean(self.distinct_elite, "distinct_elite")
         if self.elite <= 0.0:
             raise ValueError(f"elite must be > 0 (at least one individual is kept), got {self.elite}")
-        if isinstance(self.islands, bool) or not isinstance(self.islands, int) or self.islands < 1:
-            raise ValueError(f"islands must be an integer >= 1, got {self.islands!r}")
+        validate.integer(self.islands, "islands", 1, 10**7)
         if self.population % self.islands or self.population // self.islands < 2:
             raise ValueError(f"islands must divide the population into islands of at least 2, "
                              f"got {self.islands} islands of a population of {self.population}")

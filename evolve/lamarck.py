@@ -23,7 +23,7 @@ from evolve.ensemble import Ensemble
 from evolve.paint import TorchPainter
 from evolve.policy import PolicyConfig
 from evolve.labels import batch_maps, loss, samples
-from mjthread import Backend, make_tasks
+from mjthread import Backend, make_tasks, validate
 
 
 @dataclasses.dataclass(frozen=True)
@@ -43,10 +43,8 @@ class LamarckConfig:
 
     def __post_init__(self):
         for name, low in (("steps", 0), ("individuals", 1), ("tasks", 1), ("batch", 1)):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < low:
-                raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")
-        if not (isinstance(self.learning_rate, (int, float)) and 0 < self.learning_rate < 1):
+            validate.integer(getattr(self, name), name, low, 10**7)
+        if not 0 < validate.number(self.learning_rate, "learning_rate", 0.0, 1.0, open_high=True):
             raise ValueError(f"learning_rate must be in (0, 1), got {self.learning_rate!r}")
 
 

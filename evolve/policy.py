@@ -19,6 +19,7 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
+from mjthread import validate
 from mjthread.geometry import SNAP_RADIUS, cell_to_point, snap_pick
 from mjthread.raster import distance_map
 
@@ -76,15 +77,11 @@ class PolicyConfig:
             raise ValueError(f"inputs must be a non-empty list of names from {', '.join(INPUT_MAPS)}, got {self.inputs!r}")
         if len(set(inputs)) != len(inputs):
             raise ValueError(f"inputs must not repeat a map, got {self.inputs!r}")
-        if self.activation not in ACTIVATIONS:
-            raise ValueError(f"activation must be one of {', '.join(ACTIVATIONS)}, got {self.activation!r}")
-        for name in ("pick_on_thread", "place_on_goal"):
-            if not isinstance(getattr(self, name), bool):
-                raise ValueError(f"{name} must be true or false, got {getattr(self, name)!r}")
-        if self.stop not in STOP_RULES:
-            raise ValueError(f"stop must be one of {', '.join(STOP_RULES)}, got {self.stop!r}")
-        if isinstance(self.stop_below, bool) or not isinstance(self.stop_below, (int, float)) or not 0 <= self.stop_below <= 1:
-            raise ValueError(f"stop_below must be a number in [0, 1], got {self.stop_below!r}")
+        validate.choice(self.activation, "activation", ACTIVATIONS)
+        validate.boolean(self.pick_on_thread, "pick_on_thread")
+        validate.boolean(self.place_on_goal, "place_on_goal")
+        validate.choice(self.stop, "stop", STOP_RULES)
+        validate.number(self.stop_below, "stop_below", 0.0, 1.0)
 
 
 def raster_mismatch(current: np.ndarray, goal: np.ndarray) -> np.ndarray:
@@ -100,7 +97,14 @@ def input_maps(current: np.ndarray, goal: np.ndarray, names: Sequence[str] = ("c
     current = np.asarray(current, dtype=np.float32)
     goal = np.asarray(goal, dtype=np.float32)
     R = current.shape[-1]
-    shape = np.broadcast_shapes(current.shape, goal.shape)
+    unknown = [name for name in names if name not in INPUT_MAPS]
+    if unknown or current.ndim < 2 or current.shape[-2] != R or goal.shape[-2:] != current.shape[-2:]:
+        raise ValueError(f"input_maps: names must come from INPUT_MAPS (unknown: {unknown}) and current, goal be "
+                         f"(..., R, R) rasters of one size, got {current.shape} and {goal.shape}")
+    try:
+        shape = np.broadcast_shapes(current.shape, goal.shape)
+    except ValueError:
+        raise ValueError(f"input_maps: current {current.shape} and goal {goal.shape} do not broadcast") from None
     centres = cell_to_point(*np.meshgrid(np.arange(R), np.arange(R), indexing="ij"), R).astype(np.float32)
     make = {
         "current": lambda: current, "goal": lambda: goal,
@@ -142,10 +146,8 @@ def cnn_forward(kernels: Sequence, observations, *, device: str | torch.device =
     device = torch_device(device)
     weights = _check_kernels(kernels, device)
     x, shared = _check_observations(observations, weights[0].shape[0], weights[0].shape[2], device)
-    if method not in ("auto", "fft", "direct"):
-        raise ValueError(f"method must be 'auto', 'fft' or 'direct', got {method!r}")
-    if activation not in ACTIVATIONS:
-        raise ValueError(f"activation must be one of {', '.join(ACTIVATIONS)}, got {activation!r}")
+    validate.choice(method, "method", ("auto", "fft", "direct"))
+    validate.choice(activation, "activation", ACTIVATIONS)
     P, T, R, k = weights[0].shape[0], x.shape[-4], x.shape[-1], weights[0].shape[-1]
     use_fft = method == "fft" or (method == "auto" and k >= DIRECT_BELOW)
     n = fft_size(R, k)
@@ -199,6 +201,10 @@ def decode(maps, states: np.ndarray, *, snap: float = SNAP_RADIUS, pick_mask=Non
     if states.ndim != 3 or states.shape[0] != maps.shape[0] or states.shape[2] != 2:
         raise ValueError(f"states must have shape ({maps.shape[0]}, n, 2), got {states.shape}")
     B, R = maps.shape[0], maps.shape[-1]
+    for name, mask in (("pick_mask", pick_mask), ("place_mask", place_mask)):
+        if mask is not None and np.shape(mask) != (B, R, R):
+            raise ValueError(f"{name} must have shape ({B}, {R}, {R}), got {np.shape(mask)}")
+    snap = validate.number(snap, "snap", 0.0)
     flat = maps.reshape(B, 2, R * R)
     best = [_masked_argmax(flat[:, k], mask, B, R) for k, mask in ((0, pick_mask), (1, place_mask))]
     pick = cell_to_point(best[0] // R, best[0] % R, R)

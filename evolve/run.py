@@ -35,7 +35,7 @@ from evolve.executors import ExecutorError, LocalExecutor
 from evolve.ga import next_generation, rank
 from evolve.lamarck import tune_population
 from evolve.threads import ThreadGovernor
-from mjthread import Backend, make_backend, make_tasks
+from mjthread import Backend, make_backend, make_tasks, validate
 from mjthread.files import write_json, write_npz, write_text
 
 LOG_KEYS = ("generation", "best", "mean", "median", "worst", "seconds")
@@ -86,6 +86,8 @@ class Run:
 
     @classmethod
     def open(cls, folder: str | Path) -> "Run":
+        if not str(folder):
+            raise RunError("the run folder is an empty path: name a folder")
         folder = Path(folder)
         path = folder / "config.json"
         if not path.is_file():
@@ -106,18 +108,17 @@ class Run:
             theirs = TrainConfig.from_dict(data["config"]).to_dict() if isinstance(data.get("config"), dict) else None
         except ValueError:
             theirs = None
-        if theirs is None or _fixed(theirs) != _fixed(self.config.to_dict()):
+        fixed = lambda config: {k: v for k, v in config.items() if k != "generations"}  # what a resume may not change
+        if theirs is None or fixed(theirs) != fixed(self.config.to_dict()):
             raise RunError(f"{path} belongs to another run: its config differs from {self.folder / 'config.json'}")
         try:
             cppns = [CPPN.from_dict(c, f"{path}: cppns[{k}]") for k, c in enumerate(data["cppns"])]
             population = [self._ensemble(slots, cppns) for slots in data["population"]]
             champions = [(int(c["generation"]), self._ensemble(c["slots"], cppns)) for c in data.get("champions", [])]
             generators = {name: _generator(state) for name, state in data["rng"].items()}
-            generation = data["generation"]
+            generation = validate.integer(data["generation"], "generation", 0, self.config.generations)
         except (KeyError, TypeError, IndexError, ValueError, AttributeError) as exc:
             raise RunError(f"{path} is corrupt: {exc}") from None
-        if isinstance(generation, bool) or not isinstance(generation, int) or generation < 0:
-            raise RunError(f"{path} is corrupt: generation must be an integer >= 0, got {generation!r}")
         streams = {"tasks", "ga"} | ({"lamarck"} if self.config.lamarck_config.steps else set())
         if len(population) != self.config.population or set(generators) != streams:
             raise RunError(f"{path} is corrupt: wrong population size or random streams")
@@ -149,10 +150,10 @@ class Run:
             raise RunError(f"{self.folder} has no checkpoint yet: train it first")
         return state["population"][0]
 
-    def log(self) -> list[dict]:
-        """The generation log entries."""
+    def log(self, generations: int | None = None) -> list[dict]:
+        """The generation log entries; with `generations`, checked to hold each of the first that many."""
         path = self.folder / "log.jsonl"
-        if not path.exists():
+        if not path.exists() and not generations:
             return []
         entries = []
         try:
@@ -170,7 +171,23 @@ class Run:
                                                        for k in LOG_KEYS):
                 raise RunError(f"{path} line {number} is not a generation entry (needs {', '.join(LOG_KEYS)})")
             entries.append(entry)
+        if generations and sorted({e["generation"] for e in entries} & set(range(generations))) != list(range(generations)):
+            raise RunError(f"{path} lacks generations of the first {generations} the run has trained: the log is incomplete")
         return entries
+
+    def check_kernels(self) -> None:
+        """best_kernels.npz, if there, holds one (out, in, k, k) array per layer at the run's resolution."""
+        path, arch = self.folder / "best_kernels.npz", self.config.architecture
+        if not path.exists():
+            return
+        k = arch.kernel_size_at(self.config.resolution)
+        try:
+            with np.load(path, allow_pickle=False) as data:
+                shapes = {name: data[name].shape for name in data.files}
+        except (OSError, ValueError, EOFError) as exc:
+            raise RunError(f"{path} is corrupt (not an .npz of arrays): {exc}") from None
+        if shapes != {f"layer{n}": (o, i, k, k) for n, (i, o) in enumerate(arch.layers)}:
+            raise RunError(f"{path} does not hold this run's kernels (one (out, in, {k}, {k}) array per layer)")
 
     def final(self) -> dict | None:
         """The final evaluation (final.json), checked to hold per-task scores; None before it exists."""
@@ -237,7 +254,7 @@ class Run:
             champions = [c for c in state["champions"] if c[0] < start]
             if start < cfg.generations:
                 self._record_resume(start)
-        log = [entry for entry in self.log() if entry["generation"] < start]
+        log = [entry for entry in self.log(start) if entry["generation"] < start]
         _progress(out, f"run {self.folder}: {cfg.backend} backend, {cfg.moves}-move tasks, population {cfg.population}, "
                        f"{cfg.tasks_per_generation} tasks/generation, "
                        + (f"{cfg.islands} islands, " if cfg.islands > 1 else "") + f"seed {cfg.seed}"
@@ -391,6 +408,7 @@ def evaluate(config: TrainConfig, ensemble: Ensemble, backend: Backend, *, tasks
     entry also holds the mean score after each action (`per_action`), the share solved (score
     < 0.1) and the actions used, beside the closed-loop baselines (`CLOSED_LOOP`)."""
     began = time.perf_counter()
+    tasks = validate.integer(tasks, "tasks", 1, validate.MAX_BATCH)
     moves = config.moves if moves is None else moves
     actions = config.actions if actions is None else actions
     goals = config.goals if goals is None else goals
@@ -475,11 +493,6 @@ def start_record(source: str | Path) -> dict:
             "config": _read_json(source / "config.json"), "scores": {k: final[k] for k in final.get("scores", {}) if k in final}}
 
 
-def _fixed(config: dict) -> dict:
-    """A config without the one field a resume may change (generations)."""
-    return {k: v for k, v in config.items() if k != "generations"}
-
-
 def machines(folder: str | Path) -> list[str]:
     """The CPUs a run folder was trained on: where it started, then each resume's (repeats dropped)."""
     path = Path(folder) / "environment.json"
@@ -510,22 +523,16 @@ def environment() -> dict:
                                 text=True, timeout=5).stdout.strip() or None
     except (OSError, subprocess.SubprocessError):
         commit = None
+    cpuinfo = Path("/proc/cpuinfo").read_text().splitlines() if Path("/proc/cpuinfo").is_file() else []
+    cpu = next((line.split(":", 1)[1].strip() for line in cpuinfo if line.startswith("model name")), None)
     return {
         "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "command": sys.argv, "mjthread": version("mjthread"),
         "git_commit": commit, "python": platform.python_version(), "platform": platform.platform(),
-        "cpu": _cpu_model() or platform.machine(), "cpus": os.cpu_count(), "numpy": np.__version__,
+        "cpu": cpu or platform.machine(), "cpus": os.cpu_count(), "numpy": np.__version__,
         "torch": torch.__version__, "torch_threads": torch.get_num_threads(),
         "threads_follow_load": "OMP_NUM_THREADS" not in os.environ, "mujoco": mujoco.__version__,
         "dm_control": version("dm_control") or version("dm-control"),
     }
-
-
-def _cpu_model() -> str | None:
-    try:
-        with open("/proc/cpuinfo") as f:
-            return next((line.split(":", 1)[1].strip() for line in f if line.startswith("model name")), None)
-    except OSError:
-        return None
 
 
 def format_evaluation(result: dict) -> str:

@@ -63,6 +63,8 @@ def distance(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     b = np.asarray(b, dtype=np.float64)
     if a.shape[-2:] != b.shape[-2:] or a.shape[-1] != 2:
         raise ValueError(f"distance: a {a.shape} and b {b.shape} must both be (..., n, 2) with the same n")
+    if not (np.isfinite(a).all() and np.isfinite(b).all()):
+        raise ValueError("distance: a and b must hold finite node positions (NaN or infinite values given)")
     return np.sqrt(((a - b) ** 2).sum(axis=-1)).mean(axis=-1)
 
 
@@ -84,6 +86,13 @@ def task_score(final: np.ndarray, start: np.ndarray, goal: np.ndarray, *, order_
     for name, arr in (("start", start), ("goal", goal)):
         if arr.shape[-2] != final.shape[-2]:
             raise ValueError(f"{name} has {arr.shape[-2]} nodes per thread but final has {final.shape[-2]}")
+        try:
+            np.broadcast_shapes(final.shape[:-2], start.shape[:-2], arr.shape[:-2])
+        except ValueError:
+            raise ValueError(f"{name} batch {arr.shape[:-2]} does not match final's {final.shape[:-2]} "
+                             f"and start's {start.shape[:-2]}") from None
+    if not isinstance(order_free, (bool, np.bool_)):
+        raise ValueError(f"order_free must be true or false, got {order_free!r}")
     d = order_free_distance if order_free else distance
     return d(final, goal) / d(start, goal)
 

@@ -81,10 +81,9 @@ def make_tasks(backend: Backend, count: int, *, moves: int, rng: np.random.Gener
         raise ValueError(f"backend must be a Backend (see mjthread.make_backend), got {backend!r}")
     if not isinstance(rng, np.random.Generator):
         raise ValueError(f"rng must be a numpy Generator such as np.random.default_rng(seed), got {rng!r}")
-    count = validate.positive_int(count, "count")
+    count = validate.integer(count, "count", 1, validate.MAX_BATCH)
     moves = validate.positive_int(moves, "moves")
-    if isinstance(threshold, bool) or not (isinstance(threshold, (int, float)) and math.isfinite(threshold) and threshold >= 0):
-        raise ValueError(f"threshold must be a finite number >= 0, got {threshold!r}")
+    threshold = validate.number(threshold, "threshold", 0.0)
     n = backend.n_nodes
     physics = backend if physics is None else physics
     if not all(callable(getattr(physics, name, None)) for name in ("settle", "apply")):

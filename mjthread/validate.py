@@ -8,6 +8,10 @@ from mjthread.geometry import FIELD_HALF
 
 FIELD_TOLERANCE = 1e-9
 """States may stray this far outside the field (rounding) before they are rejected."""
+MAX_BATCH = 10**6
+"""The most states one call draws or makes (beyond it a batch would not fit in memory)."""
+MAX_PICTURE = 4096
+"""The largest picture side, pixels."""
 
 
 def states(value, *, name: str = "states", n_nodes: int | None = None, batched: bool = True) -> np.ndarray:
@@ -64,6 +68,20 @@ def number(value, name: str, low: float = -np.inf, high: float = np.inf, *, open
     if not (np.isfinite(value) and low <= value and (value < high if open_high else value <= high)):
         raise ValueError(f"{name} must be a finite number in {bound}, got {value!r}")
     return float(value)
+
+
+def choice(value, name: str, options) -> str:
+    """`value` if it is one of the strings `options`."""
+    if not isinstance(value, str) or value not in options:
+        raise ValueError(f"{name} must be one of {', '.join(options)}, got {value!r}")
+    return value
+
+
+def boolean(value, name: str) -> bool:
+    """True or False (Python or numpy)."""
+    if not isinstance(value, (bool, np.bool_)):
+        raise ValueError(f"{name} must be true or false, got {value!r}")
+    return bool(value)
 
 
 def positive_int(value, name: str, minimum: int = 1) -> int:

@@ -119,6 +119,13 @@ CLI = [
     ("tasks threshold nan", lambda w, r: ["tasks", "--threshold", "nan", "--out", "t.png"], "mjthread", "threshold"),
     ("tasks unknown picture format", lambda w, r: ["tasks", "--out", "t.txt"], "mjthread", "--out"),
     ("tasks unknown goals", lambda w, r: ["tasks", "--goals", "circle", "--out", "t.png"], "mjthread", "--goals"),
+    ("a --set the backend refuses", lambda w, r: ["train", "--backend", "kinematic", "--set", "backend_options.n_nodes=100000000"],
+     "evolve", "--set backend_options.n_nodes=100000000"),
+    ("config of another suffix", lambda w, r: (w.joinpath("c.yaml").write_text("seed = 1"), ["train", "--config", "c.yaml"])[1], "evolve", "c.yaml"),
+    ("empty preset", lambda w, r: ["train", "--preset", "", "--out", "new"], "evolve", "preset"),
+    ("shelve under an empty name", lambda w, r: ["shelve", "run", "--name", "", "--out", "shelf"], "evolve", "--name"),
+    ("resume with garbage kernels", lambda w, r: (r.joinpath("best_kernels.npz").write_bytes(b"x"), ["train", "--resume", "--out", "run", "--generations", "3"])[1],
+     "evolve", "best_kernels.npz"),
     ("train an infinite --set", lambda w, r: ["train", "--backend", "kinematic", "--set", "cppn.weight_range=inf", "--out", "new"],
      "evolve", "--set cppn.weight_range=inf"),
     ("train a --set that breaks the network", lambda w, r: ["train", "--backend", "kinematic", "--set", "kernel_size=4", "--out", "new"],
@@ -166,6 +173,9 @@ BROKEN_FILES = {  # file of a run folder -> (how it is broken, what the error li
     "log.jsonl corrupt": (lambda r: r.joinpath("log.jsonl").write_text("{\n"), "log.jsonl"),
     "final.json without scores": (lambda r: r.joinpath("final.json").write_text('{"tasks": 3}'), "final.json"),
     "environment.json not an object": (lambda r: r.joinpath("environment.json").write_text("[]"), "environment.json"),
+    "best_kernels.npz garbage": (lambda r: r.joinpath("best_kernels.npz").write_bytes(b"not a zip"), "best_kernels.npz"),
+    "best_kernels.npz of another network": (lambda r: np.savez(r / "best_kernels.npz", layer0=np.zeros((2, 2, 3, 3))), "best_kernels.npz"),
+    "log.jsonl empty": (lambda r: r.joinpath("log.jsonl").write_text(""), "log.jsonl"),
 }
 """Every file a RUN folder's reader checks before anything is written."""
 READERS = {"evaluate": ["evaluate", "run"], "video": ["video", "run", "--out", "v.gif"],
@@ -241,6 +251,21 @@ API = [
     ("draw count zero", lambda: backend.draw(0, np.random.default_rng(0)), "count"),
     ("settle NaN states", lambda: backend.settle(np.full((1, 10, 2), np.nan)), "states"),
     ("settle states of another thread", lambda: backend.settle(states[:, :5]), "states"),
+    ("backend huge thread", lambda: mjthread.make_backend("kinematic", n_nodes=10**12), "n_nodes"),
+    ("score batches that do not match", lambda: mjthread.task_score(states, states, states[:1].repeat(3, 0)), "goal"),
+    ("score order_free a string", lambda: mjthread.task_score(states, states, states, order_free="yes"), "order_free"),
+    ("distance to infinity", lambda: mjthread.distance(states, np.full_like(states, np.inf)), "distance"),
+    ("render a huge picture", lambda: backend.render(states, size=10**6), "size"),
+    ("shapes beyond memory", lambda: backend.shape_states(10**10, np.random.default_rng(0)), "count"),
+    ("tasks beyond memory", lambda: mjthread.make_tasks(backend, 10**10, moves=1, rng=np.random.default_rng(0)), "count"),
+    ("random ensemble of a string architecture", lambda: evolve.Ensemble.random(np.random.default_rng(0), "big"), "architecture"),
+    ("random ensemble from an int", lambda: evolve.Ensemble.random(0), "rng"),
+    ("input maps of an unknown name", lambda: evolve.input_maps(observations[:, 0], observations[:, 0], ("current", "bogus")), "input_maps"),
+    ("input maps that do not broadcast", lambda: evolve.input_maps(observations[:, 0], observations[:1, 0].repeat(3, 0)), "input_maps"),
+    ("decode negative snap", lambda: evolve.decode(np.zeros((2, 2, 8, 8)), states, snap=-1), "snap"),
+    ("decode mask of another shape", lambda: evolve.decode(np.zeros((2, 2, 8, 8)), states, pick_mask=np.ones(3, bool)), "pick_mask"),
+    ("cnn method unknown", lambda: evolve.cnn_forward(kernels, observations, method="winograd"), "method"),
+    ("policy of an int", lambda: evolve.load_policy(123), "policy"),
     ("tasks unknown goals", lambda: mjthread.make_tasks(backend, 2, moves=1, rng=np.random.default_rng(0), goals="lines"), "goals"),
     ("score NaN states", lambda: mjthread.task_score(states * np.nan, states, states), "final"),
     ("score complex states", lambda: mjthread.task_score(states + 0j, states, states), "final"),
@@ -279,3 +304,5 @@ def test_numpy_scalars_are_good_input():
     assert json.loads(json.dumps(config.to_dict()))["threshold"] == 0.2
     assert len(mjthread.make_tasks(backend, np.int32(3), moves=np.int64(1), rng=np.random.default_rng(0))) == 3
     assert evolve.Architecture(((np.int64(2), 2),), np.int16(5)).kernel_size == 5
+    assert mjthread.make_backend("kinematic", n_nodes=np.int64(12)).n_nodes == 12
+    assert len(mjthread.make_tasks(backend, 2, moves=1, rng=np.random.default_rng(0), threshold=np.float32(0.1))) == 2

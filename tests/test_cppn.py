@@ -119,8 +119,8 @@ def test_root_stays_hidden_when_it_is_the_only_hidden_node():
     "mutate, match",
     [
         (lambda d: d.pop("scale"), "cppn"),
-        (lambda d: d["tree"].update(op="sqrt"), "unknown op"),
-        (lambda d: d["tree"]["children"][0].update(input="z"), "unknown input"),
+        (lambda d: d["tree"].update(op="sqrt"), "cppn.tree: op must be one of"),
+        (lambda d: d["tree"]["children"][0].update(input="z"), r"children\[0\]: input must be one of"),
         (lambda d: d.__setitem__("shift", [0, 0, 0]), "shift"),
         (lambda d: d["tree"].__setitem__("weights", [1.0, "a"]), "weights"),
         (lambda d: d.__setitem__("tree", {"input": "x"}), "root"),

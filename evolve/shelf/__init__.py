@@ -146,10 +146,10 @@ def read(path: str | Path) -> Policy:
 
 def load(name_or_path: str | Path) -> Policy:
     """A policy by shelf name, or from a policy file, a run folder or a run's best.json."""
+    if not isinstance(name_or_path, (str, os.PathLike)) or not str(name_or_path):
+        raise PolicyError(f"policy: give a shelf name or a file (`evolve policies` lists the shelf), got {name_or_path!r}")
     text = str(name_or_path)
     path = Path(text)
-    if not text:
-        raise PolicyError("--policy: empty name; `evolve policies` lists the shelf")
     if path.is_dir() or path.name == "best.json":
         return from_run(path.parent if path.name == "best.json" else path)
     if path.suffix.lower() == ".json" or os.sep in text:
@@ -178,7 +178,9 @@ def from_run(folder: str | Path, name: str | None = None, results: str | None = 
                       **{k: final[k] for k in SUMMARY_KEYS if k in final},
                       **({"no_manipulation": final["no_manipulation"]} if "no_manipulation" in final else {})}
         scores = {k: [round(v, 6) for v in final["scores"][k]] for k in ("policy", "heuristic") if k in final["scores"]}
-    log = run.log()
+    state = run.checkpoint()
+    log = run.log(state["generation"] if state else None)
+    run.check_kernels()
     environment = run.recorded_environment()
     provenance = {
         "run": run.folder.name, "commit": environment.get("git_commit"), "machines": machines(run.folder),
@@ -187,7 +189,7 @@ def from_run(folder: str | Path, name: str | None = None, results: str | None = 
         "training_seconds": (final or {}).get("training_seconds"), "results": results,
         "curve": {"best": [round(e["best"], 4) for e in log], "median": [round(e["median"], 4) for e in log]},
     }
-    return Policy(name or run.folder.name, run.config, ensemble, evaluation, provenance, scores)
+    return Policy(run.folder.name if name is None else name, run.config, ensemble, evaluation, provenance, scores)
 
 
 def write(policy: Policy, folder: str | Path) -> Path:
@@ -195,6 +197,7 @@ def write(policy: Policy, folder: str | Path) -> Path:
     if not policy.name or any(c in policy.name for c in "/\\") or policy.name.startswith("."):
         raise PolicyError(f"--name {policy.name!r}: a policy name is a plain file name (no folders)")
     path = Path(folder) / f"{policy.name}.json"
+    path.parent.mkdir(parents=True, exist_ok=True)
     write_text(path, json.dumps(policy.to_dict(), separators=(",", ":")) + "\n")
     return path
 

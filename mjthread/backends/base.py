@@ -80,7 +80,7 @@ class Backend(abc.ABC):
         from mjthread.render import START, blank, draw_thread
 
         states = validate.states(states, n_nodes=self.n_nodes)
-        size = validate.positive_int(size, "size")
+        size = validate.integer(size, "size", 8, validate.MAX_PICTURE)
         images = np.stack([blank(size) for _ in states])
         for image, state in zip(images, states):
             draw_thread(image, state, START, max(1.5, size / 120))

@@ -55,18 +55,14 @@ class KinematicConfig:
     """The paper's literal model: neighbour distance at most `spacing` (False: exactly `spacing`)."""
 
     def __post_init__(self):
-        if isinstance(self.n_nodes, bool) or not isinstance(self.n_nodes, int) or self.n_nodes < 2:
-            raise ValueError(f"n_nodes must be an integer >= 2, got {self.n_nodes!r}")
-        if not (0.0 < self.spacing <= 0.5):
-            raise ValueError(f"spacing must be in (0, 0.5], got {self.spacing!r}")
-        if not (0.0 < self.max_angle < 180.0):
-            raise ValueError(f"max_angle must be in (0, 180) degrees, got {self.max_angle!r}")
-        if not isinstance(self.extensible, bool):
-            raise ValueError(f"extensible must be true or false, got {self.extensible!r}")
-        if not (0.0 < self.substep <= 1.0):
-            raise ValueError(f"substep must be in (0, 1], got {self.substep!r}")
+        object.__setattr__(self, "n_nodes", validate.integer(self.n_nodes, "n_nodes", 2, validate.MAX_BATCH))
+        for name, high in (("spacing", 0.5), ("max_angle", 180.0), ("substep", 1.0)):
+            value = validate.number(getattr(self, name), name, 0.0, high)
+            if value == 0.0 or (name == "max_angle" and value == high):
+                raise ValueError(f"{name} must be in (0, {high:g}{')' if name == 'max_angle' else ']'}, got {value!r}")
+        object.__setattr__(self, "extensible", validate.boolean(self.extensible, "extensible"))
         if (self.n_nodes - 1) * self.spacing >= 2.0 * FIELD_HALF:
-            raise ValueError(f"a thread of {self.n_nodes} nodes at spacing {self.spacing} does not fit the field")
+            raise ValueError(f"n_nodes {self.n_nodes} at spacing {self.spacing:g} make a thread longer than the field is wide")
 
     @property
     def max_angle_rad(self) -> float:
@@ -92,7 +88,7 @@ class KinematicBackend(Backend):
         """Smooth random walks inside the field, or named shapes within the angle limit, steps of
         one spacing (`mjthread.shapes`): (count, n, 2)."""
         cfg = self.config
-        return drawn(kind, validate.positive_int(count, "count"), cfg.n_nodes, cfg.spacing, cfg.max_angle_rad, rng)
+        return drawn(kind, validate.integer(count, "count", 1, validate.MAX_BATCH), cfg.n_nodes, cfg.spacing, cfg.max_angle_rad, rng)
 
     def drag_frames(self, states: np.ndarray, node: np.ndarray, target: np.ndarray) -> list[np.ndarray]:
         """The states after every drag sub-step, for pictures: list of (M, n, 2), one per sub-step.

@@ -90,7 +90,7 @@ class MujocoBackend(Backend):
         """Kinematic random walks or named shapes (`mjthread.shapes`) within `shape_angle`, before
         they are laid on the table: (count, n, 2)."""
         cfg = self.config
-        return drawn(kind, validate.positive_int(count, "count"), cfg.n_nodes, cfg.spacing, math.radians(cfg.shape_angle), rng)
+        return drawn(kind, validate.integer(count, "count", 1, validate.MAX_BATCH), cfg.n_nodes, cfg.spacing, math.radians(cfg.shape_angle), rng)
 
     def settle(self, states: np.ndarray) -> np.ndarray:
         """Drawn states (B, n, 2) laid on the table and simulated until they rest: (B, n, 2)."""
@@ -194,7 +194,7 @@ class MujocoBackend(Backend):
             gripper = np.asarray(gripper, dtype=np.float64)
             if gripper.shape != (len(positions), 3) or not np.isfinite(gripper).all():
                 raise ValueError(f"gripper must be finite, shape ({len(positions)}, 3), got {gripper.shape}")
-        return self.camera.frames(positions, size=size, gripper=gripper)
+        return self.camera.frames(positions, size=validate.integer(size, "size", 8, validate.MAX_PICTURE), gripper=gripper)
 
     @property
     def camera(self) -> Camera:

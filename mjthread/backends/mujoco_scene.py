@@ -10,13 +10,13 @@ from __future__ import annotations
 
 import dataclasses
 import importlib.resources
-import math
 import os
 from pathlib import Path
 
 import mujoco
 import numpy as np
 
+from mjthread import validate
 from mjthread.geometry import FIELD_HALF, cell_size
 
 SCENE = ("mjthread.assets", "thread.xml")
@@ -91,39 +91,33 @@ class MujocoConfig:
 
     def __post_init__(self):
         def positive(name, value):
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
+            if validate.number(value, name) <= 0:
                 raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
 
         def integer(name, value, minimum):
-            if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
-                raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
+            object.__setattr__(self, name, validate.integer(value, name, minimum, validate.MAX_BATCH))
 
         integer("n_nodes", self.n_nodes, 3)
         for name in ("spacing", "radius", "mass", "timestep", "contact_timeconst", "edge_timeconst", "weld_timeconst",
                      "lift", "speed", "rest_speed", "settle"):
             positive(name, getattr(self, name))
         for name in ("young", "damping", "drag", "friction", "rolling_friction", "hold", "glide"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
-                raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
-        if not (isinstance(self.poisson, (int, float)) and 0.0 <= self.poisson < 0.5):
-            raise ValueError(f"poisson must be in [0, 0.5), got {self.poisson!r}")
+            validate.number(getattr(self, name), name, 0.0)
+        validate.number(self.poisson, "poisson", 0.0, 0.5, open_high=True)
         if self.radius >= self.spacing / 2:
             raise ValueError(f"radius must be below spacing / 2 = {self.spacing / 2:g}, got {self.radius!r}")
         if (self.n_nodes - 1) * self.spacing >= 2.0 * FIELD_HALF:
-            raise ValueError(f"a thread of {self.n_nodes} nodes at spacing {self.spacing} does not fit the field")
+            raise ValueError(f"n_nodes {self.n_nodes} at spacing {self.spacing:g} make a thread longer than the field is wide")
         if self.lift >= RIM_HEIGHT:
             raise ValueError(f"lift must stay below the table's rim ({RIM_HEIGHT}), got {self.lift!r}")
         integer("check_every", self.check_every, 1)
-        if not (isinstance(self.stretch_limit, (int, float)) and self.stretch_limit > 1.0):
+        if validate.number(self.stretch_limit, "stretch_limit") <= 1.0:
             raise ValueError(f"stretch_limit must be a number > 1, got {self.stretch_limit!r}")
         integer("threads", self.threads, 0)
-        if self.observation not in OBSERVATIONS:
-            raise ValueError(f"observation must be one of {', '.join(OBSERVATIONS)}, got {self.observation!r}")
-        if self.camera not in CAMERA_VIEWS:
-            raise ValueError(f"camera must be one of {', '.join(CAMERA_VIEWS)}, got {self.camera!r}")
+        validate.choice(self.observation, "observation", OBSERVATIONS)
+        validate.choice(self.camera, "camera", CAMERA_VIEWS)
         integer("render_scale", self.render_scale, 1)
-        if not (isinstance(self.shape_angle, (int, float)) and 0.0 < self.shape_angle < 180.0):
+        if not 0.0 < validate.number(self.shape_angle, "shape_angle") < 180.0:
             raise ValueError(f"shape_angle must be in (0, 180) degrees, got {self.shape_angle!r}")
 
     def steps(self, seconds) -> np.ndarray:
