@@ -34,7 +34,7 @@ from evolve.ensemble import population_kernels
 from evolve.config import TrainConfig
 from evolve.policy import _softmax_maps
 from evolve.run import Run
-from mjthread import make_backend, make_tasks, rasterize
+from mjthread import make_backend, make_tasks, provenance, rasterize
 
 
 def conv2d_seconds_per_generation(tasks_per_generation: int, moves: int, individuals: int = 4) -> float:
@@ -82,7 +82,7 @@ def under_load(args) -> None:
             if spinner is not None:
                 spinner.kill()
     samples, rows = rows, {key: float(np.median(values)) for key, values in rows.items()}
-    cpu = next((line.split(":", 1)[1].strip() for line in open("/proc/cpuinfo") if line.startswith("model name")), "unknown")
+    cpu = provenance.cpu_model()
     print(f"machine: {os.cpu_count()} cores, {cpu}; seconds per {args.backend} generation ({args.moves}-move, paper scale):")
     table = []
     for busy in (False, True):

@@ -23,7 +23,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
 import tempfile
 import time
 from pathlib import Path
@@ -36,7 +35,7 @@ from evolve.evaluate import Evaluator
 from evolve.config import TrainConfig
 from evolve.executors import EvaluatorSpec, LocalExecutor, ProcessExecutor, RayExecutor
 from evolve.run import Run
-from mjthread import make_backend, make_tasks
+from mjthread import make_backend, make_tasks, provenance
 
 OPTIONS = {"mujoco": {"observation": "raster"}, "kinematic": {}}
 """Backend options of the benchmark (the physics backend observes by rasterizing, as in training)."""
@@ -121,11 +120,7 @@ def main() -> None:
     p.add_argument("--train", action="store_true", help="whole generations of evolve train on physics instead")
     p.add_argument("--generations", type=int, default=4, help="with --train: generations per run (default 4)")
     args = p.parse_args()
-    cpu = platform.processor() or platform.machine()
-    try:
-        cpu = next(line.split(":", 1)[1].strip() for line in open("/proc/cpuinfo") if line.startswith("model name"))
-    except (OSError, StopIteration):
-        pass
+    cpu = provenance.cpu_model()
     rows = []
     if args.train:
         print(f"machine: {os.cpu_count()} cores, {cpu}; evolve train on physics, population 64 x 64 one-step tasks, "

@@ -18,6 +18,7 @@ import numpy as np
 from evolve.presets import EXECUTORS, PRESETS, ConfigError
 from mjthread import BACKENDS
 from mjthread.cli import OneLineParser, bounded_int, output_path, positive_float
+from mjthread.provenance import version
 from mjthread.tasks import GOALS
 
 TRAIN_FLAGS = ("backend", "moves", "actions", "goals", "generations", "population", "tasks", "seed", "device")
@@ -68,7 +69,7 @@ def train(args: argparse.Namespace) -> None:
         try:
             check_runnable(config)
         except ValueError as exc:
-            raise _blame(exc, args.set or [], where) if args.set else exc from None
+            raise _blame(exc, args.set or [], where, strict=True) from None
         out = args.out or Path("runs") / f"{args.preset or 'train'}-{config.backend}-{config.moves}move-seed{config.seed}"
     executor = _executor(args, run.config if args.resume else config)  # Ray's absence stops here, before any write
     try:
@@ -81,12 +82,12 @@ def train(args: argparse.Namespace) -> None:
     print(run.folder / "final.json")
 
 
-def _blame(error: Exception, assignments: list[str], where: str) -> ConfigError:
+def _blame(error: Exception, assignments: list[str], where: str, strict: bool = False) -> ConfigError:
     """The config error `error`, named by the --set KEY=VALUE that caused it (the one whose key
-    the message names, else all of them)."""
+    the message names, else all of them; `strict`: else none)."""
     message = str(error).removeprefix(f"{where}: ")
     keys = [a for a in assignments if a.partition("=")[0].strip().split(".")[-1] in message]
-    culprits = keys[-1:] or assignments
+    culprits = keys[-1:] or ([] if strict else assignments)
     if not culprits:
         return ConfigError(str(error))
     return ConfigError(f"--set {' '.join(culprits)}: {message}")
@@ -248,6 +249,8 @@ def shelve(args: argparse.Namespace) -> None:
     out = args.out or next(iter(shelf.folders()[1:]), None)
     if out is None:
         raise ConfigError("--out: name the shelf folder to write into (or set EVOLVE_SHELF)")
+    if args.results is not None and not Path(args.results).is_file():
+        raise ConfigError(f"--results {args.results}: no such results file")
     policy = shelf.from_run(args.run, name=Path(args.run).resolve().name if args.name is None else args.name, results=args.results)
     if not policy.evaluation:
         raise ConfigError(f"{args.run} has not finished training (no final.json): only evaluated policies go on a shelf")
@@ -268,7 +271,7 @@ def compare(args: argparse.Namespace) -> None:
     final, config = mine.evaluation, mine.config
     if not final:
         raise ConfigError(f"{args.run} has not finished training (no final.json)")
-    other, note = (shelf.load(args.policy), "chosen by --policy") if args.policy else \
+    other, note = (shelf.load(args.policy), "chosen by --policy") if args.policy is not None else \
         (shelf.best(config.backend, config.moves, config.backend_options), f"the shelf's best trained on {config.backend}")
     if other is None:
         other = shelf.best("kinematic", config.moves, {})
@@ -313,15 +316,6 @@ def _writable(folder: Path) -> None:
         raise ConfigError(f"output folder {folder} is not writable")
 
 
-def _version() -> str:
-    from importlib import metadata
-
-    try:
-        return metadata.version("mjthread")
-    except metadata.PackageNotFoundError:
-        return "unknown (not installed)"
-
-
 positive = bounded_int(1, 10**7)
 eval_tasks = bounded_int(1, 100_000)
 """--tasks of evaluate: fresh evaluation tasks (beyond 100,000 one evaluation would take hours)."""
@@ -341,7 +335,7 @@ def _source(command: argparse.ArgumentParser) -> None:
 
 def parser() -> argparse.ArgumentParser:
     p = OneLineParser(prog="evolve", description="Evolve CPPN-CNN policies for thread manipulation.")
-    p.add_argument("--version", action="version", version=f"evolve (mjthread) {_version()}")
+    p.add_argument("--version", action="version", version=f"evolve (mjthread) {version('mjthread') or 'unknown (not installed)'}")
     sub = p.add_subparsers(dest="command", required=True, parser_class=OneLineParser)
 
     t = sub.add_parser("train", help="evolve a policy; writes a run folder")

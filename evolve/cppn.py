@@ -90,7 +90,10 @@ class CPPN:
         """Inverse of `to_dict`; a malformed description raises ValueError naming `where`."""
         if not isinstance(data, dict) or set(data) != {"tree", "scale", "shift"}:
             raise ValueError(f"{where}: expected an object with keys tree, scale, shift")
-        tree = _tree_from_dict(data["tree"], f"{where}.tree")
+        try:
+            tree = _tree_from_dict(data["tree"], f"{where}.tree")
+        except RecursionError:
+            raise ValueError(f"{where}.tree: nested too deep (a genome has at most {MAX_HIDDEN} hidden nodes)") from None
         if isinstance(tree, int):
             raise ValueError(f"{where}.tree: the root must be a hidden node")
         return cls(tree, _floats(data["scale"], 4, f"{where}.scale"), _floats(data["shift"], 4, f"{where}.shift"))

@@ -63,11 +63,14 @@ class Architecture:
 
     def per_layer(self, flat):
         """Kernels (..., slots, k, k), numpy or torch, -> per layer, each (..., out, in, k, k)."""
+        if getattr(flat, "ndim", 0) < 3 or flat.shape[-3] != self.slots:
+            raise ValueError(f"per_layer: kernels must be (..., {self.slots}, k, k), got {getattr(flat, 'shape', type(flat).__name__)}")
         lead, k = flat.shape[:-3], flat.shape[-1]
         return [flat[..., s, :, :].reshape(*lead, o, i, k, k) for s, (i, o) in zip(self.layer_slots, self.layers)]
 
     def kernel_size_at(self, resolution: int, base_resolution: int = 48) -> int:
         """Kernel side for another field resolution, scaled with it and kept odd (96 -> 33)."""
+        resolution, base_resolution = (validate.integer(v, n, 1, 10**4) for v, n in ((resolution, "resolution"), (base_resolution, "base_resolution")))
         return int(round((self.kernel_size - 1) * resolution / base_resolution)) // 2 * 2 + 1
 
     def to_dict(self) -> dict:
@@ -101,7 +104,9 @@ class Ensemble:
 
         `size` defaults to the architecture's kernel size; any size works (resolution-free).
         """
-        size = self.architecture.kernel_size if size is None else size
+        size = self.architecture.kernel_size if size is None else validate.integer(size, "size", 1, MAX_KERNEL)
+        if cache is not None and not isinstance(cache, PaintCache):
+            raise ValueError(f"cache must be a PaintCache, got {cache!r}")
         flat = cache.kernels(self.cppns, size) if cache is not None else paint(self.cppns, size)
         return self.architecture.per_layer(flat)
 

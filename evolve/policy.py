@@ -97,7 +97,7 @@ def input_maps(current: np.ndarray, goal: np.ndarray, names: Sequence[str] = ("c
     current = np.asarray(current, dtype=np.float32)
     goal = np.asarray(goal, dtype=np.float32)
     R = current.shape[-1]
-    unknown = [name for name in names if name not in INPUT_MAPS]
+    unknown = [name for name in names if name not in INPUT_MAPS] if len(names) else ["(no names)"]
     if unknown or current.ndim < 2 or current.shape[-2] != R or goal.shape[-2:] != current.shape[-2:]:
         raise ValueError(f"input_maps: names must come from INPUT_MAPS (unknown: {unknown}) and current, goal be "
                          f"(..., R, R) rasters of one size, got {current.shape} and {goal.shape}")
@@ -201,6 +201,8 @@ def decode(maps, states: np.ndarray, *, snap: float = SNAP_RADIUS, pick_mask=Non
     if states.ndim != 3 or states.shape[0] != maps.shape[0] or states.shape[2] != 2:
         raise ValueError(f"states must have shape ({maps.shape[0]}, n, 2), got {states.shape}")
     B, R = maps.shape[0], maps.shape[-1]
+    if not np.isfinite(maps).all():
+        raise ValueError("maps contain NaN or infinite values")
     for name, mask in (("pick_mask", pick_mask), ("place_mask", place_mask)):
         if mask is not None and np.shape(mask) != (B, R, R):
             raise ValueError(f"{name} must have shape ({B}, {R}, {R}), got {np.shape(mask)}")

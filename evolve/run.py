@@ -35,7 +35,7 @@ from evolve.executors import ExecutorError, LocalExecutor
 from evolve.ga import next_generation, rank
 from evolve.lamarck import tune_population
 from evolve.threads import ThreadGovernor
-from mjthread import Backend, make_backend, make_tasks, validate
+from mjthread import Backend, make_backend, make_tasks, provenance, validate
 from mjthread.files import write_json, write_npz, write_text
 
 LOG_KEYS = ("generation", "best", "mean", "median", "worst", "seconds")
@@ -67,7 +67,9 @@ class Run:
     @classmethod
     def create(cls, folder: str | Path, config: TrainConfig) -> "Run":
         """A new run folder for `config`; everything is checked before the first file is written."""
-        folder = Path(folder)
+        if not isinstance(config, TrainConfig):
+            raise RunError(f"config must be a TrainConfig (TrainConfig.from_dict makes one), got {type(config).__name__}")
+        folder = _folder(folder)
         if (folder / "config.json").exists() or (folder / "checkpoint.json").exists():
             raise RunError(f"{folder} already holds a run: pass --resume to continue it, or choose another --out")
         if folder.exists() and not folder.is_dir():
@@ -86,9 +88,7 @@ class Run:
 
     @classmethod
     def open(cls, folder: str | Path) -> "Run":
-        if not str(folder):
-            raise RunError("the run folder is an empty path: name a folder")
-        folder = Path(folder)
+        folder = _folder(folder)
         path = folder / "config.json"
         if not path.is_file():
             raise RunError(f"{folder} is not a run folder (no config.json)")
@@ -140,6 +140,8 @@ class Run:
     def best(self) -> Ensemble:
         """The best ensemble saved so far (best.json, else the checkpoint's elite)."""
         path = self.folder / "best.json"
+        if path.exists() and not path.is_file():
+            raise RunError(f"{path} is not a regular file")
         if path.is_file():
             try:
                 return Ensemble.from_json(path.read_text())
@@ -152,6 +154,7 @@ class Run:
 
     def log(self, generations: int | None = None) -> list[dict]:
         """The generation log entries; with `generations`, checked to hold each of the first that many."""
+        generations = None if generations is None else validate.integer(generations, "generations", 0, 10**7)
         path = self.folder / "log.jsonl"
         if not path.exists() and not generations:
             return []
@@ -200,6 +203,11 @@ class Run:
                                                    for v in scores.values()) or "policy" not in scores \
                 or not all(k in data for k in ("tasks", "moves", "backend")):
             raise RunError(f"{path} is not a final evaluation (needs tasks, moves, backend and per-task scores)")
+        try:
+            for key, high in (("tasks", validate.MAX_BATCH), ("moves", 100)):
+                validate.integer(data[key], key, 1, high)
+        except ValueError as exc:
+            raise RunError(f"{path}: {exc}") from None
         return data
 
     def backend(self, name: str | None = None) -> Backend:
@@ -261,7 +269,7 @@ class Run:
                        + (f", resuming at generation {start}" if start else "")
                        + (f", starting from the population of {cfg.init_from}" if cfg.init_from and not start else ""))
         if threads is not None:
-            torch.set_num_threads(threads)
+            torch.set_num_threads(validate.integer(threads, "threads", 1, 1024))
         governor = ThreadGovernor() if threads is None and "OMP_NUM_THREADS" not in os.environ \
             and isinstance(executor, LocalExecutor) else None
         for generation in range(start, cfg.generations):
@@ -459,7 +467,7 @@ def check_runnable(config: TrainConfig, *, starting: bool = True) -> None:
     try:
         torch_device(config.device)
     except ValueError as exc:
-        raise RunError(f"device: {exc}") from None
+        raise RunError(str(exc)) from None  # torch_device's message starts with "device"
     if starting and config.init_from:
         starting_population(config)
 
@@ -503,36 +511,9 @@ def machines(folder: str | Path) -> list[str]:
 
 
 def environment() -> dict:
-    """Versions and machine a run was started with (for whoever has to trust its numbers)."""
-    import platform
-    import subprocess
-    from importlib import metadata
-
-    import dm_control  # noqa: F401  (its version is read from the metadata)
-    import mujoco
-    import torch
-
-    def version(package: str) -> str | None:
-        try:
-            return metadata.version(package)
-        except metadata.PackageNotFoundError:
-            return None
-
-    try:
-        commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=Path(__file__).resolve().parent, capture_output=True,
-                                text=True, timeout=5).stdout.strip() or None
-    except (OSError, subprocess.SubprocessError):
-        commit = None
-    cpuinfo = Path("/proc/cpuinfo").read_text().splitlines() if Path("/proc/cpuinfo").is_file() else []
-    cpu = next((line.split(":", 1)[1].strip() for line in cpuinfo if line.startswith("model name")), None)
-    return {
-        "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "command": sys.argv, "mjthread": version("mjthread"),
-        "git_commit": commit, "python": platform.python_version(), "platform": platform.platform(),
-        "cpu": cpu or platform.machine(), "cpus": os.cpu_count(), "numpy": np.__version__,
-        "torch": torch.__version__, "torch_threads": torch.get_num_threads(),
-        "threads_follow_load": "OMP_NUM_THREADS" not in os.environ, "mujoco": mujoco.__version__,
-        "dm_control": version("dm_control") or version("dm-control"),
-    }
+    """Versions and machine a run was started with (`mjthread.provenance`), torch's threads included."""
+    return provenance.record(torch=torch.__version__, torch_threads=torch.get_num_threads(),
+                             threads_follow_load="OMP_NUM_THREADS" not in os.environ)
 
 
 def format_evaluation(result: dict) -> str:
@@ -566,6 +547,13 @@ def _generator(state: dict) -> np.random.Generator:
     bit_generator = getattr(np.random, state["bit_generator"])()
     bit_generator.state = state
     return np.random.Generator(bit_generator)
+
+
+def _folder(folder) -> Path:
+    """A run folder's path; RunError for an empty one or one that is not a path."""
+    if not isinstance(folder, (str, os.PathLike)) or not str(folder):
+        raise RunError(f"the run folder must be a non-empty path, got {folder!r}")
+    return Path(folder)
 
 
 def _read_json(path: Path):

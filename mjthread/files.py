@@ -25,7 +25,10 @@ def atomic_path(path: str | os.PathLike, suffix: str | None = None):
     folder = path.parent if str(path.parent) else Path(".")
     if not folder.is_dir():
         raise OSError(f"cannot write {path}: folder {folder} does not exist")
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=suffix if suffix is not None else path.suffix, dir=folder)
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=suffix if suffix is not None else path.suffix, dir=folder)
+    except OSError as exc:
+        raise OSError(f"cannot write {path}: {exc.strerror or exc}") from None
     os.close(fd)
     umask = os.umask(0)
     os.umask(umask)
@@ -33,6 +36,10 @@ def atomic_path(path: str | os.PathLike, suffix: str | None = None):
     try:
         yield Path(tmp)
         os.replace(tmp, path)
+    except OSError as exc:  # named by the file asked for, not the temporary one
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise OSError(f"cannot write {path}: {exc.strerror or exc}") from None
     except BaseException:
         with contextlib.suppress(OSError):
             os.unlink(tmp)
@@ -54,8 +61,15 @@ def write_text(path: str | os.PathLike, text: str) -> None:
 
 
 def write_json(path: str | os.PathLike, value) -> None:
-    """Atomically write a JSON document (indented, keys in insertion order)."""
-    write_text(path, json.dumps(value, indent=2) + "\n")
+    """Atomically write a JSON document (indented, keys in insertion order; numpy scalars as numbers)."""
+    write_text(path, json.dumps(value, indent=2, default=_plain) + "\n")
+
+
+def _plain(value):
+    """A numpy scalar as the Python number it holds (json.dumps' fallback)."""
+    if isinstance(value, np.generic):
+        return value.item()
+    raise TypeError(f"{type(value).__name__} is not JSON serializable")
 
 
 def write_npz(path: str | os.PathLike, **arrays: np.ndarray) -> None:

@@ -16,7 +16,7 @@ def rasterize(states: np.ndarray, resolution: int = RESOLUTION, *, segments: boo
     also marks the cells the segments between neighbouring nodes cross (sampled every half
     cell or closer), so that the thread stays connected at resolutions finer than its spacing.
     """
-    resolution = validate.positive_int(resolution, "resolution")
+    resolution = validate.integer(resolution, "resolution", 1, validate.MAX_RESOLUTION)
     arr = np.asarray(states, dtype=np.float64)
     if arr.ndim < 2 or arr.shape[-1] != 2:
         raise ValueError(f"states must have shape (..., n, 2), got {arr.shape}")

@@ -12,6 +12,8 @@ MAX_BATCH = 10**6
 """The most states one call draws or makes (beyond it a batch would not fit in memory)."""
 MAX_PICTURE = 4096
 """The largest picture side, pixels."""
+MAX_RESOLUTION = 1024
+"""The finest raster, cells per side."""
 
 
 def states(value, *, name: str = "states", n_nodes: int | None = None, batched: bool = True) -> np.ndarray:
@@ -40,6 +42,11 @@ def nodes(value, *, batch: int, n_nodes: int, name: str = "node") -> np.ndarray:
     if arr.size and (arr.min() < -1 or arr.max() >= n_nodes):
         raise ValueError(f"{name} must lie in [-1, {n_nodes - 1}] (-1 = no manipulation), got {arr.min()}..{arr.max()}")
     return arr
+
+
+def node(value, n_nodes: int, name: str = "node") -> int:
+    """One grasped node: an integer (Python or numpy) in [-1, n_nodes); -1 means no manipulation."""
+    return integer(value, name, -1, n_nodes - 1)
 
 
 def targets(value, *, batch: int, name: str = "target") -> np.ndarray:

@@ -126,6 +126,10 @@ CLI = [
     ("shelve under an empty name", lambda w, r: ["shelve", "run", "--name", "", "--out", "shelf"], "evolve", "--name"),
     ("resume with garbage kernels", lambda w, r: (r.joinpath("best_kernels.npz").write_bytes(b"x"), ["train", "--resume", "--out", "run", "--generations", "3"])[1],
      "evolve", "best_kernels.npz"),
+    ("a bad device beside a --set", lambda w, r: ["train", "--backend", "kinematic", "--device", "tpu", "--set", "seed=1"], "evolve", "device 'tpu'"),
+    ("final.json with no moves", lambda w, r: (edit_json(r / "final.json", lambda d: d.update(moves=0)), ["evaluate", "run"])[1], "evolve", "final.json"),
+    ("compare with an empty --policy", lambda w, r: ["compare", "run", "--policy", "", "--video", "c.gif"], "evolve", "--policy"),
+    ("shelve citing a missing results file", lambda w, r: ["shelve", "run", "--out", "shelf", "--results", "gone.json"], "evolve", "--results"),
     ("train an infinite --set", lambda w, r: ["train", "--backend", "kinematic", "--set", "cppn.weight_range=inf", "--out", "new"],
      "evolve", "--set cppn.weight_range=inf"),
     ("train a --set that breaks the network", lambda w, r: ["train", "--backend", "kinematic", "--set", "kernel_size=4", "--out", "new"],
@@ -209,6 +213,14 @@ ensemble = evolve.Ensemble.random(np.random.default_rng(0), evolve.Architecture(
 kernels = [k[None] for k in ensemble.kernels()]
 observations = np.zeros((2, 2, 12, 12))
 
+def deep_cppn(depth: int) -> dict:
+    """A CPPN description whose tree is `depth` hidden nodes deep."""
+    tree = {"input": "x"}
+    for _ in range(depth):
+        tree = {"op": "sin", "weights": [1.0, 1.0], "children": [tree, {"input": "y"}]}
+    return {"tree": tree, "scale": [1.0] * 4, "shift": [0.0] * 4}
+
+
 API = [
     ("backend name a list", lambda: mjthread.make_backend(["kinematic"]), "unknown backend"),
     ("backend unknown option", lambda: mjthread.make_backend("kinematic", bogus=1), "bogus"),
@@ -266,6 +278,18 @@ API = [
     ("decode mask of another shape", lambda: evolve.decode(np.zeros((2, 2, 8, 8)), states, pick_mask=np.ones(3, bool)), "pick_mask"),
     ("cnn method unknown", lambda: evolve.cnn_forward(kernels, observations, method="winograd"), "method"),
     ("policy of an int", lambda: evolve.load_policy(123), "policy"),
+    ("run folder empty", lambda: Run.create("", TrainConfig.from_dict(TINY)), "run folder"),
+    ("run config a dict", lambda: Run.create("r", TINY), "config"),
+    ("run folder None", lambda: Run.open(None), "run folder"),
+    ("kernel size at resolution 0", lambda: ensemble.architecture.kernel_size_at(0), "resolution"),
+    ("per_layer of a list", lambda: ensemble.architecture.per_layer([1, 2]), "per_layer"),
+    ("kernels of a float size", lambda: ensemble.kernels(size=4.5), "size"),
+    ("observe at a huge resolution", lambda: backend.observe(states, 10**6), "resolution"),
+    ("manipulation images of a string node", lambda: backend.manipulation_images(states[0], "a", np.zeros(2), count=2), "node"),
+    ("manipulation images of a node past the end", lambda: backend.manipulation_images(states[0], 99, np.zeros(2), count=2), "node"),
+    ("input maps of no names", lambda: evolve.input_maps(observations[:, 0], observations[:, 0], []), "input_maps"),
+    ("decode NaN maps", lambda: evolve.decode(np.full((2, 2, 8, 8), np.nan), states), "maps"),
+    ("cppn nested too deep", lambda: evolve.CPPN.from_dict(deep_cppn(5000)), "nested too deep"),
     ("tasks unknown goals", lambda: mjthread.make_tasks(backend, 2, moves=1, rng=np.random.default_rng(0), goals="lines"), "goals"),
     ("score NaN states", lambda: mjthread.task_score(states * np.nan, states, states), "final"),
     ("score complex states", lambda: mjthread.task_score(states + 0j, states, states), "final"),
@@ -306,3 +330,10 @@ def test_numpy_scalars_are_good_input():
     assert evolve.Architecture(((np.int64(2), 2),), np.int16(5)).kernel_size == 5
     assert mjthread.make_backend("kinematic", n_nodes=np.int64(12)).n_nodes == 12
     assert len(mjthread.make_tasks(backend, 2, moves=1, rng=np.random.default_rng(0), threshold=np.float32(0.1))) == 2
+
+
+def test_numpy_scalars_in_nested_settings_make_a_run(tmp_path):
+    settings = {**TINY, "mutation_rate": np.float32(0.25), "backend_options": {"n_nodes": np.int64(10)},
+                "cppn": {"max_depth": np.int64(2)}, "policy": {"stop_below": np.float64(0.1)}}
+    run = Run.create(tmp_path / "run", TrainConfig.from_dict(settings))
+    assert json.loads((run.folder / "config.json").read_text())["backend_options"] == {"n_nodes": 10}

@@ -23,7 +23,9 @@ def trained(tmp_path_factory):
     run.train(out=None)
     folder = root / "mine"
     folder.mkdir()
-    assert main(["shelve", str(run.folder), "--name", "tiny-s0", "--out", str(folder), "--results", "results/none.json"]) == 0
+    results = root / "tiny-s0.json"
+    results.write_text("{}")
+    assert main(["shelve", str(run.folder), "--name", "tiny-s0", "--out", str(folder), "--results", str(results)]) == 0
     return run, folder / "tiny-s0.json"
 
 
@@ -42,7 +44,7 @@ def test_policy_file_round_trips(trained):
     final = run.final()
     assert policy.evaluation["policy"] == final["policy"] and policy.evaluation["heuristic"] == final["heuristic"]
     assert policy.evaluation["tasks"] == 8 and policy.evaluation["seed"] == run.config.seed
-    assert policy.provenance["results"] == "results/none.json" and len(policy.provenance["curve"]["best"]) == 2
+    assert policy.provenance["results"].endswith("tiny-s0.json") and len(policy.provenance["curve"]["best"]) == 2
     assert policy.scores["policy"] == [round(v, 6) for v in final["scores"]["policy"]]
 
 

@@ -64,7 +64,7 @@ class Policy:
         return evaluate(self.config, self.ensemble, backend or self.backend(),
                         tasks=tasks or recorded.get("tasks", self.config.eval_tasks),
                         seed=recorded.get("seed", self.config.seed) if seed is None else seed,
-                        moves=moves or recorded.get("moves"),
+                        moves=recorded.get("moves") if moves is None else moves,
                         actions=recorded.get("actions", self.config.actions) if actions is None else actions,
                         goals=goals or recorded.get("goals", self.config.goals))
 
@@ -115,6 +115,8 @@ def check_network(config: TrainConfig, ensemble: Ensemble, where: str) -> None:
 def folders() -> list[Path]:
     """The shelf folders: the shipped one, then those of EVOLVE_SHELF."""
     extra = [Path(p) for p in os.environ.get("EVOLVE_SHELF", "").split(os.pathsep) if p]
+    if any(p.exists() and not p.is_dir() for p in extra):
+        raise PolicyError(f"shelf folder {next(p for p in extra if p.exists() and not p.is_dir())} (in EVOLVE_SHELF) is a file")
     return [HERE, *extra]
 
 
@@ -147,7 +149,7 @@ def read(path: str | Path) -> Policy:
 def load(name_or_path: str | Path) -> Policy:
     """A policy by shelf name, or from a policy file, a run folder or a run's best.json."""
     if not isinstance(name_or_path, (str, os.PathLike)) or not str(name_or_path):
-        raise PolicyError(f"policy: give a shelf name or a file (`evolve policies` lists the shelf), got {name_or_path!r}")
+        raise PolicyError(f"--policy {name_or_path!r}: give a shelf name or a file (`evolve policies` lists the shelf)")
     text = str(name_or_path)
     path = Path(text)
     if path.is_dir() or path.name == "best.json":

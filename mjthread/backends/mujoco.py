@@ -164,12 +164,12 @@ class MujocoBackend(Backend):
         if self.config.observation == "raster":
             return super().observe(states, resolution)
         states = validate.states(states, n_nodes=self.n_nodes)
-        resolution = validate.positive_int(resolution, "resolution")
+        resolution = validate.integer(resolution, "resolution", 1, validate.MAX_RESOLUTION)
         return self.camera.masks(self._lift(states), resolution)
 
     def manipulation_images(self, state, node, target, *, count, size=256):
         """The top camera's frames of the manipulation, gripper included, resampled to `count`."""
-        count = validate.positive_int(count, "count")
+        count, node = validate.integer(count, "count", 1, validate.MAX_BATCH), validate.node(node, self.n_nodes)
         if node < 0:
             return self.render(np.asarray(state)[None], size=size)[np.zeros(count, int)]
         frames = self.manipulation_frames(np.asarray(state)[None], np.array([node]), np.asarray(target, dtype=np.float64)[None],
