@@ -249,8 +249,8 @@ def shelve(args: argparse.Namespace) -> None:
     out = args.out or next(iter(shelf.folders()[1:]), None)
     if out is None:
         raise ConfigError("--out: name the shelf folder to write into (or set EVOLVE_SHELF)")
-    if args.results is not None and not Path(args.results).is_file():
-        raise ConfigError(f"--results {args.results}: no such results file")
+    if args.results is not None and not (Path(args.results).is_file() and Path(args.results).read_bytes()[:1] == b"{"):
+        raise ConfigError(f"--results {args.results}: no such results file (a JSON object in results/)")
     policy = shelf.from_run(args.run, name=Path(args.run).resolve().name if args.name is None else args.name, results=args.results)
     if not policy.evaluation:
         raise ConfigError(f"{args.run} has not finished training (no final.json): only evaluated policies go on a shelf")

@@ -69,6 +69,8 @@ class Evaluator:
 
     def __init__(self, backend: Backend, *, resolution: int = 48, device: str = "cpu",
                  policy: PolicyConfig = PolicyConfig(), actions: int = 0):
+        if not all(callable(getattr(backend, method, None)) for method in ("apply", "observe")):
+            raise ValueError(f"backend must be a Backend (mjthread.make_backend makes one), got {backend!r}")
         self.backend = backend
         self.resolution = resolution
         self.device = device

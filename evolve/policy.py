@@ -94,8 +94,9 @@ def raster_mismatch(current: np.ndarray, goal: np.ndarray) -> np.ndarray:
 
 def input_maps(current: np.ndarray, goal: np.ndarray, names: Sequence[str] = ("current", "goal")) -> np.ndarray:
     """The CNN's input maps: current, goal (..., R, R) {0, 1} -> (..., len(names), R, R) float32."""
-    current = np.asarray(current, dtype=np.float32)
-    goal = np.asarray(goal, dtype=np.float32)
+    if np.iscomplexobj(current) or np.iscomplexobj(goal):
+        raise ValueError("input_maps: current and goal must be real rasters, got complex values")
+    current, goal = np.asarray(current, dtype=np.float32), np.asarray(goal, dtype=np.float32)
     R = current.shape[-1]
     unknown = [name for name in names if name not in INPUT_MAPS] if len(names) else ["(no names)"]
     if unknown or current.ndim < 2 or current.shape[-2] != R or goal.shape[-2:] != current.shape[-2:]:
@@ -148,6 +149,7 @@ def cnn_forward(kernels: Sequence, observations, *, device: str | torch.device =
     x, shared = _check_observations(observations, weights[0].shape[0], weights[0].shape[2], device)
     validate.choice(method, "method", ("auto", "fft", "direct"))
     validate.choice(activation, "activation", ACTIVATIONS)
+    logits = validate.boolean(logits, "logits")
     P, T, R, k = weights[0].shape[0], x.shape[-4], x.shape[-1], weights[0].shape[-1]
     use_fft = method == "fft" or (method == "auto" and k >= DIRECT_BELOW)
     n = fft_size(R, k)

@@ -117,16 +117,13 @@ class Run:
             champions = [(int(c["generation"]), self._ensemble(c["slots"], cppns)) for c in data.get("champions", [])]
             generators = {name: _generator(state) for name, state in data["rng"].items()}
             generation = validate.integer(data["generation"], "generation", 0, self.config.generations)
+            memory = np.array(data.get("memory", np.zeros((2, self.config.population)).tolist()), dtype=np.float64)
         except (KeyError, TypeError, IndexError, ValueError, AttributeError) as exc:
-            raise RunError(f"{path} is corrupt: {exc}") from None
+            raise RunError(f"{path} is corrupt: {'missing ' if isinstance(exc, KeyError) else ''}{exc}") from None
         streams = {"tasks", "ga"} | ({"lamarck"} if self.config.lamarck_config.steps else set())
         if len(population) != self.config.population or set(generators) != streams:
             raise RunError(f"{path} is corrupt: wrong population size or random streams")
-        try:
-            memory = np.array(data.get("memory", np.zeros((2, self.config.population)).tolist()), dtype=np.float64)
-        except (TypeError, ValueError):
-            memory = None
-        if memory is None or memory.shape != (2, self.config.population) or not np.isfinite(memory).all():
+        if memory.shape != (2, self.config.population) or not np.isfinite(memory).all():
             raise RunError(f"{path} is corrupt: memory must be 2 rows of {self.config.population} finite numbers")
         return {"generation": generation, "population": population, "rng": generators, "memory": memory,
                 "champions": champions}
@@ -171,10 +168,10 @@ class Run:
             except json.JSONDecodeError as exc:
                 raise RunError(f"{path} line {number} is corrupt: {exc}") from None
             if not isinstance(entry, dict) or not all(isinstance(entry.get(k), (int, float)) and not isinstance(entry.get(k), bool)
-                                                       for k in LOG_KEYS):
-                raise RunError(f"{path} line {number} is not a generation entry (needs {', '.join(LOG_KEYS)})")
+                                                       and np.isfinite(entry[k]) for k in LOG_KEYS) or entry["generation"] != len(entries):
+                raise RunError(f"{path} line {number} is not generation {len(entries)}'s entry (finite {', '.join(LOG_KEYS)})")
             entries.append(entry)
-        if generations and sorted({e["generation"] for e in entries} & set(range(generations))) != list(range(generations)):
+        if generations and len(entries) < generations:
             raise RunError(f"{path} lacks generations of the first {generations} the run has trained: the log is incomplete")
         return entries
 
@@ -186,11 +183,11 @@ class Run:
         k = arch.kernel_size_at(self.config.resolution)
         try:
             with np.load(path, allow_pickle=False) as data:
-                shapes = {name: data[name].shape for name in data.files}
-        except (OSError, ValueError, EOFError) as exc:
+                shapes = {name: (data[name].shape, bool(np.isfinite(data[name]).all())) for name in data.files}
+        except (OSError, ValueError, EOFError, TypeError) as exc:
             raise RunError(f"{path} is corrupt (not an .npz of arrays): {exc}") from None
-        if shapes != {f"layer{n}": (o, i, k, k) for n, (i, o) in enumerate(arch.layers)}:
-            raise RunError(f"{path} does not hold this run's kernels (one (out, in, {k}, {k}) array per layer)")
+        if shapes != {f"layer{n}": ((o, i, k, k), True) for n, (i, o) in enumerate(arch.layers)}:
+            raise RunError(f"{path} does not hold this run's kernels (one finite (out, in, {k}, {k}) array per layer)")
 
     def final(self) -> dict | None:
         """The final evaluation (final.json), checked to hold per-task scores; None before it exists."""
@@ -198,16 +195,17 @@ class Run:
         if not path.exists():
             return None
         data = _read_json(path)
-        scores = data.get("scores") if isinstance(data, dict) else None
-        if not isinstance(scores, dict) or not all(isinstance(v, list) and all(isinstance(x, (int, float)) for x in v)
-                                                   for v in scores.values()) or "policy" not in scores \
-                or not all(k in data for k in ("tasks", "moves", "backend")):
-            raise RunError(f"{path} is not a final evaluation (needs tasks, moves, backend and per-task scores)")
+        cfg = self.config
         try:
-            for key, high in (("tasks", validate.MAX_BATCH), ("moves", 100)):
-                validate.integer(data[key], key, 1, high)
-        except ValueError as exc:
-            raise RunError(f"{path}: {exc}") from None
+            scores, tasks = data["scores"], validate.integer(data["tasks"], "tasks", 1, validate.MAX_BATCH)
+            if (data["backend"], data["moves"]) != (cfg.backend, cfg.moves):
+                raise ValueError(f"it scores {data['moves']}-move tasks on {data['backend']}; the run trains {cfg.moves} on {cfg.backend}")
+            for name, values in {"policy": scores["policy"], **scores}.items():
+                if len(values) != tasks or not np.isfinite(np.asarray(values, dtype=np.float64)).all():
+                    raise ValueError(f"scores.{name} must be {tasks} finite numbers")
+            validate.number(data["policy"]["mean"], "policy.mean")
+        except (KeyError, TypeError, ValueError, AttributeError) as exc:
+            raise RunError(f"{path} is not this run's final evaluation: {'missing ' if isinstance(exc, KeyError) else ''}{exc}") from None
         return data
 
     def backend(self, name: str | None = None) -> Backend:
@@ -416,7 +414,7 @@ def evaluate(config: TrainConfig, ensemble: Ensemble, backend: Backend, *, tasks
     entry also holds the mean score after each action (`per_action`), the share solved (score
     < 0.1) and the actions used, beside the closed-loop baselines (`CLOSED_LOOP`)."""
     began = time.perf_counter()
-    tasks = validate.integer(tasks, "tasks", 1, validate.MAX_BATCH)
+    tasks, seed = validate.integer(tasks, "tasks", 1, validate.MAX_BATCH), validate.integer(seed, "seed", 0, 2**63 - 1)
     moves = config.moves if moves is None else moves
     actions = config.actions if actions is None else actions
     goals = config.goals if goals is None else goals

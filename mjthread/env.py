@@ -51,7 +51,7 @@ class ThreadEnv(dm_env.Environment):
         self.backend = make_backend(backend) if isinstance(backend, str) else backend
         if not isinstance(self.backend, Backend):
             raise ValueError(f"backend must be a Backend or a backend name, got {backend!r}")
-        self.moves = validate.positive_int(moves, "moves")
+        self.moves = validate.integer(moves, "moves", 1, 100)
         if seed is not None and (isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0):
             raise ValueError(f"seed must be a non-negative integer or None, got {seed!r}")
         self._rng = np.random.default_rng(seed)

@@ -59,12 +59,13 @@ def snap_pick(states: np.ndarray, points: np.ndarray, snap: float = SNAP_RADIUS)
 
 def distance(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Mean Euclidean distance between corresponding nodes: (..., n, 2) x2 -> (...,)."""
-    a = np.asarray(a, dtype=np.float64)
-    b = np.asarray(b, dtype=np.float64)
-    if a.shape[-2:] != b.shape[-2:] or a.shape[-1] != 2:
+    a, b = _states(a, "distance: a"), _states(b, "distance: b")
+    if a.shape[-2:] != b.shape[-2:]:
         raise ValueError(f"distance: a {a.shape} and b {b.shape} must both be (..., n, 2) with the same n")
-    if not (np.isfinite(a).all() and np.isfinite(b).all()):
-        raise ValueError("distance: a and b must hold finite node positions (NaN or infinite values given)")
+    try:
+        np.broadcast_shapes(a.shape, b.shape)
+    except ValueError:
+        raise ValueError(f"distance: the batches of a {a.shape[:-2]} and b {b.shape[:-2]} do not match") from None
     return np.sqrt(((a - b) ** 2).sum(axis=-1)).mean(axis=-1)
 
 

@@ -17,6 +17,9 @@ def rasterize(states: np.ndarray, resolution: int = RESOLUTION, *, segments: boo
     cell or closer), so that the thread stays connected at resolutions finer than its spacing.
     """
     resolution = validate.integer(resolution, "resolution", 1, validate.MAX_RESOLUTION)
+    segments = validate.boolean(segments, "segments")
+    if np.iscomplexobj(states):
+        raise ValueError("states must hold real numbers, got complex values")
     arr = np.asarray(states, dtype=np.float64)
     if arr.ndim < 2 or arr.shape[-1] != 2:
         raise ValueError(f"states must have shape (..., n, 2), got {arr.shape}")

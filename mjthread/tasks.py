@@ -82,7 +82,7 @@ def make_tasks(backend: Backend, count: int, *, moves: int, rng: np.random.Gener
     if not isinstance(rng, np.random.Generator):
         raise ValueError(f"rng must be a numpy Generator such as np.random.default_rng(seed), got {rng!r}")
     count = validate.integer(count, "count", 1, validate.MAX_BATCH)
-    moves = validate.positive_int(moves, "moves")
+    moves = validate.integer(moves, "moves", 1, 100)
     threshold = validate.number(threshold, "threshold", 0.0)
     n = backend.n_nodes
     physics = backend if physics is None else physics

@@ -14,6 +14,8 @@ MAX_PICTURE = 4096
 """The largest picture side, pixels."""
 MAX_RESOLUTION = 1024
 """The finest raster, cells per side."""
+MAX_FRAMES = 10_000
+"""The most pictures of one manipulation."""
 
 
 def states(value, *, name: str = "states", n_nodes: int | None = None, batched: bool = True) -> np.ndarray:

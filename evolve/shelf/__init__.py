@@ -196,7 +196,7 @@ def from_run(folder: str | Path, name: str | None = None, results: str | None = 
 
 def write(policy: Policy, folder: str | Path) -> Path:
     """Write `policy` to FOLDER/NAME.json atomically (compact JSON, one line); returns the path."""
-    if not policy.name or any(c in policy.name for c in "/\\") or policy.name.startswith("."):
+    if not policy.name.strip() or any(c in policy.name for c in "/\\") or policy.name.startswith("."):
         raise PolicyError(f"--name {policy.name!r}: a policy name is a plain file name (no folders)")
     path = Path(folder) / f"{policy.name}.json"
     path.parent.mkdir(parents=True, exist_ok=True)

@@ -93,7 +93,7 @@ class Backend(abc.ABC):
         state (n, 2), node (-1: nothing moves), target (2,). The default shows the state,
         then the result; backends that can show the motion override it.
         """
-        count, node = validate.integer(count, "count", 1, validate.MAX_BATCH), validate.node(node, self.n_nodes)
+        count, node = validate.integer(count, "count", 1, validate.MAX_FRAMES), validate.node(node, self.n_nodes)
         state = validate.states(np.asarray(state)[None], n_nodes=self.n_nodes)
         after = self.apply(state, np.array([node]), np.asarray(target, dtype=np.float64)[None])
         images = self.render(np.concatenate([state, after]), size=size)

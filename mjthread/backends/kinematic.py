@@ -102,7 +102,7 @@ class KinematicBackend(Backend):
 
     def manipulation_images(self, state, node, target, *, count, size=256):
         """The drag's sub-steps resampled to `count` pictures (see `Backend.manipulation_images`)."""
-        count, node = validate.integer(count, "count", 1, validate.MAX_BATCH), validate.node(node, self.n_nodes)
+        count, node = validate.integer(count, "count", 1, validate.MAX_FRAMES), validate.node(node, self.n_nodes)
         if node < 0:
             return self.render(np.asarray(state)[None], size=size)[np.zeros(count, int)]
         state = validate.states(np.asarray(state)[None], n_nodes=self.n_nodes)

@@ -169,7 +169,7 @@ class MujocoBackend(Backend):
 
     def manipulation_images(self, state, node, target, *, count, size=256):
         """The top camera's frames of the manipulation, gripper included, resampled to `count`."""
-        count, node = validate.integer(count, "count", 1, validate.MAX_BATCH), validate.node(node, self.n_nodes)
+        count, node = validate.integer(count, "count", 1, validate.MAX_FRAMES), validate.node(node, self.n_nodes)
         if node < 0:
             return self.render(np.asarray(state)[None], size=size)[np.zeros(count, int)]
         frames = self.manipulation_frames(np.asarray(state)[None], np.array([node]), np.asarray(target, dtype=np.float64)[None],
