@@ -115,8 +115,9 @@ def check_network(config: TrainConfig, ensemble: Ensemble, where: str) -> None:
 def folders() -> list[Path]:
     """The shelf folders: the shipped one, then those of EVOLVE_SHELF."""
     extra = [Path(p) for p in os.environ.get("EVOLVE_SHELF", "").split(os.pathsep) if p]
-    if any(p.exists() and not p.is_dir() for p in extra):
-        raise PolicyError(f"shelf folder {next(p for p in extra if p.exists() and not p.is_dir())} (in EVOLVE_SHELF) is a file")
+    files = [p for p in extra if p.exists() and not p.is_dir()]
+    if files:
+        raise PolicyError(f"shelf folder {files[0]} (in EVOLVE_SHELF) is a file")
     return [HERE, *extra]
 
 
