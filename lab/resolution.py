@@ -1,10 +1,11 @@
 """Are CPPN-painted CNNs resolution-free? Evolved ensembles evaluated at other field resolutions.
 
-    python -m lab.resolution runs/improved-one-step-s0 ... [--resolutions 24 36 48 72 96] --out results/resolution.json
+    python -m lab.resolution improved-one-step-s0 ... [--resolutions 24 36 48 72 96] --out results/resolution.json
 
-Each run's best ensemble is repainted at every resolution R with kernels scaled to it
-(`Architecture.kernel_size_at`: 17 at 48 becomes 33 at 96), the thread unchanged, and
-plays the run's final tasks (its seed, 512 fresh tasks) through R x R maps, beside the
+Each policy (a shelf name, a policy file or a run folder) is repainted at every resolution R
+with kernels scaled to it (`Architecture.kernel_size_at`: 17 at 48 becomes 33 at 96), the
+thread unchanged, and plays its recorded evaluation's tasks (the run's final tasks: its seed,
+512 fresh tasks) through R x R maps, beside the
 heuristic at the same resolution. Two rasters: "nodes", the project's (a cell is on when a
 node lies in it: at 48 the nodes are one cell apart, so finer grids show a dotted thread),
 and "segments" (the cells the segments cross too: connected at every resolution).
@@ -20,7 +21,8 @@ import numpy as np
 
 from evolve.baselines import heuristic
 from evolve.evaluate import Evaluator
-from evolve.run import Run, RunError, stream
+from evolve import shelf
+from evolve.run import RunError, stream
 from lab.cli import parser, run
 from mjthread import Backend, make_tasks, rasterize
 from mjthread.files import write_json
@@ -44,32 +46,33 @@ class SegmentRaster:
         return rasterize(states, resolution, segments=True)
 
 
-def study_run(folder: Path, resolutions, tasks: int | None = None) -> dict:
-    """One run's scores at every resolution and raster (policy and heuristic means and stds, per-task scores)."""
-    run = Run.open(folder)
-    cfg, ensemble = run.config, run.best()
-    backend = run.backend()
-    batch = make_tasks(backend, tasks or cfg.eval_tasks, moves=cfg.moves, rng=stream(cfg.seed, "final"), threshold=cfg.threshold)
+def study_run(name_or_folder: str | Path, resolutions, tasks: int | None = None) -> dict:
+    """One policy's scores at every resolution and raster (policy and heuristic means and stds, per-task scores)."""
+    policy = shelf.load(name_or_folder)
+    cfg, ensemble, backend, recorded = policy.config, policy.ensemble, policy.backend(), policy.evaluation
+    seed = recorded.get("seed", cfg.seed)
+    batch = make_tasks(backend, tasks or recorded.get("tasks", cfg.eval_tasks), moves=recorded.get("moves", cfg.moves),
+                       rng=stream(seed, "final"), threshold=cfg.threshold)
     rows = []
     for raster in RASTERS:
         view = backend if raster == "nodes" else SegmentRaster(backend)
         for R in resolutions:
             began = time.perf_counter()
             evaluator = Evaluator(view, resolution=R, device=cfg.device, policy=cfg.policy_config)
-            policy = evaluator.rollout([ensemble], batch).scores[0]
+            scores = evaluator.rollout([ensemble], batch).scores[0]
             base = heuristic(view, batch, resolution=R)
             rows.append({"raster": raster, "resolution": R, "kernel_size": ensemble.architecture.kernel_size_at(R),
-                         "policy": {"mean": float(policy.mean()), "std": float(policy.std())},
+                         "policy": {"mean": float(scores.mean()), "std": float(scores.std())},
                          "heuristic": {"mean": float(base.mean()), "std": float(base.std())},
                          "seconds": round(time.perf_counter() - began, 1),
-                         "scores": {"policy": policy.tolist(), "heuristic": base.tolist()}})
-    return {"run": str(folder), "seed": cfg.seed, "moves": cfg.moves, "layers": [list(l) for l in cfg.layers],
+                         "scores": {"policy": scores.tolist(), "heuristic": base.tolist()}})
+    return {"run": policy.name, "seed": seed, "moves": cfg.moves, "layers": [list(l) for l in cfg.layers],
             "activation": cfg.policy_config.activation, "tasks": len(batch), "rows": rows}
 
 
 def main(argv: list[str] | None = None) -> int:
     p = parser("python -m lab.resolution", __doc__.split("\n\n")[0])
-    p.add_argument("runs", nargs="+", type=Path, help="run folders")
+    p.add_argument("policies", nargs="+", help="shelf names, policy files or run folders")
     p.add_argument("--resolutions", nargs="+", type=int, default=list(RESOLUTIONS), help="field resolutions (default 24 36 48 72 96)")
     p.add_argument("--tasks", type=int, help="tasks per run (default: the run's eval_tasks)")
     p.add_argument("--out", type=Path, required=True, help="JSON output")
@@ -78,11 +81,11 @@ def main(argv: list[str] | None = None) -> int:
         print("error: --resolutions must lie in 8..512", file=sys.stderr)
         return 2
     try:
-        runs = [study_run(folder, args.resolutions, args.tasks) for folder in args.runs]
-    except RunError as exc:
+        runs = [study_run(name, args.resolutions, args.tasks) for name in args.policies]
+    except (RunError, shelf.PolicyError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    write_json(args.out, {"command": "python -m lab.resolution " + " ".join(str(r) for r in args.runs),
+    write_json(args.out, {"command": "python -m lab.resolution " + " ".join(args.policies),
                           "resolutions": args.resolutions, "runs": runs})
     for run in runs:
         print(run["run"])

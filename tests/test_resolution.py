@@ -40,3 +40,13 @@ def test_segment_raster_connects_the_thread_at_fine_resolutions_and_contains_the
             seen.add((r, c))
             todo += [(r + a, c + b) for a in (-1, 0, 1) for b in (-1, 0, 1) if (r + a, c + b) in cells]
         assert seen == cells
+
+
+def test_a_shelf_policy_at_48_replays_its_recorded_evaluation():
+    from evolve import shelf
+    recorded = shelf.load("improved-two-step-s0").scores
+    result = study_run("improved-two-step-s0", [48])
+    at48 = next(r for r in result["rows"] if r["raster"] == "nodes")
+    assert result["run"] == "improved-two-step-s0"
+    np.testing.assert_allclose(at48["scores"]["policy"], recorded["policy"], atol=1e-6)
+    np.testing.assert_allclose(at48["scores"]["heuristic"], recorded["heuristic"], atol=1e-6)
