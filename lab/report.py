@@ -10,6 +10,7 @@ results/ (written by the commands that the documents name).
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 
 import numpy as np
@@ -257,10 +258,31 @@ def closed_loop() -> str:
     return "\n".join(rows)
 
 
+def traced_planner() -> str:
+    """The model-based traced planner and policies checked by it (results/traced-planner-*.json), pooled over seeds."""
+    rows = ["| tasks, score | who (seeds x tasks) | score after each action | solved | actions taken |", "|---|---|---|---|---|"]
+    for path in sorted(HERE.glob("traced-planner-*.json")):
+        d = load(path.name)
+        task = f"{d['goals']}-goal" + (f" {d['moves']}-step" if d["goals"] == "moves" else "") + f", {d['actions']} actions, {d['score']}"
+        groups = {}
+        for seed in d["seeds"]:
+            for name, entry in seed.items():
+                if name != "seed":
+                    groups.setdefault(re.sub(r"-s\d+ ", "-s* ", name), []).append(entry)
+        for name, entries in groups.items():
+            curve = " / ".join(f"{v:.3f}" for v in np.mean([e["per_action"] for e in entries], axis=0))
+            taken = f"{np.mean([e['actions'] for e in entries]):.2f}" if "actions" in entries[0] else ""
+            label = {"planner": "traced planner (model-based)", "greedy_oracle": "greedy oracle (privileged)",
+                     "heuristic": "heuristic iterated"}.get(name, f"`{name}` (model-based check)")
+            rows.append(f"| {task} | {label} ({len(entries)} x {d['tasks']}) | {curve} | "
+                        f"{100 * np.mean([e['solved'] for e in entries]):.0f}% | {taken} |")
+    return "\n".join(rows)
+
+
 TABLES = {"supervised": supervised, "sweep": sweep, "main": main_table, "transfer": transfer, "resolution": resolution,
           "transfer-full-budget": lambda: transfer("transfer-full-budget"), "direct": direct, "scale": scale,
           "setting": lambda: main_table("setting-", "16 extensible nodes, 60 degrees"), "headline": headline, "shelf": shelf, "summary": summary,
-          "closed-loop": closed_loop}
+          "closed-loop": closed_loop, "traced-planner": traced_planner}
 """Table name -> its printer; any other name is a study's (results/NAME.json)."""
 
 
