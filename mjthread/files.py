@@ -1,6 +1,7 @@
 """Atomic file output: write to a temporary file beside the target, then rename over it.
 
 A crash or a full disk leaves either the old file or the new one, never half of either.
+JSON input: `read_json`, whose errors are one line naming the file.
 """
 
 from __future__ import annotations
@@ -44,6 +45,17 @@ def atomic_path(path: str | os.PathLike, suffix: str | None = None):
         with contextlib.suppress(OSError):
             os.unlink(tmp)
         raise
+
+
+def read_json(path: str | os.PathLike, what: str = "", error: type = ValueError):
+    """The JSON document in `path`; `error` (a ValueError) in one line naming the file, after
+    `what` (e.g. "policy file "), when it cannot be read or is not JSON."""
+    try:
+        return json.loads(Path(path).read_text())
+    except OSError as exc:
+        raise error(f"cannot read {what}{path}: {exc.strerror or exc}") from None
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise error(f"{what}{path} is corrupt (not JSON): {exc}") from None
 
 
 def write_bytes(path: str | os.PathLike, data: bytes) -> None:

@@ -18,6 +18,8 @@ FIELD_HALF = 1.0
 """The field is [-FIELD_HALF, FIELD_HALF]^2."""
 RESOLUTION = 48
 """Cells per side of the paper's grid (the CNN's input and output maps)."""
+MAX_DISTANCE = 2.0 * np.sqrt(2.0) * FIELD_HALF
+"""The field's diagonal: no D between two states in the field reaches beyond it."""
 SNAP_RADIUS = 0.1
 """A pick snaps to the nearest node within this distance (1/20 of the field's side), else nothing is picked."""
 

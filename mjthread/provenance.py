@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import os
 import platform
 import subprocess
@@ -42,3 +43,44 @@ def record(**extra) -> dict:
         "cpu": cpu_model(), "cpus": os.cpu_count(), "numpy": np.__version__, "mujoco": mujoco.__version__,
         "dm_control": version("dm_control") or version("dm-control"), **extra,
     }
+
+
+def _texts(value) -> bool:
+    return value is None or isinstance(value, list) and all(isinstance(v, str) for v in value)
+
+
+def _number(value) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def _count(value) -> bool:
+    return value is None or isinstance(value, int) and not isinstance(value, bool) and value >= 0
+
+
+FIELDS = {
+    **dict.fromkeys(("started", "mjthread", "git_commit", "commit", "python", "platform", "cpu", "numpy", "mujoco",
+                     "dm_control", "torch", "run", "results"), ("text or null", lambda v: v is None or isinstance(v, str))),
+    **dict.fromkeys(("command", "machines"), ("a list of text or null", _texts)),
+    **dict.fromkeys(("cpus", "torch_threads", "generation"), ("an integer >= 0 or null", _count)),
+    "threads_follow_load": ("true, false or null", lambda v: v is None or isinstance(v, bool)),
+    "training_seconds": ("a finite number >= 0 or null", lambda v: v is None or _number(v) and v >= 0),
+    "versions": ("a table of text or null", lambda v: isinstance(v, dict) and all(x is None or isinstance(x, str) for x in v.values())),
+    "resumed": ("a list of records", lambda v: isinstance(v, list)),
+    "curve": ("a table of lists of finite numbers", lambda v: isinstance(v, dict) and all(
+        isinstance(c, list) and all(_number(x) for x in c) for c in v.values())),
+}
+"""The fields of a record (and of a policy's provenance) whose type is checked: field -> (what it holds, test)."""
+
+
+def check(record, where: str = "record") -> dict:
+    """`record` (of `record()`, with the records of its resumes, or a policy's provenance) if each
+    field of FIELDS in it holds what it should; else one ValueError naming `where` and the field."""
+    if not isinstance(record, dict):
+        raise ValueError(f"{where} must be a JSON object, got {type(record).__name__}")
+    for key, value in record.items():
+        kind, fits = FIELDS.get(key, (None, lambda v: True))
+        if not fits(value):
+            raise ValueError(f"{where}: {key} must be {kind}, got {value!r:.80}")
+    for n, entry in enumerate(record.get("resumed", [])):
+        check(entry, f"{where}: resumed[{n}]")
+    return record

@@ -21,8 +21,8 @@ def rasterize(states: np.ndarray, resolution: int = RESOLUTION, *, segments: boo
     if np.iscomplexobj(states):
         raise ValueError("states must hold real numbers, got complex values")
     arr = np.asarray(states, dtype=np.float64)
-    if arr.ndim < 2 or arr.shape[-1] != 2:
-        raise ValueError(f"states must have shape (..., n, 2), got {arr.shape}")
+    if arr.ndim < 2 or arr.shape[-1] != 2 or arr.shape[-2] < 1:
+        raise ValueError(f"states must have shape (..., n, 2) with n >= 1, got {arr.shape}")
     if not np.isfinite(arr).all():
         raise ValueError("states contains NaN or infinite values")
     lead, n = arr.shape[:-2], arr.shape[-2]

@@ -10,7 +10,7 @@ import numpy as np
 
 from mjthread import validate
 from mjthread.backends.base import Backend
-from mjthread.geometry import FIELD_HALF, distance, order_free_distance
+from mjthread.geometry import FIELD_HALF, MAX_DISTANCE, distance, order_free_distance
 
 OVERSAMPLE = 1.25
 """Candidate tasks drawn per round, relative to the number still missing."""
@@ -35,6 +35,25 @@ class Tasks:
     targets: np.ndarray
     """Where that node was put down, (count, moves, 2)."""
 
+    def __post_init__(self):
+        start = validate.real(self.start, "start")
+        if start.ndim != 3 or start.shape[-1] != 2 or start.shape[-2] < 2:
+            raise ValueError(f"start must have shape (count, n, 2) with n >= 2, got {start.shape}")
+        count, n = start.shape[:2]
+        goal = validate.real(self.goal, "goal")
+        if goal.shape != start.shape:
+            raise ValueError(f"goal must have the shape of start {start.shape}, got {goal.shape}")
+        nodes = np.asarray(self.nodes)
+        if nodes.ndim != 2 or nodes.shape[0] != count or (nodes.size and not np.issubdtype(nodes.dtype, np.integer)):
+            raise ValueError(f"nodes must be ({count}, moves) integers, got {nodes.shape} of {nodes.dtype}")
+        if nodes.size and (nodes.min() < 0 or nodes.max() >= n):
+            raise ValueError(f"nodes must lie in 0..{n - 1}, got {nodes.min()}..{nodes.max()}")
+        targets = validate.real(self.targets, "targets")
+        if targets.shape != (*nodes.shape, 2):
+            raise ValueError(f"targets must have shape {(*nodes.shape, 2)}, got {targets.shape}")
+        for name, value in (("start", start), ("goal", goal), ("nodes", nodes.astype(np.int64, copy=False)), ("targets", targets)):
+            object.__setattr__(self, name, value)
+
     def __len__(self) -> int:
         return self.start.shape[0]
 
@@ -55,8 +74,13 @@ class Tasks:
         return (order_free_distance if self.order_free else distance)(self.start, self.goal)
 
     def subset(self, index) -> "Tasks":
-        """The tasks at `index` (any numpy index)."""
-        return Tasks(self.start[index], self.goal[index], self.nodes[index], self.targets[index])
+        """The tasks at `index`: a slice, or an array of positions or a boolean mask (count,)."""
+        if isinstance(index, (int, np.integer)) or not isinstance(index, slice) and np.ndim(index) != 1:
+            raise ValueError(f"index must be a slice, an array of positions or a mask, got {index!r}")
+        try:
+            return Tasks(self.start[index], self.goal[index], self.nodes[index], self.targets[index])
+        except (IndexError, TypeError) as exc:
+            raise ValueError(f"index {index!r} does not select among {len(self)} tasks: {exc}") from None
 
 
 def make_tasks(backend: Backend, count: int, *, moves: int, rng: np.random.Generator, threshold: float = 0.1,
@@ -83,7 +107,7 @@ def make_tasks(backend: Backend, count: int, *, moves: int, rng: np.random.Gener
         raise ValueError(f"rng must be a numpy Generator such as np.random.default_rng(seed), got {rng!r}")
     count = validate.integer(count, "count", 1, validate.MAX_BATCH)
     moves = validate.integer(moves, "moves", 1, 100)
-    threshold = validate.number(threshold, "threshold", 0.0)
+    threshold = validate.number(threshold, "threshold", 0.0, MAX_DISTANCE, open_high=True)
     n = backend.n_nodes
     physics = backend if physics is None else physics
     if not all(callable(getattr(physics, name, None)) for name in ("settle", "apply")):

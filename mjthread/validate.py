@@ -16,6 +16,8 @@ MAX_RESOLUTION = 1024
 """The finest raster, cells per side."""
 MAX_FRAMES = 10_000
 """The most pictures of one manipulation."""
+MAX_SEED = 2**63 - 1
+"""The largest seed (what JSON readers and int64 keep exactly)."""
 
 
 def states(value, *, name: str = "states", n_nodes: int | None = None, batched: bool = True) -> np.ndarray:
@@ -73,10 +75,17 @@ def number(value, name: str, low: float = -np.inf, high: float = np.inf, *, open
     """A finite real number (Python or numpy, not bool or complex) in [low, high] (or [low, high))."""
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
         raise ValueError(f"{name} must be a number, got {value!r}")
-    bound = f"[{low:g}, {high:g}{')' if open_high else ']'}"
     if not (np.isfinite(value) and low <= value and (value < high if open_high else value <= high)):
-        raise ValueError(f"{name} must be a finite number in {bound}, got {value!r}")
+        raise ValueError(f"{name} must be a finite number{_bound(low, high, open_high)}, got {value!r}")
     return float(value)
+
+
+def _bound(low: float, high: float, open_high: bool) -> str:
+    """The range text of `number`: " in [low, high]", " >= low", " <= high" or nothing."""
+    below = "<" if open_high else "<="
+    if np.isfinite(low) and np.isfinite(high):
+        return f" in [{low:g}, {high:g}{')' if open_high else ']'}"
+    return f" >= {low:g}" if np.isfinite(low) else f" {below} {high:g}" if np.isfinite(high) else ""
 
 
 def choice(value, name: str, options) -> str:
@@ -100,6 +109,56 @@ def positive_int(value, name: str, minimum: int = 1) -> int:
     if value < minimum:
         raise ValueError(f"{name} must be >= {minimum}, got {value}")
     return int(value)
+
+
+def real(value, name: str, dtype=np.float64) -> np.ndarray:
+    """`value` as an array of `dtype`: real (not complex), numeric and finite."""
+    arr = _float_array(value, name)
+    _finite(arr, name)
+    return arr.astype(dtype, copy=False)
+
+
+def evaluation(record, scores, summaries, *, prefix: str = "", required=()) -> None:
+    """ValueError naming the first unsound field of a recorded evaluation (final.json, a policy
+    file's): the `required` fields are there; tasks, seed, moves and actions are integers in
+    range, seconds >= 0, no_manipulation in [0, 1]; each summary named in `summaries` holds a
+    finite mean, std >= 0 and median (and any per_action list, actions >= 0, solved in [0, 1]);
+    each list of `scores` (name -> per-task scores) holds `tasks` finite numbers. `prefix` goes
+    before the record's field names (e.g. "evaluation.")."""
+    if not isinstance(record, dict) or not isinstance(scores, dict):
+        raise ValueError("an evaluation and its scores must be tables")
+    missing = [name for name in required if name not in record]
+    if missing:
+        raise ValueError(f"{prefix}{missing[0]} is missing")
+    for name, low, high in (("tasks", 1, MAX_BATCH), ("seed", 0, MAX_SEED), ("moves", 1, 100), ("actions", 0, 1000)):
+        if name in record:
+            integer(record[name], f"{prefix}{name}", low, high)
+    for name, high in (("seconds", np.inf), ("training_seconds", np.inf), ("no_manipulation", 1.0)):
+        if name in record:
+            number(record[name], f"{prefix}{name}", 0.0, high)
+    for name in summaries:
+        if name in record:
+            _summary(record[name], f"{prefix}{name}")
+    count = record.get("tasks")
+    for name, values in scores.items():
+        arr = real(values, f"scores.{name}")
+        if arr.ndim != 1 or (count is not None and arr.size != count):
+            raise ValueError(f"scores.{name} must be a list of {'' if count is None else f'{count} '}per-task scores, "
+                             f"got shape {arr.shape}")
+
+
+def _summary(entry, name: str) -> None:
+    """A summary of scores: finite mean, std >= 0 and median; per_action, actions and solved if there."""
+    if not isinstance(entry, dict):
+        raise ValueError(f"{name} must be a table of mean, std and median, got {entry!r}")
+    for key in ("mean", "std", "median"):
+        number(entry.get(key), f"{name}.{key}", 0.0 if key == "std" else -np.inf)
+    if "per_action" in entry and real(entry["per_action"], f"{name}.per_action").ndim != 1:
+        raise ValueError(f"{name}.per_action must be a list of numbers")
+    if "actions" in entry:
+        number(entry["actions"], f"{name}.actions", 0.0)
+    if "solved" in entry:
+        number(entry["solved"], f"{name}.solved", 0.0, 1.0)
 
 
 def _float_array(value, name: str) -> np.ndarray:
