@@ -18,6 +18,7 @@ import numpy as np
 from evolve.presets import EXECUTORS, PRESETS, ConfigError
 from mjthread import BACKENDS
 from mjthread.cli import OneLineParser, bounded_int, output_path, positive_float
+from mjthread.files import read_json
 from mjthread.provenance import version
 from mjthread.tasks import GOALS
 
@@ -26,7 +27,7 @@ TRAIN_FLAGS = ("backend", "moves", "actions", "goals", "generations", "populatio
 
 def train(args: argparse.Namespace) -> None:
     from evolve.config import TrainConfig, assign, load_toml, preset
-    from evolve.run import Run, check_runnable
+    from evolve.run import Run, RunError, check_runnable, recorded_environment
     from mjthread.files import write_json
 
     if args.resume:
@@ -39,6 +40,8 @@ def train(args: argparse.Namespace) -> None:
         run = Run.open(args.out)
         state = run.checkpoint()  # a corrupt or foreign checkpoint, log or kernels file stops here, before anything is rewritten
         done = 0 if state is None else state["generation"]
+        if state is None and (run.folder / "final.json").is_file():
+            raise RunError(f"{run.folder / 'checkpoint.json'} is missing, but {run.folder} has finished (final.json): nothing to resume")
         run.log(done)
         run.check_kernels()
         generations = run.config.generations if args.generations is None else args.generations
@@ -48,7 +51,7 @@ def train(args: argparse.Namespace) -> None:
             raise ConfigError(f"{run.folder} has finished its {done} generations (final.json); "
                               f"pass --generations N > {done} to extend it")
         check_runnable(run.config, starting=state is None)  # a started run holds its population
-        run.recorded_environment()
+        recorded_environment(run.folder)
         if generations != run.config.generations:
             run = Run(run.folder, dataclasses.replace(run.config, generations=generations))
             write_json(run.folder / "config.json", run.config.to_dict())
@@ -249,8 +252,8 @@ def shelve(args: argparse.Namespace) -> None:
     out = args.out or next(iter(shelf.folders()[1:]), None)
     if out is None:
         raise ConfigError("--out: name the shelf folder to write into (or set EVOLVE_SHELF)")
-    if args.results is not None and not (Path(args.results).is_file() and Path(args.results).read_bytes()[:1] == b"{"):
-        raise ConfigError(f"--results {args.results}: no such results file (a JSON object in results/)")
+    if args.results is not None and not isinstance(read_json(args.results, "--results "), dict):
+        raise ConfigError(f"--results {args.results}: not a results file (a JSON object in results/)")
     policy = shelf.from_run(args.run, name=Path(args.run).resolve().name if args.name is None else args.name, results=args.results)
     if not policy.evaluation:
         raise ConfigError(f"{args.run} has not finished training (no final.json): only evaluated policies go on a shelf")

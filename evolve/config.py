@@ -14,6 +14,7 @@ from evolve.lamarck import LamarckConfig
 from evolve.policy import PolicyConfig
 from evolve.presets import CLOSED_LOOP, HEURISTIC_RANKS, IMPROVED, IMPROVED_ONE_STEP, PRESETS, ConfigError, preset  # noqa: F401
 from mjthread import BACKENDS, validate
+from mjthread.geometry import MAX_DISTANCE
 from mjthread.tasks import GOALS
 
 
@@ -98,8 +99,8 @@ class TrainConfig:
             validate.choice(self.backend, "backend", sorted(BACKENDS))
             for name, (low, high) in LIMITS.items():  # numpy integers are welcome, and stored as ints
                 object.__setattr__(self, name, validate.integer(getattr(self, name), name, low, high))
-            for name in ("threshold", "fitness_clip"):
-                value = validate.number(getattr(self, name), name, 0.0, 1e9)
+            for name, high in (("threshold", MAX_DISTANCE), ("fitness_clip", 1e9)):
+                value = validate.number(getattr(self, name), name, 0.0, high, open_high=name == "threshold")
                 if not isinstance(getattr(self, name), (int, float)):  # a numpy number, stored as a float
                     object.__setattr__(self, name, value)
             validate.boolean(self.elite_memory, "elite_memory")
@@ -121,13 +122,12 @@ class TrainConfig:
         if not isinstance(self.device, str) or not self.device:
             raise ConfigError(f"device must be a torch device name such as 'cpu' or 'cuda', got {self.device!r}")
         object.__setattr__(self, "layers", tuple(tuple(layer) for layer in self.layers))
-        for name, build in (("architecture", lambda: self.architecture), ("GA", lambda: self.ga),
-                            ("cppn", lambda: self.cppn_config), ("policy", lambda: self.policy_config),
-                            ("lamarck", lambda: self.lamarck_config)):
+        for prefix, build in (("", lambda: self.architecture), ("", lambda: self.ga), ("cppn: ", lambda: self.cppn_config),
+                              ("policy: ", lambda: self.policy_config), ("lamarck: ", lambda: self.lamarck_config)):
             try:
                 build()
             except (TypeError, ValueError) as exc:
-                raise ConfigError(f"{name}: {exc}") from None
+                raise ConfigError(f"{prefix}{exc}") from None
         if self.layers[0][0] != len(self.policy_config.inputs):
             raise ConfigError(f"layers: the first layer takes {self.layers[0][0]} maps but the policy has "
                               f"{len(self.policy_config.inputs)} inputs ({', '.join(self.policy_config.inputs)})")

@@ -76,6 +76,10 @@ class CPPN:
     shift: tuple[float, float, float, float]
     """Shift of each input."""
 
+    def __post_init__(self):
+        for name in ("scale", "shift"):
+            object.__setattr__(self, name, _floats(getattr(self, name), 4, name))
+
     @property
     def hidden_count(self) -> int:
         """Number of hidden nodes."""
@@ -236,6 +240,6 @@ def _tree_from_dict(data, where: str) -> Tree:
 
 
 def _floats(values, count: int, where: str) -> tuple:
-    if not isinstance(values, list) or len(values) != count:
+    if not isinstance(values, (list, tuple)) or len(values) != count:
         raise ValueError(f"{where}: expected a list of {count} numbers")
     return tuple(validate.number(v, where) for v in values)

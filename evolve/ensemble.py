@@ -38,10 +38,10 @@ class Architecture:
         layers = tuple(tuple(validate.integer(v, "layers", 1, MAX_MAPS) for v in layer) for layer in self.layers)
         object.__setattr__(self, "layers", layers)
         if layers[-1][1] != 2:
-            raise ValueError(f"architecture: the last layer must give 2 maps (pick, place), got {layers[-1][1]}")
+            raise ValueError(f"layers: the last layer must give 2 maps (pick, place), got {layers[-1][1]}")
         for k, (a, b) in enumerate(zip(layers, layers[1:])):
             if a[1] != b[0]:
-                raise ValueError(f"architecture: layer {k} gives {a[1]} maps but layer {k + 1} takes {b[0]}")
+                raise ValueError(f"layers: layer {k} gives {a[1]} maps but layer {k + 1} takes {b[0]}")
         validate.integer(self.kernel_size, "kernel_size", 1, MAX_KERNEL)
         if self.kernel_size % 2 == 0:
             raise ValueError(f"kernel_size must be odd, got {self.kernel_size}")

@@ -21,7 +21,7 @@ import torch
 from evolve.ensemble import Ensemble, population_kernels
 from evolve.paint import PaintCache
 from evolve.policy import PolicyConfig, cnn_forward, decode, input_maps, pick_term, raster_mismatch
-from mjthread import Backend, Tasks, task_score
+from mjthread import Backend, Tasks, task_score, validate
 from mjthread.geometry import point_to_cell
 
 
@@ -75,7 +75,7 @@ class Evaluator:
         self.resolution = resolution
         self.device = device
         self.policy = policy
-        self.actions = actions
+        self.actions = validate.integer(actions, "actions", 0, 1000)
         """Actions per episode, K (0: as many as the moves that made each goal)."""
         self.paint_cache = PaintCache()
 

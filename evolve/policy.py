@@ -94,9 +94,7 @@ def raster_mismatch(current: np.ndarray, goal: np.ndarray) -> np.ndarray:
 
 def input_maps(current: np.ndarray, goal: np.ndarray, names: Sequence[str] = ("current", "goal")) -> np.ndarray:
     """The CNN's input maps: current, goal (..., R, R) {0, 1} -> (..., len(names), R, R) float32."""
-    if np.iscomplexobj(current) or np.iscomplexobj(goal):
-        raise ValueError("input_maps: current and goal must be real rasters, got complex values")
-    current, goal = np.asarray(current, dtype=np.float32), np.asarray(goal, dtype=np.float32)
+    current, goal = (validate.real(x, f"input_maps: {name}", np.float32) for x, name in ((current, "current"), (goal, "goal")))
     R = current.shape[-1]
     unknown = [name for name in names if name not in INPUT_MAPS] if len(names) else ["(no names)"]
     if unknown or current.ndim < 2 or current.shape[-2] != R or goal.shape[-2:] != current.shape[-2:]:
@@ -206,7 +204,7 @@ def decode(maps, states: np.ndarray, *, snap: float = SNAP_RADIUS, pick_mask=Non
     if not np.isfinite(maps).all():
         raise ValueError("maps contain NaN or infinite values")
     for name, mask in (("pick_mask", pick_mask), ("place_mask", place_mask)):
-        if mask is not None and np.shape(mask) != (B, R, R):
+        if mask is not None and validate.real(mask, name).shape != (B, R, R):
             raise ValueError(f"{name} must have shape ({B}, {R}, {R}), got {np.shape(mask)}")
     snap = validate.number(snap, "snap", 0.0)
     flat = maps.reshape(B, 2, R * R)

@@ -17,6 +17,7 @@ that was never interrupted (same seed, backend and device).
 
 from __future__ import annotations
 
+import functools
 import json
 import os
 import sys
@@ -36,7 +37,7 @@ from evolve.ga import next_generation, rank
 from evolve.lamarck import tune_population
 from evolve.threads import ThreadGovernor
 from mjthread import Backend, make_backend, make_tasks, provenance, validate
-from mjthread.files import write_json, write_npz, write_text
+from mjthread.files import read_json, write_json, write_npz, write_text
 
 LOG_KEYS = ("generation", "best", "mean", "median", "worst", "seconds")
 """Numeric fields every log.jsonl line holds."""
@@ -46,10 +47,15 @@ SOLVED = 0.1
 """A task counts as solved below this score (closed-loop reports)."""
 STREAMS = {"init": 0, "tasks": 1, "ga": 2, "final": 3, "lamarck": 4, "select": 5}
 """Independent random streams of a run, spawned from its seed."""
+SUMMARY_KEYS = ("policy", "heuristic", "random", "oracle", "oracle_cells", "greedy_oracle", "envelope")
+"""Summaries an evaluation holds (each mean, std, median; closed loop: also per_action, solved)."""
 
 
 class RunError(ValueError):
     """A run folder or its files cannot be used; the message names the file."""
+
+
+_read_json = functools.partial(read_json, error=RunError)
 
 
 def stream(seed: int, name: str) -> np.random.Generator:
@@ -194,16 +200,11 @@ class Run:
         path = self.folder / "final.json"
         if not path.exists():
             return None
-        data = _read_json(path)
-        cfg = self.config
+        data, cfg = _read_json(path), self.config
         try:
-            scores, tasks = data["scores"], validate.integer(data["tasks"], "tasks", 1, validate.MAX_BATCH)
             if (data["backend"], data["moves"]) != (cfg.backend, cfg.moves):
                 raise ValueError(f"it scores {data['moves']}-move tasks on {data['backend']}; the run trains {cfg.moves} on {cfg.backend}")
-            for name, values in {"policy": scores["policy"], **scores}.items():
-                if len(values) != tasks or not np.isfinite(np.asarray(values, dtype=np.float64)).all():
-                    raise ValueError(f"scores.{name} must be {tasks} finite numbers")
-            validate.number(data["policy"]["mean"], "policy.mean")
+            validate.evaluation(data, {"policy": data["scores"]["policy"], **data["scores"]}, SUMMARY_KEYS, required=("tasks", "policy"))
         except (KeyError, TypeError, ValueError, AttributeError) as exc:
             raise RunError(f"{path} is not this run's final evaluation: {'missing ' if isinstance(exc, KeyError) else ''}{exc}") from None
         return data
@@ -216,18 +217,10 @@ class Run:
         """An evaluator with the run's resolution, device and policy options."""
         return config_evaluator(self.config, backend)
 
-    def recorded_environment(self) -> dict:
-        """environment.json (versions, machine, command, resumes), checked to be a JSON object; {} if absent."""
-        path = self.folder / "environment.json"
-        record = _read_json(path) if path.is_file() else {}
-        if not isinstance(record, dict) or not isinstance(record.get("resumed", []), list):
-            raise RunError(f"{path} is not an environment record (a JSON object)")
-        return record
-
     def _record_resume(self, generation: int) -> None:
         """Add this machine to environment.json's `resumed` list: a run resumed on another CPU
         may drift from one trained in one go (docs/runs.md)."""
-        record = self.recorded_environment()
+        record = recorded_environment(self.folder)
         record.setdefault("resumed", []).append({"generation": generation, **environment()})
         write_json(self.folder / "environment.json", record)
 
@@ -240,6 +233,8 @@ class Run:
         threads: torch threads in this process; None follows the load (`evolve.threads`) unless
         OMP_NUM_THREADS pins them (results do not depend on threads).
         """
+        if out is not None and not callable(getattr(out, "write", None)):
+            raise RunError(f"out must be a text stream such as sys.stderr, or None, got {out!r}")
         cfg = self.config
         backend = self.backend()
         evaluator = self.evaluator(backend)
@@ -414,9 +409,9 @@ def evaluate(config: TrainConfig, ensemble: Ensemble, backend: Backend, *, tasks
     entry also holds the mean score after each action (`per_action`), the share solved (score
     < 0.1) and the actions used, beside the closed-loop baselines (`CLOSED_LOOP`)."""
     began = time.perf_counter()
-    tasks, seed = validate.integer(tasks, "tasks", 1, validate.MAX_BATCH), validate.integer(seed, "seed", 0, 2**63 - 1)
+    tasks, seed = validate.integer(tasks, "tasks", 1, validate.MAX_BATCH), validate.integer(seed, "seed", 0, validate.MAX_SEED)
     moves = config.moves if moves is None else moves
-    actions = config.actions if actions is None else actions
+    actions = config.actions if actions is None else validate.integer(actions, "actions", 0, 1000)
     goals = config.goals if goals is None else goals
     batch = make_tasks(backend, tasks, moves=moves, rng=stream(seed, "final"), threshold=config.threshold, goals=goals)
     rollout = config_evaluator(config, backend, actions).rollout([ensemble] + ([compare] if compare is not None else []), batch)
@@ -499,13 +494,16 @@ def start_record(source: str | Path) -> dict:
             "config": _read_json(source / "config.json"), "scores": {k: final[k] for k in final.get("scores", {}) if k in final}}
 
 
+def recorded_environment(folder: str | Path) -> dict:
+    """A run folder's environment.json (versions, machine, command, resumes), its fields checked; {} if absent."""
+    path = Path(folder) / "environment.json"
+    return provenance.check(_read_json(path), str(path)) if path.is_file() else {}
+
+
 def machines(folder: str | Path) -> list[str]:
     """The CPUs a run folder was trained on: where it started, then each resume's (repeats dropped)."""
-    path = Path(folder) / "environment.json"
-    if not path.is_file():
-        return []
-    record = _read_json(path)
-    return list(dict.fromkeys(r.get("cpu") or "unknown" for r in [record, *record.get("resumed", [])]))
+    record = recorded_environment(folder)
+    return list(dict.fromkeys(r.get("cpu") or "unknown" for r in [record, *record.get("resumed", [])])) if record else []
 
 
 def environment() -> dict:
@@ -522,7 +520,7 @@ def format_evaluation(result: dict) -> str:
     lines = [f"evaluation on {result['tasks']} fresh {what} ({result['backend']} backend, seed {result['seed']}); "
              f"{result.get('score', 'paper')} score, 0 = solved, 1 = unchanged:"]
     rules = result.get("baselines", CLOSED_LOOP if closed else DESCRIPTIONS)
-    for name in ("policy", "heuristic", "random", "oracle", "oracle_cells", "greedy_oracle", "envelope"):
+    for name in SUMMARY_KEYS:
         if name in result:
             s = result[name]
             rule = f"  {rules[name]}" if name in rules else ""
@@ -552,15 +550,6 @@ def _folder(folder) -> Path:
     if not isinstance(folder, (str, os.PathLike)) or not str(folder):
         raise RunError(f"the run folder must be a non-empty path, got {folder!r}")
     return Path(folder)
-
-
-def _read_json(path: Path):
-    try:
-        return json.loads(path.read_text())
-    except OSError as exc:
-        raise RunError(f"cannot read {path}: {exc.strerror or exc}") from None
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise RunError(f"{path} is corrupt (not JSON): {exc}") from None
 
 
 def _bar(done: int, total: int, width: int = 20) -> str:

@@ -187,7 +187,7 @@ def test_existing_run_is_not_overwritten(tmp_path):
 
 
 @pytest.mark.parametrize("changes, match", [({"generations": 0}, "generations"), ({"colour": 1}, "unknown setting"),
-                                            ({"layers": [[2, 3], [2, 2]]}, "architecture"), ({"cppn": {"grow": 2}}, "grow"),
+                                            ({"layers": [[2, 3], [2, 2]]}, "layers: layer 0 gives 3 maps"), ({"cppn": {"grow": 2}}, "grow"),
                                             ({"select_tasks": -1}, "select_tasks"), ({"islands": 3}, "islands"),
                                             ({"islands": 2, "elite_memory": True}, "elite_memory"),
                                             ({"migration_every": 5}, "migration_every")])

@@ -18,16 +18,14 @@ from pathlib import Path
 
 from evolve.config import TrainConfig
 from evolve.ensemble import Ensemble
-from evolve.run import Run, config_backend, evaluate, machines
-from mjthread import Backend
-from mjthread.files import write_text
+from evolve.run import SUMMARY_KEYS, Run, config_backend, evaluate, machines, recorded_environment
+from mjthread import Backend, provenance as records, validate
+from mjthread.files import read_json, write_text
 
 FORMAT = "evolve.policy/1"
 """Tag of a policy file."""
 HERE = Path(__file__).resolve().parent
 """The shipped shelf."""
-SUMMARY_KEYS = ("policy", "heuristic", "random", "oracle", "oracle_cells", "greedy_oracle", "envelope")
-"""Evaluation entries a policy file records (each mean, std, median; closed loop: also per_action, solved)."""
 
 
 class PolicyError(ValueError):
@@ -62,7 +60,7 @@ class Policy:
         its recorded mean."""
         recorded = self.evaluation
         return evaluate(self.config, self.ensemble, backend or self.backend(),
-                        tasks=tasks or recorded.get("tasks", self.config.eval_tasks),
+                        tasks=recorded.get("tasks", self.config.eval_tasks) if tasks is None else tasks,
                         seed=recorded.get("seed", self.config.seed) if seed is None else seed,
                         moves=recorded.get("moves") if moves is None else moves,
                         actions=recorded.get("actions", self.config.actions) if actions is None else actions,
@@ -90,17 +88,17 @@ class Policy:
         missing = [k for k in ("name", "ensemble", "config", "evaluation") if k not in data]
         if missing:
             raise PolicyError(f"{where}: policy file lacks {', '.join(missing)}")
-        try:
-            config = TrainConfig.from_dict(data["config"], where="config")
-            ensemble = Ensemble.from_dict(data["ensemble"])
-        except ValueError as exc:
-            raise PolicyError(f"{where}: {exc}") from None
-        check_network(config, ensemble, where)
         evaluation, provenance, scores = data["evaluation"], data.get("provenance", {}), data.get("scores", {})
         if not isinstance(data["name"], str) or not data["name"] or not all(isinstance(x, dict) for x in (evaluation, provenance, scores)):
             raise PolicyError(f"{where}: name must be a string, evaluation, provenance and scores tables")
-        if not all(isinstance(v, list) and all(isinstance(x, (int, float)) for x in v) for v in scores.values()):
-            raise PolicyError(f"{where}: scores must be lists of numbers")
+        try:
+            config = TrainConfig.from_dict(data["config"], where="config")
+            ensemble = Ensemble.from_dict(data["ensemble"])
+            validate.evaluation(evaluation, scores, SUMMARY_KEYS, prefix="evaluation.")
+            records.check(provenance, "provenance")
+        except ValueError as exc:
+            raise PolicyError(f"{where}: {exc}") from None
+        check_network(config, ensemble, where)
         return cls(data["name"], config, ensemble, evaluation, provenance, scores)
 
 
@@ -137,14 +135,7 @@ def policies() -> list[Policy]:
 
 def read(path: str | Path) -> Policy:
     """The policy in a policy file."""
-    path = Path(path)
-    try:
-        data = json.loads(path.read_text())
-    except OSError as exc:
-        raise PolicyError(f"cannot read policy file {path}: {exc.strerror or exc}") from None
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise PolicyError(f"policy file {path} is corrupt (not JSON): {exc}") from None
-    return Policy.from_dict(data, str(path))
+    return Policy.from_dict(read_json(path, "policy file ", PolicyError), str(path))
 
 
 def load(name_or_path: str | Path) -> Policy:
@@ -184,7 +175,7 @@ def from_run(folder: str | Path, name: str | None = None, results: str | None = 
     state = run.checkpoint()
     log = run.log(state["generation"] if state else None)
     run.check_kernels()
-    environment = run.recorded_environment()
+    environment = recorded_environment(run.folder)
     provenance = {
         "run": run.folder.name, "commit": environment.get("git_commit"), "machines": machines(run.folder),
         "torch_threads": environment.get("torch_threads"), "command": environment.get("command"),
@@ -197,7 +188,7 @@ def from_run(folder: str | Path, name: str | None = None, results: str | None = 
 
 def write(policy: Policy, folder: str | Path) -> Path:
     """Write `policy` to FOLDER/NAME.json atomically (compact JSON, one line); returns the path."""
-    if not policy.name.strip() or any(c in policy.name for c in "/\\") or policy.name.startswith("."):
+    if not policy.name.strip() or any(c in "/\\" or not c.isprintable() for c in policy.name) or policy.name.startswith("."):
         raise PolicyError(f"--name {policy.name!r}: a policy name is a plain file name (no folders)")
     path = Path(folder) / f"{policy.name}.json"
     path.parent.mkdir(parents=True, exist_ok=True)
