@@ -23,15 +23,15 @@ HERE = Path(__file__).resolve().parent.parent / "results"
 """The results folder."""
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> int:
     p = parser("python -m lab.champions", __doc__.split("\n\n")[0])
     p.add_argument("run", type=Path, help="a finished run folder trained with select_tasks")
-    args = p.parse_args()
+    args = p.parse_args(argv)
     run = Run.open(args.run)
-    cfg, final = run.config, run.final()
-    if final is None or "selection" not in final:
-        raise SystemExit(f"error: {args.run} has no final.json with a selection (train it with select_tasks)")
-    selection, champions = final["selection"], dict(run.checkpoint()["champions"])
+    cfg, final, state = run.config, run.final(), run.checkpoint()
+    if final is None or "selection" not in final or state is None:
+        raise ValueError(f"{args.run} has no final.json with a selection and its checkpoint (train it with select_tasks)")
+    selection, champions = final["selection"], dict(state["champions"])
     candidates = [champions[c["generation"]] for c in selection["candidates"]]
     held_out = np.array([c["score"] for c in selection["candidates"]])
     backend = run.backend()
@@ -39,7 +39,8 @@ def main() -> None:
     on_final = run.evaluator(backend).rollout(candidates, tasks).fitness
     chosen = int(np.argmin(held_out))
     if not np.isclose(on_final[chosen], final["policy"]["mean"], rtol=0, atol=1e-9):
-        raise SystemExit(f"error: the chosen candidate scores {on_final[chosen]} here but {final['policy']['mean']} in final.json")
+        raise ValueError(f"{args.run / 'final.json'}: the chosen candidate scores {final['policy']['mean']} there "
+                         f"but {on_final[chosen]} here")
     result = {
         "run": str(args.run), "command": f"python -m lab.champions {args.run}",
         "held_out_tasks": selection["tasks"], "final_tasks": cfg.eval_tasks, "candidates": len(candidates),
@@ -54,7 +55,8 @@ def main() -> None:
     write_json(HERE / f"champions-{name}.json", result)
     print(f"{len(candidates)} candidates, correlation {result['correlation']:.3f}; on the final tasks: "
           + ", ".join(f"{k} {v:.3f}" for k, v in result["final_scores"].items()))
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    run(main, "python -m lab.champions")

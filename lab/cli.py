@@ -6,7 +6,13 @@ import os
 import sys
 from typing import Callable
 
-from mjthread.cli import OneLineParser
+from mjthread import validate
+from mjthread.cli import OneLineParser, bounded_int
+
+tasks_type = bounded_int(1, validate.MAX_BATCH)
+"""An argparse type: a number of tasks, 1..MAX_BATCH."""
+seed_type = bounded_int(0, validate.MAX_SEED)
+"""An argparse type: a seed, 0..MAX_SEED."""
 
 
 def parser(prog: str, description: str) -> OneLineParser:
@@ -14,14 +20,23 @@ def parser(prog: str, description: str) -> OneLineParser:
     return OneLineParser(prog=prog, description=description)
 
 
-def run(main: Callable[[], int | None], prog: str) -> None:
-    """Exit with `main()`'s code; a ValueError or OSError (bad input, a missing file) is one line, exit 2."""
+def status(main: Callable[[], int | None], prog: str) -> int:
+    """`main()`'s exit code; a ValueError or OSError (bad input, a missing file) is one line, 2, as is
+    an argparse usage error."""
     try:
-        code = main()
+        return main() or 0
+    except SystemExit as exc:  # argparse: --help, or a one-line usage error already printed
+        if exc.code is not None and not isinstance(exc.code, int):
+            raise
+        return exc.code or 0
     except BrokenPipeError:  # a reader that stopped early (`| head`): end quietly
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
-        code = 0
+        return 0
     except (ValueError, OSError) as exc:
         print(f"{prog}: error: {exc}", file=sys.stderr)
-        code = 2
-    sys.exit(code or 0)
+        return 2
+
+
+def run(main: Callable[[], int | None], prog: str) -> None:
+    """Exit with `main()`'s code (`status`)."""
+    sys.exit(status(main, prog))

@@ -25,7 +25,7 @@ from evolve.config import ConfigError, TrainConfig, preset
 from evolve.evaluate import Evaluator
 from evolve.ga import GAConfig, two_parents, rank
 from evolve.run import stream
-from lab.cli import parser, run
+from lab.cli import parser, run, seed_type
 from mjthread import make_backend, make_tasks
 from mjthread.files import write_json
 
@@ -95,22 +95,18 @@ def evolve_direct(config: TrainConfig, *, sigma: float = 0.1, out=sys.stderr) ->
 def main(argv: list[str] | None = None) -> int:
     p = parser("python -m lab.direct", __doc__.split("\n\n")[0])
     p.add_argument("--preset", default="paper-one-step", help="settings to start from (default paper-one-step)")
-    p.add_argument("--seed", type=int, default=0, help="seed (default 0)")
+    p.add_argument("--seed", type=seed_type, default=0, help="seed (default 0)")
     p.add_argument("--generations", type=int, help="generations (default: the preset's)")
     p.add_argument("--sigma", type=float, default=0.1, help="standard deviation of the weight perturbation (default 0.1)")
     p.add_argument("--out", required=True, help="JSON output")
     p.add_argument("--quiet", action="store_true", help="no progress output")
     args = p.parse_args(argv)
-    try:
-        settings = {**preset(args.preset), "seed": args.seed}
-        if args.generations is not None:
-            settings["generations"] = args.generations
-        config = TrainConfig.from_dict(settings)
-        if not 0 < args.sigma < 10:
-            raise ConfigError(f"--sigma must be in (0, 10), got {args.sigma}")
-    except (ConfigError, ValueError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+    if not 0 < args.sigma < 10:
+        raise ValueError(f"--sigma must be in (0, 10), got {args.sigma}")
+    settings = {**preset(args.preset), "seed": args.seed}
+    if args.generations is not None:
+        settings["generations"] = args.generations
+    config = TrainConfig.from_dict(settings)
     result = evolve_direct(config, sigma=args.sigma, out=None if args.quiet else sys.stderr)
     write_json(args.out, result)
     print(f"direct encoding: {result['policy']['mean']:.3f} +- {result['policy']['std']:.3f} "

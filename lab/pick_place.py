@@ -17,7 +17,7 @@ import numpy as np
 
 from evolve.baselines import heuristic_move
 from evolve.run import Run, stream
-from lab.cli import parser, run
+from lab.cli import parser, run, tasks_type
 from mjthread import make_tasks, task_score
 from mjthread.files import write_json
 
@@ -25,11 +25,11 @@ HERE = Path(__file__).resolve().parent.parent / "results"
 """The results folder."""
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> int:
     p = parser("python -m lab.pick_place", __doc__.split("\n\n")[0])
     p.add_argument("run", type=Path, help="a finished one-step run folder")
-    p.add_argument("--tasks", type=int, default=512, help="final tasks (default 512, as final.json)")
-    args = p.parse_args()
+    p.add_argument("--tasks", type=tasks_type, default=512, help="final tasks (default 512, as final.json)")
+    args = p.parse_args(argv)
     run = Run.open(args.run)
     cfg, backend = run.config, run.backend()
     tasks = make_tasks(backend, args.tasks, moves=1, rng=stream(cfg.seed, "final"), threshold=cfg.threshold)
@@ -57,7 +57,8 @@ def main() -> None:
         print(f"{name:9s} picks the moved node {100 * picks[name]['exact']:.0f}% (within 2: {100 * picks[name]['within_2_nodes']:.0f}%, "
               f"an end: {100 * picks[name]['an_end']:.0f}%), places {places[name]:.3f} from its target")
     print(f"wrote {out}")
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    run(main, "python -m lab.pick_place")

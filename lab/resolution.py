@@ -13,7 +13,6 @@ and "segments" (the cells the segments cross too: connected at every resolution)
 
 from __future__ import annotations
 
-import sys
 import time
 from pathlib import Path
 
@@ -22,9 +21,10 @@ import numpy as np
 from evolve.baselines import heuristic
 from evolve.evaluate import Evaluator
 from evolve import shelf
-from evolve.run import RunError, stream
-from lab.cli import parser, run
+from evolve.run import stream
+from lab.cli import parser, run, tasks_type
 from mjthread import Backend, make_tasks, rasterize
+from mjthread.cli import bounded_int
 from mjthread.files import write_json
 
 RESOLUTIONS = (24, 36, 48, 72, 96)
@@ -51,8 +51,8 @@ def study_run(name_or_folder: str | Path, resolutions, tasks: int | None = None)
     policy = shelf.load(name_or_folder)
     cfg, ensemble, backend, recorded = policy.config, policy.ensemble, policy.backend(), policy.evaluation
     seed = recorded.get("seed", cfg.seed)
-    batch = make_tasks(backend, tasks or recorded.get("tasks", cfg.eval_tasks), moves=recorded.get("moves", cfg.moves),
-                       rng=stream(seed, "final"), threshold=cfg.threshold)
+    count = recorded.get("tasks", cfg.eval_tasks) if tasks is None else tasks
+    batch = make_tasks(backend, count, moves=recorded.get("moves", cfg.moves), rng=stream(seed, "final"), threshold=cfg.threshold)
     rows = []
     for raster in RASTERS:
         view = backend if raster == "nodes" else SegmentRaster(backend)
@@ -73,18 +73,12 @@ def study_run(name_or_folder: str | Path, resolutions, tasks: int | None = None)
 def main(argv: list[str] | None = None) -> int:
     p = parser("python -m lab.resolution", __doc__.split("\n\n")[0])
     p.add_argument("policies", nargs="+", help="shelf names, policy files or run folders")
-    p.add_argument("--resolutions", nargs="+", type=int, default=list(RESOLUTIONS), help="field resolutions (default 24 36 48 72 96)")
-    p.add_argument("--tasks", type=int, help="tasks per run (default: the run's eval_tasks)")
+    p.add_argument("--resolutions", nargs="+", type=bounded_int(8, 512), default=list(RESOLUTIONS),
+                   help="field resolutions, 8..512 (default 24 36 48 72 96)")
+    p.add_argument("--tasks", type=tasks_type, help="tasks per run (default: the run's eval_tasks)")
     p.add_argument("--out", type=Path, required=True, help="JSON output")
     args = p.parse_args(argv)
-    if any(r < 8 or r > 512 for r in args.resolutions):
-        print("error: --resolutions must lie in 8..512", file=sys.stderr)
-        return 2
-    try:
-        runs = [study_run(name, args.resolutions, args.tasks) for name in args.policies]
-    except (RunError, shelf.PolicyError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+    runs = [study_run(name, args.resolutions, args.tasks) for name in args.policies]
     write_json(args.out, {"command": "python -m lab.resolution " + " ".join(args.policies),
                           "resolutions": args.resolutions, "runs": runs})
     for run in runs:

@@ -26,6 +26,7 @@ import numpy as np
 
 from evolve.config import HEURISTIC_RANKS, IMPROVED, ConfigError, TrainConfig, preset, set_dotted
 from lab.cli import parser, run
+from mjthread.cli import bounded_int
 from mjthread.files import write_json
 
 FOUR_MAPS = IMPROVED["policy"]["inputs"]
@@ -301,7 +302,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("name", choices=sorted(STUDIES), help="the study to run")
     p.add_argument("--runs", type=Path, default=Path("runs"), help="parent folder of the run folders (default runs)")
     p.add_argument("--out", type=Path, help="JSON output (default results/NAME.json)")
-    p.add_argument("--jobs", type=int, default=max(1, (os.cpu_count() or 1)), help="runs at a time (default: one per CPU)")
+    p.add_argument("--jobs", type=bounded_int(1, 1024), default=min(1024, os.cpu_count() or 1),
+                   help="runs at a time, 1..1024 (default: one per CPU)")
     p.add_argument("--collect", action="store_true", help="train nothing: collect the runs that have finished")
     p.add_argument("--variants", nargs="+", metavar="VARIANT",
                    help="train only these variants (and the runs they start from); all are collected")
@@ -322,7 +324,7 @@ def main(argv: list[str] | None = None) -> int:
     began, failed = time.time(), 0
     later = [job for job in jobs if job[1].get("init_from")]  # runs that start from another run's population wait for it
     first = sources(later, args.runs) + [job for job in jobs if not job[1].get("init_from")]
-    with concurrent.futures.ProcessPoolExecutor(max(1, args.jobs)) as pool:
+    with concurrent.futures.ProcessPoolExecutor(args.jobs) as pool:
         for wave in ([], []) if args.collect else (first, later):
             for done in concurrent.futures.as_completed([pool.submit(train_one, *job) for job in wave]):
                 try:

@@ -12,6 +12,7 @@ paper's GA never sees: the result bounds what the architecture can do, it is not
 
 from __future__ import annotations
 
+import argparse
 import dataclasses
 import sys
 import time
@@ -21,12 +22,14 @@ import torch
 
 from evolve.baselines import DESCRIPTIONS, baselines
 from evolve.config import assign
+from evolve.ensemble import MAX_KERNEL, Architecture
 from evolve.evaluate import Evaluator
 from evolve.labels import batch_maps, loss, samples
 from evolve.policy import ACTIVATIONS, INPUT_MAPS, PolicyConfig
 from evolve.run import stream
-from lab.cli import parser, run
-from mjthread import BACKENDS, Backend, make_backend, make_tasks
+from lab.cli import parser, run, seed_type, tasks_type
+from mjthread import BACKENDS, Backend, make_backend, make_tasks, validate
+from mjthread.cli import bounded_int
 from mjthread.files import write_json
 
 
@@ -62,14 +65,13 @@ class SupervisedConfig:
     """Seed of the training tasks, the initial weights and the sample order."""
 
     def __post_init__(self):
-        if self.activation not in ACTIVATIONS:
-            raise ValueError(f"activation must be one of {', '.join(ACTIVATIONS)}, got {self.activation!r}")
+        validate.choice(self.activation, "activation", ACTIVATIONS)
         for name in ("tasks", "moves", "epochs", "batch", "kernel_size", "resolution"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise ValueError(f"{name} must be a positive integer, got {value!r}")
-        if not 0 < self.learning_rate < 1:
+            validate.positive_int(getattr(self, name), name)
+        validate.integer(self.seed, "seed", 0, validate.MAX_SEED)
+        if not 0 < validate.number(self.learning_rate, "learning_rate") < 1:
             raise ValueError(f"learning_rate must be in (0, 1), got {self.learning_rate!r}")
+        Architecture(self.layers, self.kernel_size)
         object.__setattr__(self, "inputs", self.policy_config.inputs)
         if "pick" in self.inputs:
             raise ValueError("inputs: the pick map is not a supervised input (it holds the policy's own pick)")
@@ -130,40 +132,51 @@ def evaluate(kernels: list[np.ndarray], backend: Backend, *, policy: PolicyConfi
     return result
 
 
+def kernel_side(text: str) -> int:
+    """An argparse type: an odd kernel side, 1..MAX_KERNEL."""
+    value = bounded_int(1, MAX_KERNEL)(text)
+    if value % 2 == 0:
+        raise argparse.ArgumentTypeError(f"must be odd, got {value}")
+    return value
+
+
+def layer_maps(text: str) -> tuple[int, int]:
+    """An argparse type: the IN,OUT maps of one convolution."""
+    parts = text.split(",")
+    if len(parts) != 2 or not all(part.strip().isdigit() and int(part) >= 1 for part in parts):
+        raise argparse.ArgumentTypeError(f"expected IN,OUT, two integers >= 1, got {text!r}")
+    return int(parts[0]), int(parts[1])
+
+
 def main(argv: list[str] | None = None) -> int:
     p = parser("python -m lab.supervised", __doc__.split("\n\n")[0])
-    p.add_argument("--tasks", type=int, default=12_800, help="training tasks (default 12800)")
-    p.add_argument("--moves", type=int, default=1, help="moves per task (default 1)")
-    p.add_argument("--epochs", type=int, default=4, help="passes over the samples (default 4)")
+    p.add_argument("--tasks", type=tasks_type, default=12_800, help="training tasks (default 12800)")
+    p.add_argument("--moves", type=bounded_int(1, 100), default=1, help="moves per task, 1..100 (default 1)")
+    p.add_argument("--epochs", type=bounded_int(1, 10**6), default=4, help="passes over the samples (default 4)")
     p.add_argument("--activation", choices=ACTIVATIONS, default="relu", help="after hidden layers (default relu)")
-    p.add_argument("--seed", type=int, default=0, help="training seed (default 0)")
-    p.add_argument("--eval-tasks", type=int, default=512, help="fresh evaluation tasks (default 512)")
-    p.add_argument("--eval-seed", type=int, default=0, help="seed of the evaluation tasks, as a run's final.json (default 0)")
+    p.add_argument("--seed", type=seed_type, default=0, help="training seed (default 0)")
+    p.add_argument("--eval-tasks", type=tasks_type, default=512, help="fresh evaluation tasks (default 512)")
+    p.add_argument("--eval-seed", type=seed_type, default=0, help="seed of the evaluation tasks, as a run's final.json (default 0)")
     p.add_argument("--backend", choices=sorted(BACKENDS), default="kinematic",
                    help="the thread the tasks are made and scored on (default kinematic)")
     p.add_argument("--backend-option", action="append", default=[], metavar="KEY=VALUE",
                    help="backend option as TOML, e.g. n_nodes=16 or extensible=true (repeatable)")
-    p.add_argument("--layers", nargs="+", default=["2,8", "8,8", "8,8", "8,2"], metavar="IN,OUT",
+    p.add_argument("--layers", nargs="+", type=layer_maps, default=[(2, 8), (8, 8), (8, 8), (8, 2)], metavar="IN,OUT",
                    help="maps per convolution (default Table I: 2,8 8,8 8,8 8,2)")
-    p.add_argument("--kernel-size", type=int, default=17, help="kernel side (default 17)")
+    p.add_argument("--kernel-size", type=kernel_side, default=17, help="kernel side, odd (default 17)")
     p.add_argument("--inputs", nargs="+", default=["current", "goal"], choices=INPUT_MAPS, metavar="MAP",
                    help=f"input maps of the first layer, from {', '.join(INPUT_MAPS)} (default current goal)")
     p.add_argument("--pick-on-thread", action="store_true", help="pick only among the thread's cells")
     p.add_argument("--place-on-goal", action="store_true", help="place only among the goal's cells")
     p.add_argument("--out", help="JSON output")
     args = p.parse_args(argv)
-    try:
-        options = {}
-        for item in args.backend_option:
-            assign(options, item, flag="--backend-option")
-        layers = tuple(tuple(int(v) for v in pair.split(",")) for pair in args.layers)
-        config = SupervisedConfig(tasks=args.tasks, moves=args.moves, epochs=args.epochs, activation=args.activation,
-                                  seed=args.seed, layers=layers, kernel_size=args.kernel_size, inputs=tuple(args.inputs),
-                                  pick_on_thread=args.pick_on_thread, place_on_goal=args.place_on_goal)
-        backend = make_backend(args.backend, **options)
-    except ValueError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+    options = {}
+    for item in args.backend_option:
+        assign(options, item, flag="--backend-option")
+    config = SupervisedConfig(tasks=args.tasks, moves=args.moves, epochs=args.epochs, activation=args.activation,
+                              seed=args.seed, layers=tuple(args.layers), kernel_size=args.kernel_size, inputs=tuple(args.inputs),
+                              pick_on_thread=args.pick_on_thread, place_on_goal=args.place_on_goal)
+    backend = make_backend(args.backend, **options)
     began = time.perf_counter()
     kernels, losses = train(config, backend)
     seconds = time.perf_counter() - began

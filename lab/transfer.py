@@ -18,8 +18,8 @@ from pathlib import Path
 import numpy as np
 
 from evolve.baselines import DESCRIPTIONS, baselines
-from evolve.run import Run, RunError, stream
-from lab.cli import parser, run
+from evolve.run import Run, stream
+from lab.cli import parser, run, seed_type, tasks_type
 from mjthread import BACKENDS, make_backend, make_tasks
 from mjthread.files import write_json
 
@@ -55,18 +55,11 @@ def transfer(folders: list[Path], *, tasks: int = 512, seed: int = 0, out=sys.st
 def main(argv: list[str] | None = None) -> int:
     p = parser("python -m lab.transfer", __doc__.split("\n\n")[0])
     p.add_argument("runs", nargs="+", type=Path, help="run folders (either backend, any moves)")
-    p.add_argument("--tasks", type=int, default=512, help="tasks per backend and moves (default 512)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the tasks (default 0)")
+    p.add_argument("--tasks", type=tasks_type, default=512, help="tasks per backend and moves (default 512)")
+    p.add_argument("--seed", type=seed_type, default=0, help="seed of the tasks (default 0)")
     p.add_argument("--out", type=Path, required=True, help="JSON output")
     args = p.parse_args(argv)
-    if args.tasks < 1:
-        print("error: --tasks must be >= 1", file=sys.stderr)
-        return 2
-    try:
-        result = transfer(args.runs, tasks=args.tasks, seed=args.seed)
-    except RunError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+    result = transfer(args.runs, tasks=args.tasks, seed=args.seed)
     write_json(args.out, result)
     for row in result["table"]:
         if "baselines" in row:

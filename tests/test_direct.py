@@ -1,5 +1,6 @@
 import numpy as np
 
+from lab.cli import status
 from lab.direct import evolve_direct, main, next_generation, random_population
 from evolve.ga import GAConfig
 from evolve.run import Run
@@ -38,5 +39,6 @@ def test_direct_run_is_seeded_and_sees_the_tasks_of_evolve_train(tmp_path):
     final = run.train(out=None)  # the same final tasks: the baselines score the same
     assert final["scores"]["heuristic"] == a["scores"]["heuristic"] and final["scores"]["random"] == a["scores"]["random"]
     out = tmp_path / "d.json"
-    assert main(["--preset", "paper-one-step", "--generations", "0", "--out", str(out), "--quiet"]) == 2
-    assert main(["--sigma", "-1", "--out", str(out)]) == 2 and not out.exists()
+    bad = lambda argv: status(lambda: main(argv), "python -m lab.direct")
+    assert bad(["--preset", "paper-one-step", "--generations", "0", "--out", str(out), "--quiet"]) == 2
+    assert bad(["--sigma", "-1", "--out", str(out)]) == 2 and not out.exists()

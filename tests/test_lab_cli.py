@@ -12,7 +12,7 @@ ROOT = Path(__file__).resolve().parents[1]
 @pytest.mark.parametrize("argv, named", [
     (["lab.study", "nope"], "name"),
     (["lab.study", "physics-search", "--variants", "nope"], "--variants"),
-    (["lab.sweep", "--tasks", "-1"], "count"),
+    (["lab.sweep", "--tasks", "-1"], "--tasks"),
     (["lab.supervised", "--tasks", "0"], "tasks"),
     (["lab.supervised", "--activation", "tanh"], "--activation"),
     (["lab.direct", "--preset", "nope", "--out", "x.json"], "preset"),

@@ -2,6 +2,7 @@ import json
 
 import numpy as np
 
+from lab.cli import status
 from lab.resolution import RESOLUTIONS, main, study_run
 from evolve.run import Run
 from mjthread import make_backend, rasterize
@@ -21,7 +22,7 @@ def test_every_resolution_keeps_shapes_and_decoding_and_48_is_the_runs_own_evalu
     out = tmp_path / "r.json"
     assert main([str(run.folder), "--resolutions", "24", "48", "--out", str(out)]) == 0
     assert len(json.loads(out.read_text())["runs"][0]["rows"]) == 4
-    assert main([str(tmp_path / "nowhere"), "--out", str(out)]) == 2
+    assert status(lambda: main([str(tmp_path / "nowhere"), "--out", str(out)]), "python -m lab.resolution") == 2
 
 
 def test_segment_raster_connects_the_thread_at_fine_resolutions_and_contains_the_node_raster():

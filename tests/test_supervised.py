@@ -6,6 +6,7 @@ import torch.nn.functional as F
 
 from evolve.policy import PolicyConfig
 from evolve.labels import batch_maps, forward, loss, samples
+from lab.cli import status
 from lab.supervised import SupervisedConfig, evaluate, initial_weights, main, train
 from mjthread import make_backend, make_tasks
 from mjthread.geometry import point_to_cell
@@ -94,9 +95,10 @@ def test_command_line_writes_json(tmp_path):
     assert result["eval_tasks"] == 4 and len(result["scores"]["supervised"]) == 4 and len(result["losses"]) == 1
     assert result["config"]["layers"] == [[2, 2], [2, 2]] and result["config"]["backend_options"] == {"n_nodes": 10}
     assert result["config"]["backend"] == "kinematic"
-    assert main(["--tasks", "0"]) == 2 and not list(tmp_path.glob("*.tmp"))
-    assert main(["--tasks", "8", "--backend-option", "n_nodes=10", "--backend-option", "render_scale=2"]) == 2  # a mujoco option
-    assert main(["--tasks", "8", "--inputs", "current", "goal", "goal_only"]) == 2  # layers take 2 maps
+    bad = lambda argv: status(lambda: main(argv), "python -m lab.supervised")
+    assert bad(["--tasks", "0"]) == 2 and not list(tmp_path.glob("*.tmp"))
+    assert bad(["--tasks", "8", "--backend-option", "n_nodes=10", "--backend-option", "render_scale=2"]) == 2  # a mujoco option
+    assert bad(["--tasks", "8", "--inputs", "current", "goal", "goal_only"]) == 2  # layers take 2 maps
 
 
 def test_command_line_trains_on_the_cable(tmp_path):

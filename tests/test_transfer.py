@@ -1,6 +1,7 @@
 import json
 
 from evolve.run import Run, evaluate
+from lab.cli import status
 from lab.transfer import main, transfer
 from test_run import tiny
 
@@ -21,4 +22,4 @@ def test_transfer_evaluates_runs_of_both_backends_on_both_on_shared_tasks(tmp_pa
     out = tmp_path / "t.json"
     assert main([str(kinematic.folder), "--tasks", "2", "--out", str(out)]) == 0
     assert json.loads(out.read_text())["tasks"] == 2
-    assert main([str(tmp_path / "none"), "--out", str(out)]) == 2
+    assert status(lambda: main([str(tmp_path / "none"), "--out", str(out)]), "python -m lab.transfer") == 2
