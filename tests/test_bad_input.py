@@ -1,6 +1,7 @@
 """The bad-input matrix: every command and the public API, given bad input, answers with one
 line (exit 2) or one ValueError naming the argument, and leaves the file system as it was."""
 
+import importlib
 import json
 import shutil
 from pathlib import Path
@@ -15,10 +16,15 @@ from evolve.cli import main as evolve_main
 from evolve.config import TrainConfig
 from evolve.policy import PolicyConfig
 from evolve.run import Run
+from lab.cli import status as lab_status
 from mjthread.cli import main as mjthread_main
 
 TINY = dict(backend="kinematic", population=4, generations=2, tasks=3, eval_tasks=8, layers=[[2, 2], [2, 2]], kernel_size=5,
             backend_options={"n_nodes": 10})
+TINY_FLAGS = ["train", "--backend", "kinematic", "--population", "4", "--generations", "2", "--set", "tasks=3", "--set", "eval_tasks=8",
+              "--set", "layers=[[2,2],[2,2]]", "--set", "kernel_size=5", "--set", "backend_options.n_nodes=10", "--out", "new", "--quiet"]
+"""`evolve train` of the tiny run into new/."""
+SHELVED = Path(evolve.__file__).parent / "shelf" / "improved-one-step-s0.json"
 NO_CUDA = pytest.mark.skipif(torch.cuda.is_available(), reason="this row is about a machine without CUDA")
 
 
@@ -40,7 +46,19 @@ def edit_json(path: Path, change) -> None:
     path.write_text(json.dumps(data))
 
 
-# Each row: (name, setup(work, run) -> argv, which main, substring the error line must hold).
+def policy_file(work: Path, change) -> str:
+    """A copy of a shelf policy, changed by `change`, as work/p.json."""
+    shutil.copy(SHELVED, work / "p.json")
+    edit_json(work / "p.json", change)
+    return "p.json"
+
+
+def lab_main(module: str):
+    """The main of a lab command, run as `python -m` runs it: argv -> exit status."""
+    return lambda argv: lab_status(lambda: importlib.import_module(module).main(argv), f"python -m {module}")
+
+
+# Each row: (name, setup(work, run) -> argv, which main (evolve, mjthread or a lab module), substring the error line must hold).
 # `work` is an empty folder (the current directory), `run` a copy of a finished tiny run in it.
 CLI = [
     ("unknown preset", lambda w, r: ["train", "--preset", "nope"], "evolve", "unknown preset"),
@@ -163,6 +181,37 @@ CLI = [
     ("shelve with a name holding a folder", lambda w, r: ["shelve", "run", "--name", "a/b", "--out", "."], "evolve", "--name"),
     ("compare into a video of another format", lambda w, r: ["compare", "run", "--video", "c.avi"], "evolve", "--video"),
     ("compare a run that has not finished", lambda w, r: ((r / "final.json").unlink(), ["compare", "run"])[1], "evolve", "final.json"),
+    ("train a --set of layers that do not chain", lambda w, r: TINY_FLAGS + ["--set", "layers=[[2,2],[3,2]]"], "evolve",
+     "error: --set layers=[[2,2],[3,2]]: layers: layer 0 gives 2 maps"),
+    ("train an unreachable threshold", lambda w, r: TINY_FLAGS + ["--set", "threshold=100"], "evolve", "--set threshold=100: threshold"),
+    ("resume a finished run without its checkpoint", lambda w, r: ((r / "checkpoint.json").unlink(), ["train", "--resume", "--out", "run"])[1],
+     "evolve", "checkpoint.json is missing"),
+    ("shelve citing a results file not JSON", lambda w, r: (w.joinpath("res.json").write_text("{garbage"),
+                                                            ["shelve", "run", "--out", "shelf", "--results", "res.json"])[1], "evolve", "--results"),
+    ("shelve under a name with a newline", lambda w, r: ["shelve", "run", "--name", "a\nb", "--out", "shelf"], "evolve", "--name"),
+    ("evaluate a policy file of a NaN mean", lambda w, r: ["evaluate", "--policy", policy_file(w, lambda d: d["evaluation"]["policy"].update(mean=float("nan")))],
+     "evolve", "p.json: evaluation.policy.mean"),
+    ("evaluate a policy file short of scores", lambda w, r: ["evaluate", "--policy", policy_file(w, lambda d: d["scores"].update(policy=d["scores"]["policy"][:5]))],
+     "evolve", "p.json: scores.policy"),
+    ("evaluate a policy file of negative tasks", lambda w, r: ["evaluate", "--policy", policy_file(w, lambda d: d["evaluation"].update(tasks=-3))],
+     "evolve", "p.json: evaluation.tasks"),
+    ("verify a policy file of a NaN mean", lambda w, r: ["verify", policy_file(w, lambda d: d["evaluation"]["policy"].update(mean=float("nan")))],
+     "evolve", "p.json: evaluation.policy.mean"),
+    ("study --jobs negative", lambda w, r: ["ablation-one-step", "--jobs", "-3", "--collect", "--runs", "runs2", "--out", "o.json"],
+     "lab.study", "--jobs"),
+    ("pick_place of a missing run", lambda w, r: ["nowhere"], "lab.pick_place", "nowhere is not a run folder"),
+    ("pick_place zero --tasks", lambda w, r: ["run", "--tasks", "0"], "lab.pick_place", "--tasks"),
+    ("sweep zero --tasks", lambda w, r: ["--tasks", "0", "--out", "o.json"], "lab.sweep", "--tasks"),
+    ("sweep negative --seed", lambda w, r: ["--seed", "-1", "--tasks", "4", "--n-nodes", "10", "--out", "o.json"], "lab.sweep", "--seed"),
+    ("transfer negative --seed", lambda w, r: ["run", "--seed", "-1", "--tasks", "4", "--out", "o.json"], "lab.transfer", "--seed"),
+    ("resolution zero --tasks", lambda w, r: ["run", "--tasks", "0", "--resolutions", "24", "--out", "o.json"], "lab.resolution", "--tasks"),
+    ("resolution negative --tasks", lambda w, r: ["run", "--tasks", "-5", "--resolutions", "24", "--out", "o.json"], "lab.resolution", "--tasks"),
+    ("supervised even --kernel-size", lambda w, r: ["--kernel-size", "4", "--tasks", "8", "--out", "o.json"], "lab.supervised", "--kernel-size"),
+    ("supervised --layers not integers", lambda w, r: ["--layers", "2,x", "--tasks", "8", "--out", "o.json"], "lab.supervised", "--layers"),
+    ("supervised zero --eval-tasks", lambda w, r: ["--eval-tasks", "0", "--tasks", "8", "--epochs", "1", "--layers", "2,2", "--kernel-size", "5",
+                                                   "--out", "o.json"], "lab.supervised", "--eval-tasks"),
+    ("champions of a missing run", lambda w, r: ["nowhere"], "lab.champions", "nowhere is not a run folder"),
+    ("champions of a run without a selection", lambda w, r: ["run"], "lab.champions", "selection"),
 ]
 
 
@@ -185,6 +234,11 @@ BROKEN_FILES = {  # file of a run folder -> (how it is broken, what the error li
     "final.json of other moves": (lambda r: edit_json(r / "final.json", lambda d: d.update(moves=3)), "final.json"),
     "final.json scores too short": (lambda r: edit_json(r / "final.json", lambda d: d["scores"].update(policy=d["scores"]["policy"][:3])), "final.json"),
     "best_kernels.npz NaN": (lambda r: np.savez(r / "best_kernels.npz", **{k: v * np.nan for k, v in np.load(r / "best_kernels.npz").items()}), "best_kernels.npz"),
+    "final.json of a negative seed": (lambda r: edit_json(r / "final.json", lambda d: d.update(seed=-1)), "final.json is not this run's final evaluation: seed"),
+    "final.json of a share above 1": (lambda r: edit_json(r / "final.json", lambda d: d.update(no_manipulation=5.0)), "final.json is not this run's final evaluation: no_manipulation"),
+    "final.json of negative seconds": (lambda r: edit_json(r / "final.json", lambda d: d.update(training_seconds=-5)), "final.json is not this run's final evaluation: training_seconds"),
+    "final.json of a NaN baseline": (lambda r: edit_json(r / "final.json", lambda d: d["heuristic"].update(mean=float("nan"))), "final.json is not this run's final evaluation: heuristic.mean"),
+    "environment.json of wrong types": (lambda r: edit_json(r / "environment.json", lambda d: d.update(cpu=5, torch_threads="x")), "environment.json: cpu"),
 }
 """Every file a RUN folder's reader checks before anything is written."""
 READERS = {"evaluate": ["evaluate", "run"], "video": ["video", "run", "--out", "v.gif"],
@@ -202,7 +256,8 @@ def test_bad_command_line_input(tmp_path, monkeypatch, capsys, finished, name, s
     argv = setup(tmp_path, tmp_path / "run")
     capsys.readouterr()
     before = snapshot(tmp_path)
-    code = (evolve_main if which == "evolve" else mjthread_main)(argv)
+    main = {"evolve": evolve_main, "mjthread": mjthread_main}.get(which) or lab_main(which)
+    code = main(argv)
     captured = capsys.readouterr()
     lines = captured.err.strip().splitlines()
     assert code == 2, captured.err
@@ -217,6 +272,13 @@ tasks = mjthread.make_tasks(backend, 2, moves=1, rng=np.random.default_rng(0))
 ensemble = evolve.Ensemble.random(np.random.default_rng(0), evolve.Architecture(((2, 2), (2, 2)), 5))
 kernels = [k[None] for k in ensemble.kernels()]
 observations = np.zeros((2, 2, 12, 12))
+
+def shelved(change) -> evolve.Policy:
+    """The shelf policy SHELVED, read after `change` to its description."""
+    data = json.loads(SHELVED.read_text())
+    change(data)
+    return evolve.Policy.from_dict(data, "p.json")
+
 
 def deep_cppn(depth: int) -> dict:
     """A CPPN description whose tree is `depth` hidden nodes deep."""
@@ -323,6 +385,23 @@ API = [
     ("policy config stop_below above 1", lambda: PolicyConfig(stop_below=2.0), "stop_below"),
     ("policy name with a typo", lambda: evolve.load_policy("improved-one-step-s9x"), "--policy"),
     ("policy file missing", lambda: evolve.load_policy("gone/policy.json"), "policy file"),
+    ("rasterize a thread of no nodes", lambda: mjthread.rasterize(np.zeros((0, 2))), "states"),
+    ("policy evaluated on zero tasks", lambda: evolve.load_policy(SHELVED).evaluate(tasks=0), "tasks"),
+    ("policy evaluated on a float of actions", lambda: evolve.load_policy(SHELVED).evaluate(actions=2.5), "actions"),
+    ("input maps of NaN rasters", lambda: evolve.input_maps(observations[:, 0] * np.nan, observations[:, 0]), "input_maps: current"),
+    ("decode a NaN mask", lambda: evolve.decode(np.zeros((2, 2, 48, 48)), states, pick_mask=np.full((2, 48, 48), np.nan)), "pick_mask"),
+    ("cppn of a NaN scale", lambda: evolve.CPPN(ensemble.cppns[0].tree, (float("nan"), 1.0, 1.0, 1.0), (0.0,) * 4), "scale"),
+    ("tasks whose goals do not match", lambda: mjthread.Tasks(tasks.start, tasks.goal[:1], tasks.nodes, tasks.targets), "goal"),
+    ("tasks of NaN starts", lambda: mjthread.Tasks(np.full((2, 10, 2), np.nan), tasks.goal, tasks.nodes, tasks.targets), "start"),
+    ("tasks subset of a string", lambda: tasks.subset("a"), "index"),
+    ("tasks subset past the end", lambda: tasks.subset([5]), "index"),
+    ("tasks subset of one position", lambda: tasks.subset(0), "index"),
+    ("policy file short of scores", lambda: shelved(lambda d: d["scores"].update(policy=d["scores"]["policy"][:5])), "scores.policy"),
+    ("policy file of negative tasks", lambda: shelved(lambda d: d["evaluation"].update(tasks=-3)), "evaluation.tasks"),
+    ("policy file of a NaN baseline", lambda: shelved(lambda d: d["evaluation"]["heuristic"].update(mean=float("nan"))), "evaluation.heuristic.mean"),
+    ("policy file of a share above 1", lambda: shelved(lambda d: d["evaluation"].update(no_manipulation=1.5)), "evaluation.no_manipulation"),
+    ("policy file of a text curve", lambda: shelved(lambda d: d["provenance"]["curve"].update(best="x")), "provenance: curve"),
+    ("train into a file name", lambda: Run(Path("r"), TrainConfig.from_dict(TINY)).train(out="log.txt"), "out"),
 ]
 
 
