@@ -13,10 +13,19 @@ from pathlib import Path
 
 
 def cpu_model() -> str:
-    """The CPU's model name (Linux /proc/cpuinfo), else the machine type."""
+    """The CPU's model name with its family, model and widest vector extension (Linux
+    /proc/cpuinfo; a masked name such as "AMD EPYC" covers several generations), else the machine type."""
     cpuinfo = Path("/proc/cpuinfo")
     lines = cpuinfo.read_text().splitlines() if cpuinfo.is_file() else []
-    return next((line.split(":", 1)[1].strip() for line in lines if line.startswith("model name")), None) or platform.machine()
+    field = lambda key: next((l.split(":", 1)[1].strip() for l in lines if l.split(":", 1)[0].strip() == key), None)
+    name = field("model name")
+    if not name:
+        return platform.machine()
+    flags = (field("flags") or "").split()
+    vector = next((f for f in ("avx512f", "avx2", "avx", "neon", "asimd") if f in flags), None)
+    detail = ", ".join(x for x in (field("cpu family") and f"family {field('cpu family')}",
+                                   field("model") and f"model {field('model')}", vector) if x)
+    return f"{name} ({detail})" if detail else name
 
 
 def version(package: str) -> str | None:
