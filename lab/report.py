@@ -263,7 +263,7 @@ def traced_planner() -> str:
     rows = ["| tasks, score | who (seeds x tasks) | score after each action | solved | actions taken |", "|---|---|---|---|---|"]
     for path in sorted(HERE.glob("traced-planner-*.json")):
         d = load(path.name)
-        task = f"{d['goals']}-goal" + (f" {d['moves']}-step" if d["goals"] == "moves" else "") + f", {d['actions']} actions, {d['score']}"
+        task = f"{d['goals']}-goal" + (f" {d['moves']}-step" if d["goals"] == "moves" else "") + f", {d['actions']} actions, {d['score']}" + (" (mujoco)" if d["backend"] == "mujoco" else "")
         groups = {}
         for seed in d["seeds"]:
             for name, entry in seed.items():

@@ -3,6 +3,7 @@
     .venv/bin/python -m lab.traced_planner --moves 1 --actions 4 --policies closed-loop-one-step-warm-s0 ...
     .venv/bin/python -m lab.traced_planner --moves 2 --actions 6
     .venv/bin/python -m lab.traced_planner --goals random --actions 10
+    .venv/bin/python -m lab.traced_planner --backend mujoco --seeds 0 --policies closed-loop-one-step-warm-s0
 
 Before every action the planner traces both rasters into lines of n points (`lab.traced_rules`:
 a walk along each raster's cells, resampled evenly), tries every node of the current line onto
@@ -11,7 +12,8 @@ the move whose predicted line lies nearest the goal line (mean point distance, t
 two node orders); it stops when no move brings the prediction nearer than the current line. It
 sees nothing but the rasters (and the thread's node count); its model is the kinematic
 backend's drag, which on these tasks is the simulator itself, so it is reported apart, as a
-model-based baseline, never as a policy's score.
+model-based baseline, never as a policy's score. With `--backend mujoco` the world is the cable
+(seen by its camera) while the model stays the kinematic thread.
 
 Beside it, on the same tasks: the iterated heuristic and the greedy node oracle
 (`evolve.baselines`), and each `--policies` shelf policy checked the same way: its CNN's k best
@@ -33,9 +35,10 @@ from evolve.ensemble import population_kernels
 from evolve.paint import PaintCache
 from evolve.policy import cnn_forward, input_maps
 from evolve.run import stream
-from lab.cli import parser, run
+from lab.cli import parser, run, seed_type
 from lab.traced_rules import R, Trace
 from mjthread import make_backend, make_tasks, task_score
+from mjthread.cli import bounded_int
 from mjthread.files import write_json
 from mjthread.geometry import cell_to_point, distance
 
@@ -53,26 +56,26 @@ def nearness(lines: np.ndarray, goal_lines: np.ndarray) -> np.ndarray:
     return np.minimum(distance(lines, goal_lines), distance(lines, goal_lines[:, ::-1]))
 
 
-def planner_move(backend, line: np.ndarray, goal_line: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Every node onto its goal node, both ways round, on the model: (line node (T,), target (T, 2),
-    predicted nearness (T,)); node -1 where no move beats staying."""
+def planner_move(model, line: np.ndarray, goal_line: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Every node onto its goal node, both ways round, on the `model` backend: (line node (T,),
+    target (T, 2), predicted nearness (T,)); node -1 where no move beats staying."""
     T, n = line.shape[:2]
     best, node, target = nearness(line, goal_line), np.full(T, -1), np.zeros((T, 2))
     for goal in (goal_line, goal_line[:, ::-1]):
         for k in range(n):
-            cost = nearness(backend.apply(line, np.full(T, k), goal[:, k]), goal_line)
+            cost = nearness(model.apply(line, np.full(T, k), goal[:, k]), goal_line)
             better = cost < best
             best[better], node[better], target[better] = cost[better], k, goal[better, k]
     return node, target, best
 
 
-def play_planner(backend, tasks, actions: int) -> tuple[np.ndarray, np.ndarray]:
-    """The planner's score after each action (T, K) and the actions it took (T,)."""
+def play_planner(backend, model, tasks, actions: int) -> tuple[np.ndarray, np.ndarray]:
+    """The planner's score in the `backend` world after each action (T, K) and the actions it took (T,)."""
     n, state, out, taken = backend.n_nodes, tasks.start, [], np.zeros(len(tasks), np.int64)
     goal_lines = traced_lines(backend.observe(tasks.goal, R), n)
     for _ in range(actions):
         line = traced_lines(backend.observe(state, R), n)
-        node, target, _ = planner_move(backend, line, goal_lines)
+        node, target, _ = planner_move(model, line, goal_lines)
         grasp = np.linalg.norm(state - line[np.arange(len(line)), np.maximum(node, 0)][:, None], axis=2).argmin(axis=1)
         taken += node >= 0
         state = backend.apply(state, np.where(node >= 0, grasp, -1), target)
@@ -80,7 +83,7 @@ def play_planner(backend, tasks, actions: int) -> tuple[np.ndarray, np.ndarray]:
     return np.stack(out, axis=1), taken
 
 
-def play_checked(backend, tasks, policy, actions: int, checks: int) -> tuple[np.ndarray, np.ndarray]:
+def play_checked(backend, model, tasks, policy, actions: int, checks: int) -> tuple[np.ndarray, np.ndarray]:
     """A shelf policy whose k best picks x k best places are tried on the traced line: its score
     after each action (T, K) and the actions it took (T,)."""
     T, n, cfg = len(tasks), backend.n_nodes, policy.config.policy_config
@@ -104,7 +107,7 @@ def play_checked(backend, tasks, policy, actions: int, checks: int) -> tuple[np.
             grasp = np.linalg.norm(state - pick[:, None], axis=2).argmin(axis=1)
             for b in range(checks):
                 place = cell_to_point(places[:, b] // R, places[:, b] % R, R)
-                cost = nearness(backend.apply(line, on_line, place), goal_lines)
+                cost = nearness(model.apply(line, on_line, place), goal_lines)
                 better = cost < best
                 best[better], node[better], target[better] = cost[better], grasp[better], place[better]
         taken += node >= 0
@@ -121,33 +124,25 @@ def summary(steps: np.ndarray) -> dict:
 
 def main(argv: list[str] | None = None) -> int:
     p = parser("python -m lab.traced_planner", __doc__.splitlines()[0])
-    p.add_argument("--moves", type=int, default=1, help="moves that made each goal (goals moves; default 1)")
-    p.add_argument("--actions", type=int, default=4, help="actions per episode, K (default 4)")
+    p.add_argument("--backend", choices=("kinematic", "mujoco"), default="kinematic", help="the world (default kinematic)")
+    p.add_argument("--moves", type=bounded_int(1, 10), default=1, help="moves that made each goal (goals moves; default 1)")
+    p.add_argument("--actions", type=bounded_int(1, 50), default=4, help="actions per episode, K (default 4)")
     p.add_argument("--goals", choices=("moves", "random", "shapes"), default="moves", help="kind of goal (default moves)")
-    p.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2], help="task seeds (default 0 1 2)")
-    p.add_argument("--tasks", type=int, default=512, help="tasks per seed (default 512)")
+    p.add_argument("--seeds", type=seed_type, nargs="+", default=[0, 1, 2], help="task seeds (default 0 1 2)")
+    p.add_argument("--tasks", type=bounded_int(1, 4096), default=512, help="tasks per seed (default 512)")
     p.add_argument("--policies", nargs="*", default=[], help="shelf policies to check on each seed's tasks, "
                    "each on the seed its recorded evaluation used")
-    p.add_argument("--checks", type=int, nargs="+", default=[1, 4], help="k of the checked policies (default 1 4)")
+    p.add_argument("--checks", type=bounded_int(1, 16), nargs="+", default=[1, 4], help="k of the checked policies (default 1 4)")
     p.add_argument("--out", type=Path, help="JSON output (default results/traced-planner-GOALS-MOVES.json)")
     args = p.parse_args(argv)
-    for name, value, low, high in (("--moves", args.moves, 1, 10), ("--actions", args.actions, 1, 50),
-                                   ("--tasks", args.tasks, 1, 4096), ("--checks", min(args.checks), 1, 16)):
-        if not low <= value <= high or (name == "--checks" and max(args.checks) > high):
-            print(f"error: {name} must lie in {low}..{high}", file=sys.stderr)
-            return 2
-    try:
-        policies = [shelf.load(name) for name in args.policies]
-    except shelf.PolicyError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+    policies = [shelf.load(name) for name in args.policies]
     moves = args.moves if args.goals == "moves" else 0
-    out = args.out or HERE / f"traced-planner-{args.goals}-{moves}.json"
-    backend = make_backend("kinematic")
+    out = args.out or HERE / f"traced-planner-{args.goals}-{moves}{'-on-mujoco' if args.backend == 'mujoco' else ''}.json"
+    backend, model = make_backend(args.backend), make_backend("kinematic")
     rows = []
     for seed in args.seeds:
         tasks = make_tasks(backend, args.tasks, moves=max(moves, 1), rng=stream(seed, "final"), goals=args.goals)
-        steps, taken = play_planner(backend, tasks, args.actions)
+        steps, taken = play_planner(backend, model, tasks, args.actions)
         entry = {"seed": seed, "planner": {**summary(steps), "actions": float(taken.mean())}}
         base = closed_loop_baselines(backend, tasks, actions=args.actions, seed=seed, resolution=R)
         entry.update({name: summary(base[name]) for name in ("heuristic", "greedy_oracle")})
@@ -155,12 +150,12 @@ def main(argv: list[str] | None = None) -> int:
             if policy.evaluation.get("seed") != seed:
                 continue
             for k in args.checks:
-                steps, taken = play_checked(backend, tasks, policy, args.actions, k)
+                steps, taken = play_checked(backend, model, tasks, policy, args.actions, k)
                 entry[f"{policy.name} checked k={k}"] = {**summary(steps), "actions": float(taken.mean())}
         rows.append(entry)
         print(f"seed {seed}: " + "; ".join(f"{name} {e['mean']:.3f}" for name, e in entry.items() if name != "seed"), flush=True)
     write_json(out, {"command": "python -m lab.traced_planner " + " ".join(argv if argv is not None else sys.argv[1:]),
-                     "backend": "kinematic", "moves": moves, "actions": args.actions, "goals": args.goals,
+                     "backend": args.backend, "model": "kinematic", "moves": moves, "actions": args.actions, "goals": args.goals,
                      "tasks": args.tasks, "score": "order-free" if tasks.order_free else "paper",
                      "model_based": ["planner", "checked"], "privileged": ["greedy_oracle"], "seeds": rows})
     print(f"wrote {out}")

@@ -96,7 +96,8 @@ class Trace:
                 break
             _, k, v = best
             order[k] = step
-            heading = v if heading is None else (heading + v) / np.linalg.norm(heading + v)
+            turned = v if heading is None else heading + v
+            heading = v if np.linalg.norm(turned) < 1e-9 else turned / np.linalg.norm(turned)  # a U-turn restarts the heading
         return order
 
     def at(self, point: np.ndarray) -> float:

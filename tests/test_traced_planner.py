@@ -4,6 +4,7 @@ import json
 
 import numpy as np
 
+from lab.cli import status
 from lab.traced_planner import main, nearness, planner_move
 from mjthread import make_backend
 
@@ -27,5 +28,7 @@ def test_a_tiny_study_writes_every_entry_and_bad_options_give_one_line(tmp_path,
     seed = json.loads(out.read_text())["seeds"][0]
     assert set(seed) == {"seed", "planner", "heuristic", "greedy_oracle"}
     assert all(len(seed[k]["per_action"]) == 2 for k in ("planner", "heuristic", "greedy_oracle"))
-    assert main(["--tasks", "0", "--out", str(tmp_path / "q.json")]) == 2
-    assert "--tasks" in capsys.readouterr().err and not (tmp_path / "q.json").exists()
+    assert status(lambda: main(["--tasks", "0", "--out", str(tmp_path / "q.json")]), "p") == 2
+    assert status(lambda: main(["--policies", "nope", "--out", str(tmp_path / "q.json")]), "p") == 2
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 2 and "--tasks" in err[0] and "nope" in err[1] and not (tmp_path / "q.json").exists()
