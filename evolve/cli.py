@@ -17,10 +17,11 @@ import numpy as np
 
 from evolve.presets import EXECUTORS, PRESETS, ConfigError
 from mjthread import BACKENDS
-from mjthread.cli import OneLineParser, bounded_int, output_path, positive_float
+from mjthread.cli import OneLineParser, bounded_float, bounded_int, output_path, positive_float, text
 from mjthread.files import read_json
 from mjthread.provenance import version
 from mjthread.tasks import GOALS
+from mjthread.video import FPS
 
 TRAIN_FLAGS = ("backend", "moves", "actions", "goals", "generations", "population", "tasks", "seed", "device")
 
@@ -141,8 +142,6 @@ def video(args: argparse.Namespace) -> None:
 
     if args.out.suffix.lower() not in FORMATS:
         raise ConfigError(f"--out {args.out}: the video file must end in {' or '.join(FORMATS)}")
-    if not (0 < args.fps < 1000):
-        raise ConfigError(f"--fps must be in (0, 1000), got {args.fps:g}")
     policy = _policy(args)
     backend = policy.backend(args.backend)
     moves = args.moves or policy.config.moves
@@ -363,7 +362,7 @@ def parser() -> argparse.ArgumentParser:
                    help="where generations are evaluated: here (local, default), a pool of local worker processes, or Ray")
     t.add_argument("--workers", type=positive, help="worker processes or Ray workers (default: one per CPU)")
     t.add_argument("--threads", type=positive, default=1, help="torch threads per worker (default 1)")
-    t.add_argument("--ray-address", help="a running Ray cluster: auto or HOST:PORT (default: start a local Ray)")
+    t.add_argument("--ray-address", type=text, help="a running Ray cluster: auto or HOST:PORT (default: start a local Ray)")
     t.add_argument("--chunk-timeout", type=positive_float, default=600.0, help="seconds before a worker's chunk is retried (default 600)")
     t.set_defaults(handler=train)
 
@@ -387,7 +386,7 @@ def parser() -> argparse.ArgumentParser:
     v.add_argument("--seed", type=non_negative, default=0, help="seed of the tasks (default 0)")
     v.add_argument("--out", type=output_path, default=Path("policy.mp4"), help="output .mp4 or .gif (default policy.mp4)")
     v.add_argument("--panel", type=pixels, default=240, help="pixels per panel side, 16..2048 (default 240)")
-    v.add_argument("--fps", type=float, default=20.0, help="frames per second (default 20)")
+    v.add_argument("--fps", type=bounded_float(*FPS), default=20.0, help=f"frames per second, {FPS[0]:g}..{FPS[1]:g} (default 20)")
     v.add_argument("--frames-per-move", type=frames, default=30, help="frames per manipulation, at most 1000 (default 30)")
     v.add_argument("--hold", type=frames, default=10, help="frames on each task's start and end, at most 1000 (default 10)")
     v.set_defaults(handler=video)
@@ -409,7 +408,7 @@ def parser() -> argparse.ArgumentParser:
     r.set_defaults(handler=verify)
     h = sub.add_parser("shelve", help="put a finished run's policy on a shelf folder (a policy file NAME.json)")
     h.add_argument("run", type=Path, help="finished run folder")
-    h.add_argument("--name", help="policy name (default: the run folder's name)")
+    h.add_argument("--name", type=text, help="policy name (default: the run folder's name)")
     h.add_argument("--out", type=Path, help="shelf folder (default: the first of EVOLVE_SHELF)")
     h.add_argument("--results", help="the results file the policy's number appears in (recorded as provenance)")
     h.set_defaults(handler=shelve)

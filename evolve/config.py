@@ -13,7 +13,8 @@ from evolve.ga import GAConfig
 from evolve.lamarck import LamarckConfig
 from evolve.policy import PolicyConfig
 from evolve.presets import CLOSED_LOOP, HEURISTIC_RANKS, IMPROVED, IMPROVED_ONE_STEP, PRESETS, ConfigError, preset  # noqa: F401
-from mjthread import BACKENDS, validate
+from mjthread import validate
+from mjthread.backends import BACKENDS, check_options
 from mjthread.geometry import MAX_DISTANCE
 from mjthread.tasks import GOALS
 
@@ -121,8 +122,8 @@ class TrainConfig:
             raise ConfigError(f"init_from must be a run folder (a string; empty: random CPPNs), got {self.init_from!r}")
         if not isinstance(self.device, str) or not self.device:
             raise ConfigError(f"device must be a torch device name such as 'cpu' or 'cuda', got {self.device!r}")
-        object.__setattr__(self, "layers", tuple(tuple(layer) for layer in self.layers))
-        for prefix, build in (("", lambda: self.architecture), ("", lambda: self.ga), ("cppn: ", lambda: self.cppn_config),
+        for prefix, build in (("", lambda: object.__setattr__(self, "layers", self.architecture.layers)), ("", lambda: self.ga),
+                              ("backend_options: ", lambda: check_options(self.backend, self.backend_options)), ("cppn: ", lambda: self.cppn_config),
                               ("policy: ", lambda: self.policy_config), ("lamarck: ", lambda: self.lamarck_config)):
             try:
                 build()

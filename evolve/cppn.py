@@ -77,6 +77,8 @@ class CPPN:
     """Shift of each input."""
 
     def __post_init__(self):
+        if not (isinstance(self.tree, tuple) and len(self.tree) == 5):
+            raise ValueError(f"tree must be a hidden node (op, w1, w2, left, right), got {type(self.tree).__name__}")
         for name in ("scale", "shift"):
             object.__setattr__(self, name, _floats(getattr(self, name), 4, name))
 

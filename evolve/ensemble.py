@@ -87,6 +87,7 @@ class Ensemble:
     """The CNN they paint."""
 
     def __post_init__(self):
+        validate.instance(self.cppns, "cppns", tuple, CPPN), validate.instance(self.architecture, "architecture", Architecture)
         if len(self.cppns) != self.architecture.slots:
             raise ValueError(f"ensemble has {len(self.cppns)} CPPNs, its architecture needs {self.architecture.slots}")
 

@@ -195,14 +195,14 @@ def decode(maps, states: np.ndarray, *, snap: float = SNAP_RADIUS, pick_mask=Non
     given, restrict each argmax to their nonzero cells (a row with none is unrestricted).
     """
     maps = maps.detach().cpu().numpy() if isinstance(maps, torch.Tensor) else np.asarray(maps)
-    states = np.asarray(states, dtype=np.float64)
+    states = validate.states(states)
     if maps.ndim != 4 or maps.shape[1] != 2 or maps.shape[2] != maps.shape[3]:
         raise ValueError(f"maps must have shape (B, 2, R, R), got {maps.shape}")
     if states.ndim != 3 or states.shape[0] != maps.shape[0] or states.shape[2] != 2:
         raise ValueError(f"states must have shape ({maps.shape[0]}, n, 2), got {states.shape}")
     B, R = maps.shape[0], maps.shape[-1]
-    if not np.isfinite(maps).all():
-        raise ValueError("maps contain NaN or infinite values")
+    if np.iscomplexobj(maps) or not np.isfinite(maps).all():
+        raise ValueError("maps must hold real, finite values (no complex, NaN or infinite ones)")
     for name, mask in (("pick_mask", pick_mask), ("place_mask", place_mask)):
         if mask is not None and validate.real(mask, name).shape != (B, R, R):
             raise ValueError(f"{name} must have shape ({B}, {R}, {R}), got {np.shape(mask)}")
@@ -312,6 +312,8 @@ def _check_kernels(kernels: Sequence, device: torch.device) -> list[torch.Tensor
         raise ValueError("kernels must be a non-empty list of per-layer arrays (P, out, in, k, k)")
     weights = []
     for n, w in enumerate(kernels):
+        if not isinstance(w, torch.Tensor) and np.asarray(w).dtype.kind not in "biuf":
+            raise ValueError(f"kernels[{n}] must be a numeric array, got dtype {np.asarray(w).dtype}")
         w = torch.as_tensor(w)
         if w.dim() != 5 or w.shape[-1] != w.shape[-2] or w.shape[-1] % 2 == 0:
             raise ValueError(f"kernels[{n}] must have shape (P, out, in, k, k) with odd k, got {tuple(w.shape)}")
@@ -335,8 +337,8 @@ def torch_device(device) -> torch.device:
     line, for any other name or for CUDA on a machine without it."""
     try:
         device = torch.device(device)
-    except (RuntimeError, TypeError) as exc:
-        raise ValueError(f"device {device!r} is not a torch device: {exc}") from None
+    except (RuntimeError, TypeError):
+        raise ValueError(f"device {device!r} is not a torch device such as 'cpu', 'cuda' or 'cuda:1'") from None
     if device.type == "cuda" and not torch.cuda.is_available():
         raise ValueError(f"device {str(device)!r}: CUDA is not available on this machine (use device='cpu')")
     if device.type not in ("cpu", "cuda"):

@@ -189,11 +189,11 @@ class Run:
         k = arch.kernel_size_at(self.config.resolution)
         try:
             with np.load(path, allow_pickle=False) as data:
-                shapes = {name: (data[name].shape, bool(np.isfinite(data[name]).all())) for name in data.files}
+                shapes = {name: (data[name].shape, data[name].dtype.kind == "f" and bool(np.isfinite(data[name]).all())) for name in data.files}
         except (OSError, ValueError, EOFError, TypeError) as exc:
             raise RunError(f"{path} is corrupt (not an .npz of arrays): {exc}") from None
         if shapes != {f"layer{n}": ((o, i, k, k), True) for n, (i, o) in enumerate(arch.layers)}:
-            raise RunError(f"{path} does not hold this run's kernels (one finite (out, in, {k}, {k}) array per layer)")
+            raise RunError(f"{path} does not hold this run's kernels (one finite real (out, in, {k}, {k}) array per layer)")
 
     def final(self) -> dict | None:
         """The final evaluation (final.json), checked to hold per-task scores; None before it exists."""
@@ -202,9 +202,8 @@ class Run:
             return None
         data, cfg = _read_json(path), self.config
         try:
-            if (data["backend"], data["moves"]) != (cfg.backend, cfg.moves):
-                raise ValueError(f"it scores {data['moves']}-move tasks on {data['backend']}; the run trains {cfg.moves} on {cfg.backend}")
-            validate.evaluation(data, {"policy": data["scores"]["policy"], **data["scores"]}, SUMMARY_KEYS, required=("tasks", "policy"))
+            provenance.evaluation(data, {"policy": data["scores"]["policy"], **data["scores"]}, SUMMARY_KEYS, required=("tasks", "policy", "backend", "moves"))
+            validate.agrees({"goals": "moves", "actions": 0, **data}, {k: getattr(cfg, k) for k in ("backend", "moves", "goals", "actions")}, "config.json")
         except (KeyError, TypeError, ValueError, AttributeError) as exc:
             raise RunError(f"{path} is not this run's final evaluation: {'missing ' if isinstance(exc, KeyError) else ''}{exc}") from None
         return data
@@ -233,8 +232,8 @@ class Run:
         threads: torch threads in this process; None follows the load (`evolve.threads`) unless
         OMP_NUM_THREADS pins them (results do not depend on threads).
         """
-        if out is not None and not callable(getattr(out, "write", None)):
-            raise RunError(f"out must be a text stream such as sys.stderr, or None, got {out!r}")
+        validate.has(out, "out", ("write",), "a text stream such as sys.stderr")
+        validate.has(executor, "executor", ("rollout",), "an executor of evolve.executors")
         cfg = self.config
         backend = self.backend()
         evaluator = self.evaluator(backend)
@@ -446,17 +445,18 @@ def evaluate(config: TrainConfig, ensemble: Ensemble, backend: Backend, *, tasks
 
 
 def check_runnable(config: TrainConfig, *, starting: bool = True) -> None:
-    """Everything a run needs that the config alone cannot check: backend options, device and,
-    for a run not yet started (`starting`), the run in init_from.
+    """Everything a run needs that the config alone cannot check: the backend, a threshold some
+    task exceeds, the device and, for a run not yet started (`starting`), the run in init_from.
 
-    Raises RunError naming the option; writes nothing.
+    Raises a ValueError naming the option; writes nothing.
     """
     from evolve.policy import torch_device
 
+    backend = make_backend(config.backend, **config.backend_options)
     try:
-        make_backend(config.backend, **config.backend_options).close()
-    except (ValueError, TypeError) as exc:
-        raise RunError(f"backend_options: {exc}") from None
+        make_tasks(backend, 1, moves=config.moves, rng=np.random.default_rng(0), threshold=config.threshold, goals=config.goals)
+    finally:
+        backend.close()
     try:
         torch_device(config.device)
     except ValueError as exc:
@@ -547,8 +547,8 @@ def _generator(state: dict) -> np.random.Generator:
 
 def _folder(folder) -> Path:
     """A run folder's path; RunError for an empty one or one that is not a path."""
-    if not isinstance(folder, (str, os.PathLike)) or not str(folder):
-        raise RunError(f"the run folder must be a non-empty path, got {folder!r}")
+    if not isinstance(folder, (str, os.PathLike)) or not str(folder) or "\0" in str(folder):
+        raise RunError(f"the run folder must be a non-empty path without NUL bytes, got {folder!r}")
     return Path(folder)
 
 

@@ -53,6 +53,27 @@ def output_path(text: str) -> Path:
     return Path(text)
 
 
+def text(value: str) -> str:
+    """An argparse type: text that is not empty."""
+    if not value.strip():
+        raise argparse.ArgumentTypeError("an empty value names nothing")
+    return value
+
+
+def bounded_float(low: float, high: float):
+    """An argparse type: a number in [low, high]."""
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+        if not low <= value <= high:
+            raise argparse.ArgumentTypeError(f"must be a number in [{low:g}, {high:g}], got {text}")
+        return value
+    parse.__name__ = "number"
+    return parse
+
+
 def positive_float(text: str) -> float:
     """An argparse type: a finite number > 0."""
     try:
@@ -96,7 +117,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         args.run(args)
     except (ValueError, OSError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
+        print(f"python -m mjthread {args.command}: error: {exc}", file=sys.stderr)
         return 2
     return 0
 

@@ -30,7 +30,7 @@ def decode_action(action, state: np.ndarray, resolution: int = RESOLUTION) -> tu
     """
     arr = np.asarray(action)
     if arr.shape != (4,) or not np.issubdtype(arr.dtype, np.integer):
-        raise ValueError(f"action must be 4 integers [pick_row, pick_col, place_row, place_col], got {action!r}")
+        raise ValueError(f"action must be 4 integers [pick_row, pick_col, place_row, place_col], got {arr.tolist()} ({arr.dtype})")
     if arr.min() < 0 or arr.max() >= resolution:
         raise ValueError(f"action cells must lie in 0..{resolution - 1}, got {arr.tolist()}")
     pick = cell_to_point(arr[0], arr[1], resolution)

@@ -20,12 +20,16 @@ RESOLUTION = 48
 """Cells per side of the paper's grid (the CNN's input and output maps)."""
 MAX_DISTANCE = 2.0 * np.sqrt(2.0) * FIELD_HALF
 """The field's diagonal: no D between two states in the field reaches beyond it."""
+MAX_RESOLUTION = 1024
+"""The finest raster, cells per side."""
 SNAP_RADIUS = 0.1
 """A pick snaps to the nearest node within this distance (1/20 of the field's side), else nothing is picked."""
 
 
 def cell_size(resolution: int = RESOLUTION) -> float:
-    """Side length of one cell of an R x R grid over the field: 2 / R."""
+    """Side length of one cell of an R x R grid over the field: 2 / R (R an integer in 1..MAX_RESOLUTION)."""
+    if isinstance(resolution, (bool, np.bool_)) or not isinstance(resolution, (int, np.integer)) or not 1 <= resolution <= MAX_RESOLUTION:
+        raise ValueError(f"resolution must be an integer in 1..{MAX_RESOLUTION}, got {resolution!r}")
     return 2.0 * FIELD_HALF / resolution
 
 
@@ -83,7 +87,8 @@ def task_score(final: np.ndarray, start: np.ndarray, goal: np.ndarray, *, order_
     """The paper's score D(final, goal) / D(start, goal): 0 perfect, 1 no improvement, >1 worse.
 
     All three are (..., n, 2); returns (...,). Not clipped. `order_free`: with
-    `order_free_distance` for D (the score of goals not made by moves from the start).
+    `order_free_distance` for D (the score of goals not made by moves from the start). A task
+    whose start and goal are identical (D(start, goal) = 0) has no score: ValueError.
     """
     final, start, goal = (_states(x, name) for x, name in ((final, "final"), (start, "start"), (goal, "goal")))
     for name, arr in (("start", start), ("goal", goal)):
@@ -97,7 +102,10 @@ def task_score(final: np.ndarray, start: np.ndarray, goal: np.ndarray, *, order_
     if not isinstance(order_free, (bool, np.bool_)):
         raise ValueError(f"order_free must be true or false, got {order_free!r}")
     d = order_free_distance if order_free else distance
-    return d(final, goal) / d(start, goal)
+    initial = d(start, goal)
+    if (initial == 0).any():
+        raise ValueError("start and goal are identical (D(start, goal) = 0) in some task: its score is undefined")
+    return d(final, goal) / initial
 
 
 def _states(value, name: str) -> np.ndarray:

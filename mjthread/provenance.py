@@ -1,4 +1,5 @@
-"""What a result was made with: the machine, the versions and the command (for whoever has to trust it)."""
+"""What a result was made with: the machine, the versions and the command (for whoever has to trust it),
+and the checks of what a record or a recorded evaluation holds."""
 
 from __future__ import annotations
 
@@ -10,6 +11,12 @@ import sys
 import time
 from importlib import metadata
 from pathlib import Path
+
+import numpy as np
+
+from mjthread import validate
+from mjthread.backends import BACKENDS
+from mjthread.tasks import GOALS
 
 
 def cpu_model() -> str:
@@ -39,7 +46,6 @@ def version(package: str) -> str | None:
 def record(**extra) -> dict:
     """Versions, machine, command and commit now, then `extra` (e.g. the torch version and threads)."""
     import mujoco
-    import numpy as np
 
     try:
         commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=Path(__file__).resolve().parent, capture_output=True,
@@ -93,3 +99,49 @@ def check(record, where: str = "record") -> dict:
     for n, entry in enumerate(record.get("resumed", [])):
         check(entry, f"{where}: resumed[{n}]")
     return record
+
+
+def evaluation(record, scores, summaries, *, prefix: str = "", required=()) -> None:
+    """ValueError naming the first unsound field of a recorded evaluation (final.json, a policy
+    file's): the `required` fields are there; tasks, seed, moves and actions are integers in
+    range, seconds >= 0, no_manipulation in [0, 1]; each summary named in `summaries` holds a
+    finite mean, std >= 0 and median (and any per_action list, actions >= 0, solved in [0, 1]);
+    backend, goals and score are known names; each list of `scores` (name -> per-task scores)
+    holds `tasks` finite numbers >= 0. `prefix` goes before the record's field names (e.g. "evaluation.")."""
+    if not isinstance(record, dict) or not isinstance(scores, dict):
+        raise ValueError("an evaluation and its scores must be tables")
+    missing = [name for name in required if name not in record]
+    if missing:
+        raise ValueError(f"{prefix}{missing[0]} is missing")
+    for name, low, high in (("tasks", 1, validate.MAX_BATCH), ("seed", 0, validate.MAX_SEED), ("moves", 1, 100), ("actions", 0, 1000)):
+        if name in record:
+            validate.integer(record[name], f"{prefix}{name}", low, high)
+    for name, high in (("seconds", np.inf), ("training_seconds", np.inf), ("no_manipulation", 1.0)):
+        if name in record:
+            validate.number(record[name], f"{prefix}{name}", 0.0, high)
+    for name, options in (("backend", sorted(BACKENDS)), ("goals", GOALS), ("score", ("paper", "order-free"))):
+        if name in record:
+            validate.choice(record[name], f"{prefix}{name}", options)
+    for name in summaries:
+        if name in record:
+            _summary(record[name], f"{prefix}{name}")
+    count = record.get("tasks")
+    for name, values in scores.items():
+        arr = validate.real(values, f"scores.{name}")
+        if arr.ndim != 1 or (count is not None and arr.size != count) or (arr < 0).any():
+            raise ValueError(f"scores.{name} must be a list of {'' if count is None else f'{count} '}per-task scores >= 0, "
+                             f"got {'negative ones' if arr.ndim == 1 and (arr < 0).any() else f'shape {arr.shape}'}")
+
+
+def _summary(entry, name: str) -> None:
+    """A summary of scores: finite mean, std >= 0 and median; per_action, actions and solved if there."""
+    if not isinstance(entry, dict):
+        raise ValueError(f"{name} must be a table of mean, std and median, got {entry!r}")
+    for key in ("mean", "std", "median"):
+        validate.number(entry.get(key), f"{name}.{key}", 0.0 if key == "std" else -np.inf)
+    if "per_action" in entry and validate.real(entry["per_action"], f"{name}.per_action").ndim != 1:
+        raise ValueError(f"{name}.per_action must be a list of numbers")
+    if "actions" in entry:
+        validate.number(entry["actions"], f"{name}.actions", 0.0)
+    if "solved" in entry:
+        validate.number(entry["solved"], f"{name}.solved", 0.0, 1.0)

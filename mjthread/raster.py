@@ -23,8 +23,7 @@ def rasterize(states: np.ndarray, resolution: int = RESOLUTION, *, segments: boo
     arr = np.asarray(states, dtype=np.float64)
     if arr.ndim < 2 or arr.shape[-1] != 2 or arr.shape[-2] < 1:
         raise ValueError(f"states must have shape (..., n, 2) with n >= 1, got {arr.shape}")
-    if not np.isfinite(arr).all():
-        raise ValueError("states contains NaN or infinite values")
+    validate.in_field(arr)
     lead, n = arr.shape[:-2], arr.shape[-2]
     flat = arr.reshape(-1, n, 2)
     if segments and n > 1:

@@ -36,11 +36,11 @@ class Tasks:
     """Where that node was put down, (count, moves, 2)."""
 
     def __post_init__(self):
-        start = validate.real(self.start, "start")
+        start = validate.in_field(validate.real(self.start, "start"), "start")
         if start.ndim != 3 or start.shape[-1] != 2 or start.shape[-2] < 2:
             raise ValueError(f"start must have shape (count, n, 2) with n >= 2, got {start.shape}")
         count, n = start.shape[:2]
-        goal = validate.real(self.goal, "goal")
+        goal = validate.in_field(validate.real(self.goal, "goal"), "goal")
         if goal.shape != start.shape:
             raise ValueError(f"goal must have the shape of start {start.shape}, got {goal.shape}")
         nodes = np.asarray(self.nodes)
@@ -110,8 +110,9 @@ def make_tasks(backend: Backend, count: int, *, moves: int, rng: np.random.Gener
     threshold = validate.number(threshold, "threshold", 0.0, MAX_DISTANCE, open_high=True)
     n = backend.n_nodes
     physics = backend if physics is None else physics
-    if not all(callable(getattr(physics, name, None)) for name in ("settle", "apply")):
-        raise ValueError(f"physics must have the backend's settle and apply methods (or be None), got {physics!r}")
+    validate.has(physics, "physics", ("settle", "apply"), "an object with the backend's settle and apply methods")
+    if getattr(physics, "n_nodes", n) != n:
+        raise ValueError(f"physics has {physics.n_nodes} nodes per thread, the backend {n}")
     kept: list[Tasks] = []
     have = drawn = 0
     while have < count:

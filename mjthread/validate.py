@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from mjthread.geometry import FIELD_HALF
+from mjthread.geometry import FIELD_HALF, MAX_RESOLUTION  # noqa: F401  (re-exported beside the other limits)
 
 FIELD_TOLERANCE = 1e-9
 """States may stray this far outside the field (rounding) before they are rejected."""
@@ -12,8 +12,6 @@ MAX_BATCH = 10**6
 """The most states one call draws or makes (beyond it a batch would not fit in memory)."""
 MAX_PICTURE = 4096
 """The largest picture side, pixels."""
-MAX_RESOLUTION = 1024
-"""The finest raster, cells per side."""
 MAX_FRAMES = 10_000
 """The most pictures of one manipulation."""
 MAX_SEED = 2**63 - 1
@@ -29,6 +27,11 @@ def states(value, *, name: str = "states", n_nodes: int | None = None, batched: 
         raise ValueError(f"{name} must have shape {shape_text} with n >= 2, got {arr.shape}")
     if n_nodes is not None and arr.shape[-2] != n_nodes:
         raise ValueError(f"{name} has {arr.shape[-2]} nodes per thread, this backend has {n_nodes}")
+    return in_field(arr, name)
+
+
+def in_field(arr: np.ndarray, name: str = "states") -> np.ndarray:
+    """`arr` (node positions, float64) if they are finite and in the field (within FIELD_TOLERANCE)."""
     _finite(arr, name)
     if np.abs(arr).max(initial=0.0) > FIELD_HALF + FIELD_TOLERANCE:
         raise ValueError(f"{name} has nodes outside the field [-{FIELD_HALF:g}, {FIELD_HALF:g}]^2")
@@ -111,54 +114,37 @@ def positive_int(value, name: str, minimum: int = 1) -> int:
     return int(value)
 
 
+def instance(value, name: str, kind: type, items: type | None = None):
+    """`value` if it is a `kind` (with `items`: a collection of `items`); else a ValueError naming `name`."""
+    what = kind.__name__ if items is None else f"{kind.__name__} of {items.__name__} items"
+    if not isinstance(value, kind):
+        raise ValueError(f"{name} must be of type {what}, got {type(value).__name__}")
+    bad = [type(v).__name__ for v in value if not isinstance(v, items)] if items is not None else []
+    if bad:
+        raise ValueError(f"{name} must be of type {what}, got an item of type {bad[0]}")
+    return value
+
+
+def has(value, name: str, methods: tuple[str, ...], what: str):
+    """`value` if it is None or has each of `methods`; else a ValueError naming `name` and saying `what` it must be."""
+    if value is not None and not all(callable(getattr(value, m, None)) for m in methods):
+        raise ValueError(f"{name} must be {what}, or None, got {type(value).__name__}")
+    return value
+
+
+def agrees(record: dict, expected: dict, source: str, prefix: str = "") -> None:
+    """ValueError naming the first field of `expected` (name -> value) that `record` holds otherwise;
+    `source` names where the expected values come from."""
+    for name, want in expected.items():
+        if record.get(name) != want:
+            raise ValueError(f"{prefix}{name} {record.get(name)!r} differs from {source}'s {want!r}")
+
+
 def real(value, name: str, dtype=np.float64) -> np.ndarray:
     """`value` as an array of `dtype`: real (not complex), numeric and finite."""
     arr = _float_array(value, name)
     _finite(arr, name)
     return arr.astype(dtype, copy=False)
-
-
-def evaluation(record, scores, summaries, *, prefix: str = "", required=()) -> None:
-    """ValueError naming the first unsound field of a recorded evaluation (final.json, a policy
-    file's): the `required` fields are there; tasks, seed, moves and actions are integers in
-    range, seconds >= 0, no_manipulation in [0, 1]; each summary named in `summaries` holds a
-    finite mean, std >= 0 and median (and any per_action list, actions >= 0, solved in [0, 1]);
-    each list of `scores` (name -> per-task scores) holds `tasks` finite numbers. `prefix` goes
-    before the record's field names (e.g. "evaluation.")."""
-    if not isinstance(record, dict) or not isinstance(scores, dict):
-        raise ValueError("an evaluation and its scores must be tables")
-    missing = [name for name in required if name not in record]
-    if missing:
-        raise ValueError(f"{prefix}{missing[0]} is missing")
-    for name, low, high in (("tasks", 1, MAX_BATCH), ("seed", 0, MAX_SEED), ("moves", 1, 100), ("actions", 0, 1000)):
-        if name in record:
-            integer(record[name], f"{prefix}{name}", low, high)
-    for name, high in (("seconds", np.inf), ("training_seconds", np.inf), ("no_manipulation", 1.0)):
-        if name in record:
-            number(record[name], f"{prefix}{name}", 0.0, high)
-    for name in summaries:
-        if name in record:
-            _summary(record[name], f"{prefix}{name}")
-    count = record.get("tasks")
-    for name, values in scores.items():
-        arr = real(values, f"scores.{name}")
-        if arr.ndim != 1 or (count is not None and arr.size != count):
-            raise ValueError(f"scores.{name} must be a list of {'' if count is None else f'{count} '}per-task scores, "
-                             f"got shape {arr.shape}")
-
-
-def _summary(entry, name: str) -> None:
-    """A summary of scores: finite mean, std >= 0 and median; per_action, actions and solved if there."""
-    if not isinstance(entry, dict):
-        raise ValueError(f"{name} must be a table of mean, std and median, got {entry!r}")
-    for key in ("mean", "std", "median"):
-        number(entry.get(key), f"{name}.{key}", 0.0 if key == "std" else -np.inf)
-    if "per_action" in entry and real(entry["per_action"], f"{name}.per_action").ndim != 1:
-        raise ValueError(f"{name}.per_action must be a list of numbers")
-    if "actions" in entry:
-        number(entry["actions"], f"{name}.actions", 0.0)
-    if "solved" in entry:
-        number(entry["solved"], f"{name}.solved", 0.0, 1.0)
 
 
 def _float_array(value, name: str) -> np.ndarray:

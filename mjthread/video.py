@@ -8,10 +8,13 @@ from typing import Sequence
 
 import numpy as np
 
+from mjthread import validate
 from mjthread.files import atomic_path
 
 FORMATS = (".mp4", ".gif")
 """File extensions `write_video` understands."""
+FPS = (0.1, 1000.0)
+"""The frame rates `write_video` writes, frames per second (ffmpeg refuses rates near 0)."""
 
 
 def _ffmpeg():
@@ -33,6 +36,7 @@ def write_video(path: str | os.PathLike, frames: Sequence[np.ndarray], *, fps: f
         raise ValueError(f"video file {path} must end in {' or '.join(FORMATS)}")
     if not frames:
         raise ValueError("write_video needs at least one frame")
+    validate.number(fps, "fps", *FPS)
     stack = np.stack([np.asarray(f, dtype=np.uint8) for f in frames])
     if stack.ndim != 4 or stack.shape[-1] != 3:
         raise ValueError(f"frames must be (H, W, 3) RGB images, got {stack.shape[1:]}")

@@ -49,6 +49,17 @@ class Policy:
     scores: dict = dataclasses.field(default_factory=dict)
     """Per-task scores of the recorded evaluation: name -> (tasks,) list."""
 
+    def __post_init__(self):
+        for name, kind in (("name", str), ("config", TrainConfig), ("ensemble", Ensemble), ("evaluation", dict), ("provenance", dict), ("scores", dict)):
+            validate.instance(getattr(self, name), name, kind)
+        if not self.name:
+            raise PolicyError("name must be a non-empty string")
+        records.evaluation(self.evaluation, self.scores, SUMMARY_KEYS, prefix="evaluation.")
+        records.check(self.provenance, "provenance")
+        same = self.evaluation.get("backend", self.config.backend) == self.config.backend
+        replayed = {"backend_options": self.config.backend_options if same else {}}  # what `backend()` builds
+        validate.agrees({**replayed, **self.evaluation}, replayed, "config" if same else "the backend defaults", "evaluation.")
+
     def backend(self, name: str | None = None) -> Backend:
         """The backend of the recorded evaluation (else the training one), or another one by name."""
         return config_backend(self.config, name or self.evaluation.get("backend"))
@@ -88,18 +99,14 @@ class Policy:
         missing = [k for k in ("name", "ensemble", "config", "evaluation") if k not in data]
         if missing:
             raise PolicyError(f"{where}: policy file lacks {', '.join(missing)}")
-        evaluation, provenance, scores = data["evaluation"], data.get("provenance", {}), data.get("scores", {})
-        if not isinstance(data["name"], str) or not data["name"] or not all(isinstance(x, dict) for x in (evaluation, provenance, scores)):
-            raise PolicyError(f"{where}: name must be a string, evaluation, provenance and scores tables")
         try:
             config = TrainConfig.from_dict(data["config"], where="config")
             ensemble = Ensemble.from_dict(data["ensemble"])
-            validate.evaluation(evaluation, scores, SUMMARY_KEYS, prefix="evaluation.")
-            records.check(provenance, "provenance")
+            policy = cls(data["name"], config, ensemble, data["evaluation"], data.get("provenance", {}), data.get("scores", {}))
         except ValueError as exc:
             raise PolicyError(f"{where}: {exc}") from None
         check_network(config, ensemble, where)
-        return cls(data["name"], config, ensemble, evaluation, provenance, scores)
+        return policy
 
 
 def check_network(config: TrainConfig, ensemble: Ensemble, where: str) -> None:

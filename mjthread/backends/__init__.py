@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import importlib
 
 from mjthread.backends.base import Backend
@@ -15,13 +16,24 @@ BACKENDS = {
 
 def make_backend(name: str, **options) -> Backend:
     """The backend registered under `name`, built with its keyword options."""
+    return check_options(name, options)(**options)
+
+
+def check_options(name: str, options) -> type:
+    """The class of backend `name` if `options` are valid keyword options of it (its `Config`);
+    else a ValueError naming the backend or the first bad option. Builds no simulator."""
     if not isinstance(name, str) or name not in BACKENDS:
         raise ValueError(f"unknown backend {name!r}; valid backends: {', '.join(sorted(BACKENDS))}")
     module, cls = BACKENDS[name].split(":")
-    try:
-        return getattr(importlib.import_module(module), cls)(**options)
-    except TypeError as exc:
-        raise ValueError(f"backend {name!r}: {exc}") from None
+    cls = getattr(importlib.import_module(module), cls)
+    if not isinstance(options, dict):
+        raise ValueError(f"backend options must be a table of settings, got {type(options).__name__}")
+    known = [f.name for f in dataclasses.fields(cls.Config)]
+    unknown = sorted(set(options) - set(known), key=str)
+    if unknown:
+        raise ValueError(f"{unknown[0]} is not an option of backend {name!r}; its options: {', '.join(known)}")
+    cls.Config(**options)
+    return cls
 
 
-__all__ = ["BACKENDS", "Backend", "make_backend"]
+__all__ = ["BACKENDS", "Backend", "check_options", "make_backend"]

@@ -78,6 +78,7 @@ class KinematicBackend(Backend):
     """The paper's constraint model, vectorised over the batch (numpy, float64)."""
 
     name = "kinematic"
+    Config = KinematicConfig
 
     def __init__(self, **options):
         self.config = KinematicConfig(**options)

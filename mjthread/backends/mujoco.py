@@ -65,6 +65,7 @@ class MujocoBackend(Backend):
     """The MuJoCo cable, stepped in batches, observed through the top camera."""
 
     name = "mujoco"
+    Config = MujocoConfig
 
     def __init__(self, **options):
         self.config = MujocoConfig(**options)
