@@ -16,11 +16,27 @@ import numpy as np
 
 from evolve.run import Run, stream
 from lab.cli import parser, run
-from mjthread import make_tasks
+from mjthread import make_tasks, validate
 from mjthread.files import write_json
 
 HERE = Path(__file__).resolve().parent.parent / "results"
 """The results folder."""
+
+
+def chosen_among(run: Run, selection, champions: dict) -> tuple[list, np.ndarray]:
+    """The candidates of final.json's `selection` record (ensembles from the checkpoint's
+    `champions`) and their held-out scores; a ValueError naming final.json if the record is corrupt."""
+    try:
+        candidates = [champions[c["generation"]] for c in selection["candidates"]]
+        held_out = validate.real([c["score"] for c in selection["candidates"]], "score")
+        validate.integer(selection["tasks"], "tasks", 1, validate.MAX_BATCH)
+        validate.number(selection["last_best"]["mean"], "last_best.mean")
+        if not candidates:
+            raise ValueError("no candidates")
+    except (KeyError, TypeError, IndexError, ValueError) as exc:
+        missing = "missing " if isinstance(exc, KeyError) else ""
+        raise ValueError(f"{run.folder / 'final.json'}: the selection record is corrupt: {missing}{exc}") from None
+    return candidates, held_out
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -31,9 +47,8 @@ def main(argv: list[str] | None = None) -> int:
     cfg, final, state = run.config, run.final(), run.checkpoint()
     if final is None or "selection" not in final or state is None:
         raise ValueError(f"{args.run} has no final.json with a selection and its checkpoint (train it with select_tasks)")
-    selection, champions = final["selection"], dict(state["champions"])
-    candidates = [champions[c["generation"]] for c in selection["candidates"]]
-    held_out = np.array([c["score"] for c in selection["candidates"]])
+    selection = final["selection"]
+    candidates, held_out = chosen_among(run, selection, dict(state["champions"]))
     backend = run.backend()
     tasks = make_tasks(backend, cfg.eval_tasks, moves=cfg.moves, rng=stream(cfg.seed, "final"), threshold=cfg.threshold)
     on_final = run.evaluator(backend).rollout(candidates, tasks).fitness

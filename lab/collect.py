@@ -22,11 +22,14 @@ from pathlib import Path
 import numpy as np
 
 from lab.cli import run
+from mjthread.files import read_json
 
 PAPER = {1: (0.330, 0.16), 2: (0.387, 0.13)}
 """Table II of the paper: (score average, standard deviation) per number of moves."""
 SCORES = ("policy", "heuristic", "random", "oracle_cells", "greedy_oracle", "envelope")
 """The per-task scores a result keeps (closed-loop runs have the last two instead of oracle_cells)."""
+RESULT_KEYS = ("run", "backend", "moves", "seed", "final", "policy_scores", "random_scores", "training_seconds")
+"""What every result of a run holds (`summarise`)."""
 HERE = Path(__file__).resolve().parent.parent / "results"
 """The results folder."""
 
@@ -92,17 +95,21 @@ def table(results: list[dict]) -> str:
 def main(folders: list[str]) -> None:
     results = []
     if folders[:1] == ["--results"]:
-        for path in map(Path, folders[1:]):
-            summary = json.loads(path.read_text())
+        summaries = [(path, read_json(path, "--results ")) for path in map(Path, folders[1:])]  # all read before any is rewritten
+        for path, summary in summaries:
+            if not isinstance(summary, dict) or not set(RESULT_KEYS) <= set(summary):
+                raise ValueError(f"--results {path}: not a result of lab.collect (a JSON object with {', '.join(RESULT_KEYS)})")
+        for path, summary in summaries:
             if "heuristic_scores" not in summary:
                 summary = add_heuristic(summary)
                 path.write_text(json.dumps(summary) + "\n")
             results.append(summary)
         print(table(results))
         return
-    for folder in map(Path, folders):
-        if not (folder / "config.json").is_file():
+    for folder in map(Path, folders):  # every folder is checked before the first result is written
+        if not str(folder).strip() or not (folder / "config.json").is_file():
             raise ValueError(f"{folder} is not a run folder (no config.json)")
+    for folder in map(Path, folders):
         if not (folder / "final.json").is_file():
             print(f"skipping {folder}: no final.json (unfinished run)", file=sys.stderr)
             continue

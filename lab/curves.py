@@ -18,6 +18,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from lab.cli import parser, run  # noqa: E402
+
 HERE = Path(__file__).resolve().parent.parent / "results"
 """The results folder."""
 OUT = HERE.parent / "docs" / "beyond" / "direct-curves.png"
@@ -29,7 +31,8 @@ def curves(prefix: str) -> dict[str, np.ndarray]:
     return {k: np.mean([r["curve"][k][:length] for r in runs], axis=0) for k in ("best", "median")}
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> int:
+    parser("python -m lab.curves", __doc__.split("\n\n")[0]).parse_args(argv)
     fig, ax = plt.subplots(figsize=(6.4, 3.6), dpi=120)
     for label, prefix, color in (("CPPN ensembles", "paper-one-step", "tab:blue"), ("direct kernels", "direct-paper-one-step", "tab:orange")):
         c = curves(prefix)
@@ -45,7 +48,8 @@ def main() -> None:
     fig.tight_layout()
     fig.savefig(OUT)
     print(f"wrote {OUT}")
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    run(main, "python -m lab.curves")

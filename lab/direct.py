@@ -25,7 +25,7 @@ from evolve.config import ConfigError, TrainConfig, preset
 from evolve.evaluate import Evaluator
 from evolve.ga import GAConfig, two_parents, rank
 from evolve.run import stream
-from lab.cli import parser, run, seed_type
+from lab.cli import out_file, parser, run, seed_type
 from mjthread import make_backend, make_tasks
 from mjthread.files import write_json
 
@@ -98,7 +98,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--seed", type=seed_type, default=0, help="seed (default 0)")
     p.add_argument("--generations", type=int, help="generations (default: the preset's)")
     p.add_argument("--sigma", type=float, default=0.1, help="standard deviation of the weight perturbation (default 0.1)")
-    p.add_argument("--out", required=True, help="JSON output")
+    p.add_argument("--out", type=out_file, required=True, help="JSON output")
     p.add_argument("--quiet", action="store_true", help="no progress output")
     args = p.parse_args(argv)
     if not 0 < args.sigma < 10:

@@ -22,7 +22,7 @@ from evolve.baselines import heuristic
 from evolve.evaluate import Evaluator
 from evolve import shelf
 from evolve.run import stream
-from lab.cli import parser, run, tasks_type
+from lab.cli import out_file, parser, run, tasks_type
 from mjthread import Backend, make_tasks, rasterize
 from mjthread.cli import bounded_int
 from mjthread.files import write_json
@@ -76,7 +76,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--resolutions", nargs="+", type=bounded_int(8, 512), default=list(RESOLUTIONS),
                    help="field resolutions, 8..512 (default 24 36 48 72 96)")
     p.add_argument("--tasks", type=tasks_type, help="tasks per run (default: the run's eval_tasks)")
-    p.add_argument("--out", type=Path, required=True, help="JSON output")
+    p.add_argument("--out", type=out_file, required=True, help="JSON output")
     args = p.parse_args(argv)
     runs = [study_run(name, args.resolutions, args.tasks) for name in args.policies]
     write_json(args.out, {"command": "python -m lab.resolution " + " ".join(args.policies),

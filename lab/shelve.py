@@ -15,7 +15,7 @@ import json
 import sys
 from pathlib import Path
 
-from lab.cli import parser, run
+from lab.cli import folder, parser, run
 
 HERE = Path(__file__).resolve().parent.parent / "results"
 """The results folder."""
@@ -53,7 +53,7 @@ def main(argv: list[str] | None = None) -> int:
     from evolve import shelf
 
     p = parser("python -m lab.shelve", __doc__.split("\n\n")[0])
-    p.add_argument("--runs", type=Path, default=Path("runs"), help="parent of the run folders (default runs)")
+    p.add_argument("--runs", type=folder, default="runs", help="parent of the run folders (default runs)")
     args = p.parse_args(argv)
     differ = 0
     for folder, name, results, variant in runs_behind_numbers(args.runs):

@@ -25,9 +25,9 @@ from pathlib import Path
 import numpy as np
 
 from evolve.config import HEURISTIC_RANKS, IMPROVED, ConfigError, TrainConfig, preset, set_dotted
-from lab.cli import parser, run
+from lab.cli import folder, out_file, parser, run, writable
 from mjthread.cli import bounded_int
-from mjthread.files import write_json
+from mjthread.files import read_json, write_json
 
 FOUR_MAPS = IMPROVED["policy"]["inputs"]
 """The improved presets' input maps: the two rasters and each without the other."""
@@ -300,8 +300,8 @@ def combine(parts: list[tuple[int, float, float]]) -> dict:
 def main(argv: list[str] | None = None) -> int:
     p = parser("python -m lab.study", __doc__.split("\n\n")[0])
     p.add_argument("name", choices=sorted(STUDIES), help="the study to run")
-    p.add_argument("--runs", type=Path, default=Path("runs"), help="parent folder of the run folders (default runs)")
-    p.add_argument("--out", type=Path, help="JSON output (default results/NAME.json)")
+    p.add_argument("--runs", type=folder, default="runs", help="parent folder of the run folders (default runs)")
+    p.add_argument("--out", type=out_file, help="JSON output (default results/NAME.json)")
     p.add_argument("--jobs", type=bounded_int(1, 1024), default=min(1024, os.cpu_count() or 1),
                    help="runs at a time, 1..1024 (default: one per CPU)")
     p.add_argument("--collect", action="store_true", help="train nothing: collect the runs that have finished")
@@ -320,6 +320,8 @@ def main(argv: list[str] | None = None) -> int:
             for v in study["variants"] if v in (args.variants or study["variants"]) for s in study["seeds"]]
     for _, data, _ in jobs:  # every config is checked before the first run starts
         TrainConfig.from_dict(data)
+    out = writable(args.out or Path("results") / f"{args.name}.json")
+    previous = read_json(out, "--out ") if out.is_file() else None
     check_continues(study)
     began, failed = time.time(), 0
     later = [job for job in jobs if job[1].get("init_from")]  # runs that start from another run's population wait for it
@@ -332,8 +334,7 @@ def main(argv: list[str] | None = None) -> int:
                 except (RunError, ConfigError) as exc:  # one line naming the run's problem
                     print(f"error: {exc}", file=sys.stderr, flush=True)
                     failed += 1
-    out = args.out or Path("results") / f"{args.name}.json"
-    result = collect(args.name, study, args.runs, json.loads(out.read_text()) if out.is_file() else None)
+    result = collect(args.name, study, args.runs, previous)
     write_json(out, result)
     for variant, v in result["variants"].items():
         s = v["pooled"]

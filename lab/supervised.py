@@ -27,7 +27,7 @@ from evolve.evaluate import Evaluator
 from evolve.labels import batch_maps, loss, samples
 from evolve.policy import ACTIVATIONS, INPUT_MAPS, PolicyConfig
 from evolve.run import stream
-from lab.cli import parser, run, seed_type, tasks_type
+from lab.cli import out_file, parser, run, seed_type, tasks_type
 from mjthread import BACKENDS, Backend, make_backend, make_tasks, validate
 from mjthread.cli import bounded_int
 from mjthread.files import write_json
@@ -168,7 +168,7 @@ def main(argv: list[str] | None = None) -> int:
                    help=f"input maps of the first layer, from {', '.join(INPUT_MAPS)} (default current goal)")
     p.add_argument("--pick-on-thread", action="store_true", help="pick only among the thread's cells")
     p.add_argument("--place-on-goal", action="store_true", help="place only among the goal's cells")
-    p.add_argument("--out", help="JSON output")
+    p.add_argument("--out", type=out_file, help="JSON output")
     args = p.parse_args(argv)
     options = {}
     for item in args.backend_option:

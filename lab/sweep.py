@@ -12,12 +12,11 @@ from __future__ import annotations
 import itertools
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 
 from evolve.baselines import DESCRIPTIONS, heuristic, oracle_in_cells, random_policy
-from lab.cli import parser, run, seed_type, tasks_type
+from lab.cli import out_file, parser, run, seed_type, tasks_type
 from mjthread import make_backend, make_tasks
 from mjthread.cli import bounded_int
 from mjthread.files import write_json
@@ -46,7 +45,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--tasks", type=tasks_type, default=512, help="tasks per point and task kind (default 512)")
     p.add_argument("--seed", type=seed_type, default=0, help="seed of the tasks and the random policy (default 0)")
     p.add_argument("--n-nodes", type=bounded_int(2, 1024), nargs="+", default=list(GRID["n_nodes"]), help="n_nodes values, 2..1024")
-    p.add_argument("--out", type=Path, default=Path("results/sweep.json"), help="JSON output (default results/sweep.json)")
+    p.add_argument("--out", type=out_file, default="results/sweep.json", help="JSON output (default results/sweep.json)")
     args = p.parse_args(argv)
     began = time.time()
     points = []

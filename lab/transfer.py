@@ -19,7 +19,7 @@ import numpy as np
 
 from evolve.baselines import DESCRIPTIONS, baselines
 from evolve.run import Run, stream
-from lab.cli import parser, run, seed_type, tasks_type
+from lab.cli import folder, out_file, parser, run, seed_type, tasks_type
 from mjthread import BACKENDS, make_backend, make_tasks
 from mjthread.files import write_json
 
@@ -54,10 +54,10 @@ def transfer(folders: list[Path], *, tasks: int = 512, seed: int = 0, out=sys.st
 
 def main(argv: list[str] | None = None) -> int:
     p = parser("python -m lab.transfer", __doc__.split("\n\n")[0])
-    p.add_argument("runs", nargs="+", type=Path, help="run folders (either backend, any moves)")
+    p.add_argument("runs", nargs="+", type=folder, help="run folders (either backend, any moves)")
     p.add_argument("--tasks", type=tasks_type, default=512, help="tasks per backend and moves (default 512)")
     p.add_argument("--seed", type=seed_type, default=0, help="seed of the tasks (default 0)")
-    p.add_argument("--out", type=Path, required=True, help="JSON output")
+    p.add_argument("--out", type=out_file, required=True, help="JSON output")
     args = p.parse_args(argv)
     result = transfer(args.runs, tasks=args.tasks, seed=args.seed)
     write_json(args.out, result)
