@@ -212,6 +212,36 @@ CLI = [
                                                    "--out", "o.json"], "lab.supervised", "--eval-tasks"),
     ("champions of a missing run", lambda w, r: ["nowhere"], "lab.champions", "nowhere is not a run folder"),
     ("champions of a run without a selection", lambda w, r: ["run"], "lab.champions", "selection"),
+    ("train an empty --ray-address", lambda w, r: TINY_FLAGS + ["--executor", "ray", "--ray-address", ""], "evolve", "--ray-address"),
+    ("video fps near zero", lambda w, r: ["video", "run", "--fps", "1e-9", "--out", "v.mp4"], "evolve", "--fps"),
+    ("evaluate a policy file of an unknown backend", lambda w, r: ["evaluate", "--policy", policy_file(w, lambda d: d["evaluation"].update(backend="rope"))],
+     "evolve", "p.json: evaluation.backend"),
+    ("evaluate a policy file of an unknown backend option", lambda w, r: ["evaluate", "--policy", policy_file(w, lambda d: d["config"].update(backend_options={"bogus": 1}))],
+     "evolve", "p.json: config: backend_options: bogus"),
+    ("evaluate a policy file recorded on other backend options",
+     lambda w, r: ["evaluate", "--policy", policy_file(w, lambda d: d["evaluation"].update(backend_options={"n_nodes": 16}))],
+     "evolve", "p.json: evaluation.backend_options"),
+    ("video a policy file of unknown goals", lambda w, r: ["video", "--policy", policy_file(w, lambda d: d["evaluation"].update(goals="circles")),
+                                                           "--tasks", "1", "--out", "v.gif"], "evolve", "p.json: evaluation.goals"),
+    ("tasks of two backends", lambda w, r: ["tasks", "--backend", "kinematic,mujoco", "--out", "t.png"], "mjthread",
+     "python -m mjthread tasks: error: unknown backend"),
+    ("train a threshold no task reaches", lambda w, r: TINY_FLAGS + ["--set", "threshold=2.5"], "evolve", "--set threshold=2.5: threshold"),
+    ("study --runs a file", lambda w, r: (w.joinpath("runfile").write_text("x"), ["ablation-one-step", "--runs", "runfile", "--collect",
+                                                                                   "--out", "o.json"])[1], "lab.study", "--runs"),
+    ("study an empty --runs", lambda w, r: ["ablation-one-step", "--runs", "", "--collect", "--out", "o.json"], "lab.study", "--runs"),
+    ("study an empty --out", lambda w, r: ["ablation-one-step", "--collect", "--runs", "runs2", "--out", ""], "lab.study", "--out"),
+    ("transfer --out under a file", lambda w, r: (w.joinpath("f").write_text("x"), ["run", "--tasks", "4", "--out", "f/o.json"])[1],
+     "lab.transfer", "--out"),
+    ("transfer --out in a missing folder", lambda w, r: ["run", "--tasks", "4", "--out", "nowhere/o.json"], "lab.transfer", "--out"),
+    ("sweep an empty --out", lambda w, r: ["--tasks", "4", "--n-nodes", "10", "--out", ""], "lab.sweep", "--out"),
+    ("resolution an empty --out", lambda w, r: ["run", "--resolutions", "24", "--tasks", "4", "--out", ""], "lab.resolution", "--out"),
+    ("direct --out a folder", lambda w, r: (w.joinpath("d").mkdir(), ["--generations", "1", "--out", "d"])[1], "lab.direct", "--out"),
+    ("champions of a corrupt selection", lambda w, r: (edit_json(r / "final.json", lambda d: d.update(selection={"candidates": "x"})), ["run"])[1],
+     "lab.champions", "final.json: the selection record is corrupt"),
+    ("collect a --results file not JSON", lambda w, r: (w.joinpath("bad.json").write_text("{garbage"), ["--results", "bad.json"])[1],
+     "lab.collect", "--results bad.json"),
+    ("collect a plain file as a run", lambda w, r: (w.joinpath("f").write_text("x"), ["run", "f"])[1], "lab.collect", "f is not a run folder"),
+    ("curves with an argument", lambda w, r: ["extra"], "lab.curves", "unrecognized arguments"),
 ]
 
 
@@ -239,6 +269,10 @@ BROKEN_FILES = {  # file of a run folder -> (how it is broken, what the error li
     "final.json of negative seconds": (lambda r: edit_json(r / "final.json", lambda d: d.update(training_seconds=-5)), "final.json is not this run's final evaluation: training_seconds"),
     "final.json of a NaN baseline": (lambda r: edit_json(r / "final.json", lambda d: d["heuristic"].update(mean=float("nan"))), "final.json is not this run's final evaluation: heuristic.mean"),
     "environment.json of wrong types": (lambda r: edit_json(r / "environment.json", lambda d: d.update(cpu=5, torch_threads="x")), "environment.json: cpu"),
+    "best_kernels.npz complex": (lambda r: np.savez(r / "best_kernels.npz", **{k: v + 0j for k, v in np.load(r / "best_kernels.npz").items()}), "best_kernels.npz"),
+    "final.json of a negative score": (lambda r: edit_json(r / "final.json", lambda d: d["scores"]["policy"].__setitem__(0, -5.0)), "final.json is not this run's final evaluation: scores.policy"),
+    "final.json of other goals": (lambda r: edit_json(r / "final.json", lambda d: d.update(goals="shapes")), "final.json is not this run's final evaluation: goals"),
+    "final.json of other actions": (lambda r: edit_json(r / "final.json", lambda d: d.update(actions=5)), "final.json is not this run's final evaluation: actions"),
 }
 """Every file a RUN folder's reader checks before anything is written."""
 READERS = {"evaluate": ["evaluate", "run"], "video": ["video", "run", "--out", "v.gif"],
@@ -402,6 +436,35 @@ API = [
     ("policy file of a share above 1", lambda: shelved(lambda d: d["evaluation"].update(no_manipulation=1.5)), "evaluation.no_manipulation"),
     ("policy file of a text curve", lambda: shelved(lambda d: d["provenance"]["curve"].update(best="x")), "provenance: curve"),
     ("train into a file name", lambda: Run(Path("r"), TrainConfig.from_dict(TINY)).train(out="log.txt"), "out"),
+    ("tasks of starts outside the field", lambda: mjthread.Tasks(tasks.start * 10, tasks.goal, tasks.nodes, tasks.targets), "start"),
+    ("score a task whose start is its goal", lambda: mjthread.task_score(states, states, states), "start and goal are identical"),
+    ("cell size of resolution 0", lambda: mjthread.cell_size(0), "resolution"),
+    ("cell size of a negative resolution", lambda: mjthread.cell_size(-1), "resolution"),
+    ("cell size of a float resolution", lambda: mjthread.cell_size(2.5), "resolution"),
+    ("cell size of a bool resolution", lambda: mjthread.cell_size(True), "resolution"),
+    ("rasterize states outside the field", lambda: mjthread.rasterize(np.full((2, 10, 2), 5.0)), "states"),
+    ("env step of a 2x2 action", lambda: (lambda e: (e.reset(), e.step(np.array([[1, 2], [3, 4]], dtype=np.uint8))))(mjthread.ThreadEnv(backend, seed=0)), "action"),
+    ("config layers an integer", lambda: TrainConfig.from_dict({**TINY, "layers": 5}), "layers"),
+    ("run folder with a NUL byte", lambda: Run.create("a\0b", TrainConfig.from_dict(TINY)), "run folder"),
+    ("train on an executor name", lambda: Run(Path("r"), TrainConfig.from_dict(TINY)).train(out=None, executor="local"), "executor"),
+    ("run of a threshold no task reaches", lambda: Run.create("r", TrainConfig.from_dict({**TINY, "threshold": 2.5})), "threshold"),
+    ("policy file of an unknown backend", lambda: shelved(lambda d: d["evaluation"].update(backend="rope")), "evaluation.backend"),
+    ("policy file of other backend options", lambda: shelved(lambda d: d["evaluation"].update(backend_options={"n_nodes": 16})), "evaluation.backend_options"),
+    ("policy file of unknown goals", lambda: shelved(lambda d: d["evaluation"].update(goals="circles")), "evaluation.goals"),
+    ("policy of a string ensemble", lambda: evolve.Policy("p", TrainConfig.from_dict(TINY), "not an ensemble", {}), "ensemble"),
+    ("policy of an int name", lambda: evolve.Policy(3, TrainConfig.from_dict(TINY), ensemble, {}), "name"),
+    ("policy of a dict config", lambda: evolve.Policy("p", {"backend": "kinematic"}, ensemble, {}), "config"),
+    ("ensemble of ints", lambda: evolve.Ensemble(tuple(range(8)), ensemble.architecture), "cppns"),
+    ("ensemble of a string architecture", lambda: evolve.Ensemble(ensemble.cppns, "big"), "architecture"),
+    ("cppn of a string tree", lambda: evolve.CPPN("x", (1.0,) * 4, (0.0,) * 4), "tree"),
+    ("forward on device None", lambda: evolve.cnn_forward(kernels, observations, device=None), "device"),
+    ("forward object kernels", lambda: evolve.cnn_forward([np.zeros((1, 2, 2, 5, 5), dtype=object), kernels[1]], observations), "kernels"),
+    ("decode NaN states", lambda: evolve.decode(np.zeros((2, 2, 8, 8)), np.full((2, 10, 2), np.nan)), "states"),
+    ("decode complex maps", lambda: evolve.decode(np.zeros((2, 2, 8, 8)) + 1j, states), "maps"),
+    ("tasks physics of another thread", lambda: mjthread.make_tasks(backend, 2, moves=1, rng=np.random.default_rng(0),
+                                                                     physics=mjthread.make_backend("kinematic", n_nodes=12)), "physics"),
+    ("backend options of an unknown one", lambda: mjthread.backends.check_options("kinematic", {"bogus": 1}), "bogus"),
+    ("video at a rate near zero", lambda: __import__("mjthread.video").video.write_video("v.gif", [np.zeros((8, 8, 3), np.uint8)], fps=1e-9), "fps"),
 ]
 
 
@@ -423,6 +486,7 @@ def test_numpy_scalars_are_good_input():
     assert evolve.Architecture(((np.int64(2), 2),), np.int16(5)).kernel_size == 5
     assert mjthread.make_backend("kinematic", n_nodes=np.int64(12)).n_nodes == 12
     assert len(mjthread.make_tasks(backend, 2, moves=1, rng=np.random.default_rng(0), threshold=np.float32(0.1))) == 2
+    assert mjthread.cell_size(np.int64(48)) == mjthread.cell_size(48)
 
 
 def test_numpy_scalars_in_nested_settings_make_a_run(tmp_path):
