@@ -35,7 +35,7 @@ from evolve.ensemble import population_kernels
 from evolve.paint import PaintCache
 from evolve.policy import cnn_forward, input_maps
 from evolve.run import stream
-from lab.cli import parser, run, seed_type
+from lab.cli import out_file, parser, run, seed_type
 from lab.traced_rules import R, Trace
 from mjthread import make_backend, make_tasks, task_score
 from mjthread.cli import bounded_int
@@ -133,7 +133,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--policies", nargs="*", default=[], help="shelf policies to check on each seed's tasks, "
                    "each on the seed its recorded evaluation used")
     p.add_argument("--checks", type=bounded_int(1, 16), nargs="+", default=[1, 4], help="k of the checked policies (default 1 4)")
-    p.add_argument("--out", type=Path, help="JSON output (default results/traced-planner-GOALS-MOVES.json)")
+    p.add_argument("--out", type=out_file, help="JSON output (default results/traced-planner-GOALS-MOVES.json)")
     args = p.parse_args(argv)
     policies = [shelf.load(name) for name in args.policies]
     moves = args.moves if args.goals == "moves" else 0

@@ -30,5 +30,7 @@ def test_a_tiny_study_writes_every_entry_and_bad_options_give_one_line(tmp_path,
     assert all(len(seed[k]["per_action"]) == 2 for k in ("planner", "heuristic", "greedy_oracle"))
     assert status(lambda: main(["--tasks", "0", "--out", str(tmp_path / "q.json")]), "p") == 2
     assert status(lambda: main(["--policies", "nope", "--out", str(tmp_path / "q.json")]), "p") == 2
+    assert status(lambda: main(["--tasks", "2", "--out", ""]), "p") == 2
     err = capsys.readouterr().err.splitlines()
-    assert len(err) == 2 and "--tasks" in err[0] and "nope" in err[1] and not (tmp_path / "q.json").exists()
+    assert len(err) == 3 and "--tasks" in err[0] and "nope" in err[1] and "--out" in err[2]
+    assert not (tmp_path / "q.json").exists()
