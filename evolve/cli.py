@@ -17,7 +17,7 @@ import numpy as np
 
 from evolve.presets import EXECUTORS, PRESETS, ConfigError
 from mjthread import BACKENDS
-from mjthread.cli import OneLineParser, bounded_float, bounded_int, output_path, positive_float, text
+from mjthread.cli import OneLineParser, bounded_float, bounded_int, output_path, positive_float, ray_address, text
 from mjthread.files import read_json
 from mjthread.provenance import version
 from mjthread.tasks import GOALS
@@ -362,7 +362,7 @@ def parser() -> argparse.ArgumentParser:
                    help="where generations are evaluated: here (local, default), a pool of local worker processes, or Ray")
     t.add_argument("--workers", type=positive, help="worker processes or Ray workers (default: one per CPU)")
     t.add_argument("--threads", type=positive, default=1, help="torch threads per worker (default 1)")
-    t.add_argument("--ray-address", type=text, help="a running Ray cluster: auto or HOST:PORT (default: start a local Ray)")
+    t.add_argument("--ray-address", type=ray_address, help="a running Ray cluster: auto or HOST:PORT (default: start a local Ray)")
     t.add_argument("--chunk-timeout", type=positive_float, default=600.0, help="seconds before a worker's chunk is retried (default 600)")
     t.set_defaults(handler=train)
 

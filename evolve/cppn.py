@@ -94,8 +94,7 @@ class CPPN:
     @classmethod
     def from_dict(cls, data, where: str = "cppn") -> "CPPN":
         """Inverse of `to_dict`; a malformed description raises ValueError naming `where`."""
-        if not isinstance(data, dict) or set(data) != {"tree", "scale", "shift"}:
-            raise ValueError(f"{where}: expected an object with keys tree, scale, shift")
+        validate.keys(data, where, ("tree", "scale", "shift"))
         try:
             tree = _tree_from_dict(data["tree"], f"{where}.tree")
         except RecursionError:

@@ -42,10 +42,7 @@ class Architecture:
         for k, (a, b) in enumerate(zip(layers, layers[1:])):
             if a[1] != b[0]:
                 raise ValueError(f"layers: layer {k} gives {a[1]} maps but layer {k + 1} takes {b[0]}")
-        validate.integer(self.kernel_size, "kernel_size", 1, MAX_KERNEL)
-        if self.kernel_size % 2 == 0:
-            raise ValueError(f"kernel_size must be odd, got {self.kernel_size}")
-        object.__setattr__(self, "kernel_size", int(self.kernel_size))
+        object.__setattr__(self, "kernel_size", validate.odd(self.kernel_size, "kernel_size", MAX_KERNEL))
 
     @property
     def slots(self) -> int:
@@ -103,9 +100,9 @@ class Ensemble:
     def kernels(self, size: int | None = None, cache: PaintCache | None = None) -> list[np.ndarray]:
         """The CNN's kernels per layer, each (out, in, size, size) float32 in [-1, 1].
 
-        `size` defaults to the architecture's kernel size; any size works (resolution-free).
+        `size` defaults to the architecture's kernel size; any odd size works (resolution-free).
         """
-        size = self.architecture.kernel_size if size is None else validate.integer(size, "size", 1, MAX_KERNEL)
+        size = self.architecture.kernel_size if size is None else validate.odd(size, "size", MAX_KERNEL)
         if cache is not None and not isinstance(cache, PaintCache):
             raise ValueError(f"cache must be a PaintCache, got {cache!r}")
         flat = cache.kernels(self.cppns, size) if cache is not None else paint(self.cppns, size)
@@ -130,9 +127,7 @@ class Ensemble:
         """Inverse of json.loads(to_json())."""
         if not isinstance(data, dict) or data.get("format") != FORMAT:
             raise ValueError(f"not an ensemble: expected an object with format {FORMAT!r}")
-        arch = data.get("architecture")
-        if not isinstance(arch, dict) or set(arch) != {"layers", "kernel_size"}:
-            raise ValueError("ensemble JSON: architecture must have layers and kernel_size")
+        arch = validate.keys(data.get("architecture"), "ensemble JSON: architecture", ("layers", "kernel_size"))
         try:
             architecture = Architecture(arch["layers"], arch["kernel_size"])
         except (TypeError, ValueError) as exc:

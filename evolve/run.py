@@ -202,7 +202,7 @@ class Run:
             return None
         data, cfg = _read_json(path), self.config
         try:
-            provenance.evaluation(data, {"policy": data["scores"]["policy"], **data["scores"]}, SUMMARY_KEYS, required=("tasks", "policy", "backend", "moves"))
+            provenance.evaluation(data, data["scores"], SUMMARY_KEYS, required=("tasks", "policy", "backend", "moves"), scored=True)
             validate.agrees({"goals": "moves", "actions": 0, **data}, {k: getattr(cfg, k) for k in ("backend", "moves", "goals", "actions")}, "config.json")
         except (KeyError, TypeError, ValueError, AttributeError) as exc:
             raise RunError(f"{path} is not this run's final evaluation: {'missing ' if isinstance(exc, KeyError) else ''}{exc}") from None
@@ -239,6 +239,8 @@ class Run:
         evaluator = self.evaluator(backend)
         executor = executor or LocalExecutor(evaluator)
         state = self.checkpoint()
+        if (self.folder / "final.json").is_file() and (state is None or state["generation"] >= cfg.generations):
+            raise RunError(f"{self.folder} has finished training (final.json): nothing to train; extend generations to go on")
         if state is None:
             if cfg.init_from:
                 population = starting_population(cfg)

@@ -60,6 +60,18 @@ def text(value: str) -> str:
     return value
 
 
+RAY_WORDS = ("auto", "local")
+"""The addresses Ray takes as words, beside [ray://]HOST:PORT."""
+
+
+def ray_address(value: str) -> str:
+    """An argparse type: a Ray cluster address, auto, local or [ray://]HOST:PORT with a port in 1..65535."""
+    host, _, port = value.removeprefix("ray://").rpartition(":")
+    if value not in RAY_WORDS and not (host.strip() and port.isdigit() and 1 <= int(port) <= 65535):
+        raise argparse.ArgumentTypeError(f"expected {', '.join(RAY_WORDS)} or HOST:PORT with an integer port in 1..65535, got {value!r}")
+    return value
+
+
 def bounded_float(low: float, high: float):
     """An argparse type: a number in [low, high]."""
     def parse(text: str) -> float:

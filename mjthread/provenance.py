@@ -101,13 +101,14 @@ def check(record, where: str = "record") -> dict:
     return record
 
 
-def evaluation(record, scores, summaries, *, prefix: str = "", required=()) -> None:
+def evaluation(record, scores, summaries, *, prefix: str = "", required=(), scored: bool = False) -> None:
     """ValueError naming the first unsound field of a recorded evaluation (final.json, a policy
     file's): the `required` fields are there; tasks, seed, moves and actions are integers in
     range, seconds >= 0, no_manipulation in [0, 1]; each summary named in `summaries` holds a
     finite mean, std >= 0 and median (and any per_action list, actions >= 0, solved in [0, 1]);
     backend, goals and score are known names; each list of `scores` (name -> per-task scores)
-    holds `tasks` finite numbers >= 0. `prefix` goes before the record's field names (e.g. "evaluation.")."""
+    holds `tasks` finite numbers >= 0 (`scored`: every summary has its list, as final.json records them);
+    `prefix` goes before the record's field names (e.g. "evaluation.")."""
     if not isinstance(record, dict) or not isinstance(scores, dict):
         raise ValueError("an evaluation and its scores must be tables")
     missing = [name for name in required if name not in record]
@@ -125,6 +126,9 @@ def evaluation(record, scores, summaries, *, prefix: str = "", required=()) -> N
     for name in summaries:
         if name in record:
             _summary(record[name], f"{prefix}{name}")
+    unscored = [name for name in summaries if scored and name in record and name not in scores]
+    if unscored:
+        raise ValueError(f"scores.{unscored[0]} is missing: every summary comes with its per-task scores")
     count = record.get("tasks")
     for name, values in scores.items():
         arr = validate.real(values, f"scores.{name}")

@@ -160,3 +160,41 @@ def _float_array(value, name: str) -> np.ndarray:
 def _finite(arr: np.ndarray, name: str) -> None:
     if not np.isfinite(arr).all():
         raise ValueError(f"{name} contains NaN or infinite values")
+
+
+def odd(value, name: str, high: int) -> int:
+    """An odd integer (Python or numpy) in [1, high]: a kernel side."""
+    value = integer(value, name, 1, high)
+    if value % 2 == 0:
+        raise ValueError(f"{name} must be odd, got {value}")
+    return value
+
+
+def keys(data, name: str, required, what: str = "an object") -> dict:
+    """`data` if it is a dict of exactly the keys `required`; else a ValueError naming `name` and
+    the missing or unexpected keys."""
+    if not isinstance(data, dict):
+        raise ValueError(f"{name}: expected {what} with keys {', '.join(required)}, got {type(data).__name__}")
+    missing, extra = [k for k in required if k not in data], sorted(map(str, set(data) - set(required)))
+    if missing or extra:
+        raise ValueError(f"{name}: " + "; ".join(([f"lacks {', '.join(missing)}"] if missing else [])
+                                                 + ([f"unexpected key {', '.join(map(repr, extra))}"] if extra else []))
+                         + f" (expected keys {', '.join(required)})")
+    return data
+
+
+MAX_NAME = 100
+"""The longest policy name (a file name NAME.json)."""
+
+
+def file_name(value, name: str, error: type = ValueError) -> str:
+    """`value` if it is a plain file stem: non-empty, printable, no folders, not hidden, no .json
+    ending and at most MAX_NAME characters; else an `error` (a ValueError) naming `name`."""
+    if not isinstance(value, str) or not value.strip() or any(c in "/\\" or not c.isprintable() for c in value) \
+            or value.startswith("."):
+        raise error(f"{name} {value!r}: a policy name is a plain file name (no folders)")
+    if value.lower().endswith(".json"):
+        raise error(f"{name} {value!r}: a policy name has no .json ending (the file is NAME.json)")
+    if len(value) > MAX_NAME:
+        raise error(f"{name} {value[:40]!r}...: a policy name has at most {MAX_NAME} characters, got {len(value)}")
+    return value

@@ -1,6 +1,7 @@
 """The bad-input matrix: every command and the public API, given bad input, answers with one
 line (exit 2) or one ValueError naming the argument, and leaves the file system as it was."""
 
+import dataclasses
 import importlib
 import json
 import shutil
@@ -242,6 +243,11 @@ CLI = [
      "lab.collect", "--results bad.json"),
     ("collect a plain file as a run", lambda w, r: (w.joinpath("f").write_text("x"), ["run", "f"])[1], "lab.collect", "f is not a run folder"),
     ("curves with an argument", lambda w, r: ["extra"], "lab.curves", "unrecognized arguments"),
+    ("train a --ray-address of no port", lambda w, r: TINY_FLAGS + ["--executor", "ray", "--ray-address", "host:notaport"], "evolve", "--ray-address"),
+    ("evaluate a policy file of random goals and no actions",
+     lambda w, r: ["evaluate", "--policy", policy_file(w, lambda d: d["evaluation"].update(goals="random"))], "evolve", "p.json: evaluation.actions"),
+    ("shelve under a name ending in .json", lambda w, r: ["shelve", "run", "--name", "x.json", "--out", "shelf"], "evolve", "--name"),
+    ("shelve under a name too long for a file", lambda w, r: ["shelve", "run", "--name", "a" * 300, "--out", "shelf"], "evolve", "--name"),
 ]
 
 
@@ -273,6 +279,7 @@ BROKEN_FILES = {  # file of a run folder -> (how it is broken, what the error li
     "final.json of a negative score": (lambda r: edit_json(r / "final.json", lambda d: d["scores"]["policy"].__setitem__(0, -5.0)), "final.json is not this run's final evaluation: scores.policy"),
     "final.json of other goals": (lambda r: edit_json(r / "final.json", lambda d: d.update(goals="shapes")), "final.json is not this run's final evaluation: goals"),
     "final.json of other actions": (lambda r: edit_json(r / "final.json", lambda d: d.update(actions=5)), "final.json is not this run's final evaluation: actions"),
+    "final.json without a baseline's scores": (lambda r: edit_json(r / "final.json", lambda d: d["scores"].pop("heuristic")), "final.json is not this run's final evaluation: scores.heuristic"),
 }
 """Every file a RUN folder's reader checks before anything is written."""
 READERS = {"evaluate": ["evaluate", "run"], "video": ["video", "run", "--out", "v.gif"],
@@ -465,7 +472,35 @@ API = [
                                                                      physics=mjthread.make_backend("kinematic", n_nodes=12)), "physics"),
     ("backend options of an unknown one", lambda: mjthread.backends.check_options("kinematic", {"bogus": 1}), "bogus"),
     ("video at a rate near zero", lambda: __import__("mjthread.video").video.write_video("v.gif", [np.zeros((8, 8, 3), np.uint8)], fps=1e-9), "fps"),
+    ("cppn of an extra key", lambda: evolve.CPPN.from_dict({**json.loads(ensemble.to_json())["cppns"][0], "extra": 1}), "cppn: unexpected key 'extra'"),
+    ("ensemble architecture of an extra key", lambda: (lambda d: evolve.Ensemble.from_dict({**d, "architecture": {**d["architecture"], "extra": 1}}))(
+        json.loads(ensemble.to_json())), "architecture: unexpected key 'extra'"),
+    ("kernels of an even size", lambda: ensemble.kernels(size=4), "size must be odd"),
+    ("kernels of an even numpy size", lambda: ensemble.kernels(size=np.int64(4)), "size must be odd"),
+    ("kernels of size 0", lambda: ensemble.kernels(size=0), "size"),
+    ("policy evaluated on empty goals", lambda: shelved(lambda d: None).evaluate(goals=""), "goals must be one of"),
+    ("policy file of random goals and no actions", lambda: shelved(lambda d: d["evaluation"].update(goals="random")), "evaluation.actions"),
+    ("shelve a name too long", lambda: evolve.shelf.write(dataclasses.replace(shelved(lambda d: None), name="a" * 101), "shelf"), "--name"),
 ]
+
+
+def test_a_finished_run_does_not_train_again(tmp_path, finished):
+    shutil.copytree(finished, tmp_path / "run")
+    before = snapshot(tmp_path)
+    with pytest.raises(ValueError, match="has finished") as info:
+        Run.open(tmp_path / "run").train(out=None)
+    assert "\n" not in str(info.value) and snapshot(tmp_path) == before
+
+
+def test_a_shelf_file_named_otherwise_is_refused(tmp_path, monkeypatch, capsys):
+    (tmp_path / "shelf").mkdir()
+    shutil.copy(SHELVED, tmp_path / "shelf" / "other.json")
+    monkeypatch.setenv("EVOLVE_SHELF", str(tmp_path / "shelf"))
+    assert evolve_main(["policies"]) == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1 and "other.json" in lines[0] and "improved-one-step-s0.json" in lines[0], lines
+    with pytest.raises(ValueError, match="other.json"):
+        evolve.shelf.policies()
 
 
 @pytest.mark.parametrize("name, call, match", [pytest.param(*row, id=row[0], marks=[NO_CUDA] if "CUDA" in row[2] else [])

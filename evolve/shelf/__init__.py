@@ -56,6 +56,8 @@ class Policy:
             raise PolicyError("name must be a non-empty string")
         records.evaluation(self.evaluation, self.scores, SUMMARY_KEYS, prefix="evaluation.")
         records.check(self.provenance, "provenance")
+        if self.evaluation.get("goals", "moves") != "moves" and not self.evaluation.get("actions"):  # replayed as recorded
+            raise ValueError(f"evaluation.actions must be >= 1 for goals {self.evaluation['goals']!r} (not made by moves), got none")
         same = self.evaluation.get("backend", self.config.backend) == self.config.backend
         replayed = {"backend_options": self.config.backend_options if same else {}}  # what `backend()` builds
         validate.agrees({**replayed, **self.evaluation}, replayed, "config" if same else "the backend defaults", "evaluation.")
@@ -75,7 +77,7 @@ class Policy:
                         seed=recorded.get("seed", self.config.seed) if seed is None else seed,
                         moves=recorded.get("moves") if moves is None else moves,
                         actions=recorded.get("actions", self.config.actions) if actions is None else actions,
-                        goals=goals or recorded.get("goals", self.config.goals))
+                        goals=recorded.get("goals", self.config.goals) if goals is None else goals)
 
     def summary(self) -> dict:
         """The `evolve policies --json` entry."""
@@ -137,12 +139,15 @@ def files() -> dict[str, Path]:
 
 def policies() -> list[Policy]:
     """Every policy on the shelf, by name."""
-    return [read(path) for _, path in sorted(files().items())]
+    return [read(path, shelf=True) for _, path in sorted(files().items())]
 
 
-def read(path: str | Path) -> Policy:
-    """The policy in a policy file."""
-    return Policy.from_dict(read_json(path, "policy file ", PolicyError), str(path))
+def read(path: str | Path, shelf: bool = False) -> Policy:
+    """The policy in a policy file; a `shelf` file must be named after its policy (NAME.json)."""
+    policy = Policy.from_dict(read_json(path, "policy file ", PolicyError), str(path))
+    if shelf and policy.name != Path(path).stem:
+        raise PolicyError(f"{path}: the shelf file of policy {policy.name!r} must be named {policy.name}.json")
+    return policy
 
 
 def load(name_or_path: str | Path) -> Policy:
@@ -157,7 +162,7 @@ def load(name_or_path: str | Path) -> Policy:
         return read(path)
     shelf = files()
     if text in shelf:
-        return read(shelf[text])
+        return read(shelf[text], shelf=True)
     close = difflib.get_close_matches(text, list(shelf), n=3, cutoff=0.6)
     hint = f"; did you mean {', '.join(close)}?" if close else "; `evolve policies` lists the shelf"
     raise PolicyError(f"--policy {text!r}: no such policy on the shelf{hint}")
@@ -195,9 +200,7 @@ def from_run(folder: str | Path, name: str | None = None, results: str | None = 
 
 def write(policy: Policy, folder: str | Path) -> Path:
     """Write `policy` to FOLDER/NAME.json atomically (compact JSON, one line); returns the path."""
-    if not policy.name.strip() or any(c in "/\\" or not c.isprintable() for c in policy.name) or policy.name.startswith("."):
-        raise PolicyError(f"--name {policy.name!r}: a policy name is a plain file name (no folders)")
-    path = Path(folder) / f"{policy.name}.json"
+    path = Path(folder) / f"{validate.file_name(policy.name, '--name', PolicyError)}.json"
     path.parent.mkdir(parents=True, exist_ok=True)
     write_text(path, json.dumps(policy.to_dict(), separators=(",", ":")) + "\n")
     return path
