@@ -204,7 +204,7 @@ def decode(maps, states: np.ndarray, *, snap: float = SNAP_RADIUS, pick_mask=Non
     if np.iscomplexobj(maps) or not np.isfinite(maps).all():
         raise ValueError("maps must hold real, finite values (no complex, NaN or infinite ones)")
     for name, mask in (("pick_mask", pick_mask), ("place_mask", place_mask)):
-        if mask is not None and validate.real(mask, name).shape != (B, R, R):
+        if mask is not None and validate.real(mask, name, None).shape != (B, R, R):
             raise ValueError(f"{name} must have shape ({B}, {R}, {R}), got {np.shape(mask)}")
     snap = validate.number(snap, "snap", 0.0)
     flat = maps.reshape(B, 2, R * R)

@@ -32,18 +32,28 @@ def tasks_command(args: argparse.Namespace) -> None:
           f"D(start, goal) mean {d.mean():.3f}, min {d.min():.3f}")
 
 
+def _bounded(cast, kind: str, low, high, span: str):
+    """An argparse type: a `cast` of the text in [low, high]; `kind` and `span` word its errors."""
+    def parse(text: str):
+        try:
+            value = cast(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected {'an' if kind[0] in 'aeiou' else 'a'} {kind}, got {text!r}") from None
+        if not low <= value <= high:
+            raise argparse.ArgumentTypeError(f"must be {span}, got {value if cast is int else text}")
+        return value
+    parse.__name__ = kind
+    return parse
+
+
 def bounded_int(low: int, high: int):
     """An argparse type: an integer in [low, high]."""
-    def parse(text: str) -> int:
-        try:
-            value = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
-        if not low <= value <= high:
-            raise argparse.ArgumentTypeError(f"must be in {low}..{high}, got {value}")
-        return value
-    parse.__name__ = "integer"
-    return parse
+    return _bounded(int, "integer", low, high, f"in {low}..{high}")
+
+
+def bounded_float(low: float, high: float):
+    """An argparse type: a number in [low, high]."""
+    return _bounded(float, "number", low, high, f"a number in [{low:g}, {high:g}]")
 
 
 def output_path(text: str) -> Path:
@@ -70,20 +80,6 @@ def ray_address(value: str) -> str:
     if value not in RAY_WORDS and not (host.strip() and port.isdigit() and 1 <= int(port) <= 65535):
         raise argparse.ArgumentTypeError(f"expected {', '.join(RAY_WORDS)} or HOST:PORT with an integer port in 1..65535, got {value!r}")
     return value
-
-
-def bounded_float(low: float, high: float):
-    """An argparse type: a number in [low, high]."""
-    def parse(text: str) -> float:
-        try:
-            value = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-        if not low <= value <= high:
-            raise argparse.ArgumentTypeError(f"must be a number in [{low:g}, {high:g}], got {text}")
-        return value
-    parse.__name__ = "number"
-    return parse
 
 
 def positive_float(text: str) -> float:

@@ -23,16 +23,15 @@ def cpu_model() -> str:
     """The CPU's model name with its family, model and widest vector extension (Linux
     /proc/cpuinfo; a masked name such as "AMD EPYC" covers several generations), else the machine type."""
     cpuinfo = Path("/proc/cpuinfo")
-    lines = cpuinfo.read_text().splitlines() if cpuinfo.is_file() else []
-    field = lambda key: next((l.split(":", 1)[1].strip() for l in lines if l.split(":", 1)[0].strip() == key), None)
-    name = field("model name")
-    if not name:
+    first = cpuinfo.read_text().split("\n\n")[0] if cpuinfo.is_file() else ""  # the first processor's block
+    info = {k.strip(): v.strip() for k, _, v in (line.partition(":") for line in first.splitlines())}
+    if not info.get("model name"):
         return platform.machine()
-    flags = (field("flags") or "").split()
+    flags = info.get("flags", "").split()
     vector = next((f for f in ("avx512f", "avx2", "avx", "neon", "asimd") if f in flags), None)
-    detail = ", ".join(x for x in (field("cpu family") and f"family {field('cpu family')}",
-                                   field("model") and f"model {field('model')}", vector) if x)
-    return f"{name} ({detail})" if detail else name
+    detail = ", ".join(x for x in (info.get("cpu family") and f"family {info['cpu family']}",
+                                   info.get("model") and f"model {info['model']}", vector) if x)
+    return f"{info['model name']} ({detail})" if detail else info["model name"]
 
 
 def version(package: str) -> str | None:

@@ -141,19 +141,21 @@ def agrees(record: dict, expected: dict, source: str, prefix: str = "") -> None:
 
 
 def real(value, name: str, dtype=np.float64) -> np.ndarray:
-    """`value` as an array of `dtype`: real (not complex), numeric and finite."""
-    arr = _float_array(value, name)
+    """`value` as an array of `dtype` (None: its own numeric dtype, no copy): real (not complex), numeric and finite."""
+    arr = _float_array(value, name, dtype)
     _finite(arr, name)
-    return arr.astype(dtype, copy=False)
+    return arr
 
 
-def _float_array(value, name: str) -> np.ndarray:
+def _float_array(value, name: str, dtype=np.float64) -> np.ndarray:
     if np.iscomplexobj(value):
         raise ValueError(f"{name} must hold real numbers, got complex values")
     try:
-        arr = np.asarray(value, dtype=np.float64)
+        arr = np.asarray(value, dtype=dtype)
     except (TypeError, ValueError) as exc:
         raise ValueError(f"{name} must be a numeric array: {exc}") from None
+    if arr.dtype.kind not in "biuf":
+        raise ValueError(f"{name} must be a numeric array, got dtype {arr.dtype}")
     return arr
 
 
