@@ -21,8 +21,10 @@ import torch
 from evolve.ensemble import Ensemble, population_kernels
 from evolve.paint import PaintCache
 from evolve.policy import PolicyConfig, cnn_forward, decode, input_maps, pick_term, raster_mismatch
+from evolve.traced import thread_model, traced_move
 from mjthread import Backend, Tasks, task_score, validate
 from mjthread.geometry import point_to_cell
+from mjthread.trace import trace
 
 
 @dataclasses.dataclass
@@ -129,14 +131,14 @@ class Evaluator:
         active, mismatch = np.ones(P * T, bool), None
         taken = np.zeros(P * T, np.int64)
         simulated = 0
+        if policy.checks:
+            model, goal_lines = thread_model(backend), trace(goal_view, n)[0]
         for move in range(actions):
             if move == 0:
-                views = backend.observe(tasks.start, R)
-                observations = input_maps(views, goal_view, policy.inputs)  # shared (T, C, R, R)
-                views = np.broadcast_to(views, (P, T, R, R))
+                observed = backend.observe(tasks.start, R)  # shared by the population (T, R, R)
+                views = np.broadcast_to(observed, (P, T, R, R))
             else:
-                views = observe_unique(backend, current.reshape(P * T, n, 2), R).reshape(P, T, R, R)
-                observations = input_maps(views, goal_view, policy.inputs)
+                views = observed = observe_unique(backend, current.reshape(P * T, n, 2), R).reshape(P, T, R, R)
             if policy.stop == "observed":  # go on while the last action shrank the mismatch the policy sees
                 seen = raster_mismatch(views, goal_view).reshape(P * T)
                 active &= (seen > policy.stop_below) & (True if mismatch is None else seen < mismatch)
@@ -150,14 +152,19 @@ class Evaluator:
                 if keep_maps:
                     maps_kept += [maps_kept[-1] if maps_kept else np.zeros((P, T, 2, R, R), np.float32)] * (actions - move)
                 break
-            maps = cnn_forward(kernels, observations, device=self.device, activation=policy.activation,
-                               logits=pick_input is not None)
+            if policy.checks:
+                node, target = traced_move(kernels, policy, observed, goal_view, goal_lines, current, model, self.device)
+                maps = torch.zeros((P, T, 2, R, R))
+            else:
+                maps = cnn_forward(kernels, input_maps(observed, goal_view, policy.inputs), device=self.device,
+                                   activation=policy.activation, logits=pick_input is not None)
             lap("cnn")
             flat_maps = maps.reshape(P * T, 2, R, R)
             masks = dict(pick_mask=views.reshape(P * T, R, R) if policy.pick_on_thread else None,
                          place_mask=np.broadcast_to(goal_view, (P, T, R, R)).reshape(P * T, R, R)
                          if policy.place_on_goal else None)
-            node, target = decode(flat_maps, current.reshape(P * T, n, 2), **masks)
+            if not policy.checks:
+                node, target = decode(flat_maps, current.reshape(P * T, n, 2), **masks)
             if pick_input is not None:  # the place map again, now seeing the grasped node's cell
                 flat_maps = _place_after_pick(flat_maps.cpu().numpy(), kernels[0][:, 1, pick_input],
                                               current.reshape(P * T, n, 2), node)

@@ -24,7 +24,7 @@ from mjthread.geometry import SNAP_RADIUS, cell_to_point, snap_pick
 from mjthread.raster import distance_map
 
 INPUT_MAPS = ("current", "goal", "current_only", "goal_only", "x", "y", "current_distance", "goal_distance",
-              "current_from_goal", "goal_from_current", "pick")
+              "current_from_goal", "goal_from_current", "pick", "shift")
 """Input maps a CNN can be given: the two rasters, each without the other (current and not
 goal, goal and not current), the cell centres' x and y coordinates, each cell's distance
 (field units) to the nearest thread cell and to the nearest goal cell (the features the
@@ -34,7 +34,8 @@ argmax is the heuristic's pick; `goal_from_current`: on each goal cell its dista
 thread, the heuristic's place; sparse like the rasters, so that a kernel's sum over them
 does not swamp the other maps), and `pick`: the cell of the node the pick grasped, one-hot (zeros while
 the pick map is computed; one-layer CNNs only, see `pick_term`), so that the place map can
-depend on the pick."""
+depend on the pick; `shift`: on each thread cell its distance to its counterpart on the traced
+goal line, over 2 (the traced policy's, `evolve.traced`; `checks` > 0 only)."""
 ACTIVATIONS = ("softmax", "relu")
 """What follows each hidden convolution layer."""
 DIRECT_BELOW = 7
@@ -69,6 +70,9 @@ class PolicyConfig:
     most `stop_below`. It sees only the rasters, never the score."""
     stop_below: float = 0.0
     """With stop "observed": the mismatch (`raster_mismatch`) at or below which the policy stops."""
+    checks: int = 0
+    """0: the maps' argmaxes act. k > 0: the traced policy (`evolve.traced`): the pick map's k best
+    thread cells each way round, placed on their counterparts and checked on a kinematic model."""
 
     def __post_init__(self):
         inputs = tuple(self.inputs) if isinstance(self.inputs, (list, tuple)) else self.inputs
@@ -82,6 +86,9 @@ class PolicyConfig:
         validate.boolean(self.place_on_goal, "place_on_goal")
         validate.choice(self.stop, "stop", STOP_RULES)
         validate.number(self.stop_below, "stop_below", 0.0, 1.0)
+        validate.integer(self.checks, "checks", 0, 64)
+        if ("shift" in inputs) != (self.checks > 0):
+            raise ValueError(f"the shift input map and checks > 0 go together, got inputs {list(inputs)} and checks {self.checks}")
 
 
 def raster_mismatch(current: np.ndarray, goal: np.ndarray) -> np.ndarray:
@@ -92,8 +99,10 @@ def raster_mismatch(current: np.ndarray, goal: np.ndarray) -> np.ndarray:
     return (a ^ b).sum(axis=(-2, -1)) / np.maximum(either, 1)
 
 
-def input_maps(current: np.ndarray, goal: np.ndarray, names: Sequence[str] = ("current", "goal")) -> np.ndarray:
-    """The CNN's input maps: current, goal (..., R, R) {0, 1} -> (..., len(names), R, R) float32."""
+def input_maps(current: np.ndarray, goal: np.ndarray, names: Sequence[str] = ("current", "goal"), *,
+               shift: np.ndarray | None = None) -> np.ndarray:
+    """The CNN's input maps: current, goal (..., R, R) {0, 1} -> (..., len(names), R, R) float32;
+    `shift` (..., R, R) is the map of that name (`evolve.traced`), needed when it is named."""
     current, goal = (validate.real(x, f"input_maps: {name}", np.float32) for x, name in ((current, "current"), (goal, "goal")))
     R = current.shape[-1]
     unknown = [name for name in names if name not in INPUT_MAPS] if len(names) else ["(no names)"]
@@ -113,7 +122,10 @@ def input_maps(current: np.ndarray, goal: np.ndarray, names: Sequence[str] = ("c
         "current_from_goal": lambda: _scaled(_distances(goal) * current),
         "goal_from_current": lambda: _scaled(_distances(current) * goal),
         "pick": lambda: np.zeros(shape, np.float32),
+        "shift": lambda: validate.real(shift, "input_maps: shift", np.float32),
     }
+    if "shift" in names and shift is None:
+        raise ValueError("input_maps: the shift map is named but not given (shift=...)")
     return np.stack([np.broadcast_to(make[name](), shape) for name in names], axis=-3)
 
 

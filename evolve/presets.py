@@ -27,7 +27,9 @@ IMPROVED_ONE_STEP = dict(backend="kinematic", moves=1, generations=200, populati
 
 CLOSED_LOOP = dict(fitness="per_action", policy={**IMPROVED["policy"], "stop": "observed"})
 """What the closed-loop presets add to improved-one-step: episodes of several actions (each
-preset's `actions`), the observed stop rule, and selection on the mean score over the actions."""
+preset's `actions`), the observed stop rule, and selection on the mean score over the actions.
+`closed-loop-traced` is the traced policy instead (`evolve.traced`): its CNN picks on the traced
+thread and a kinematic model checks each pick, which is also its stop."""
 
 PRESETS = {
     "paper-one-step": dict(backend="kinematic", moves=1, generations=200, population=64, tasks=64),
@@ -40,6 +42,8 @@ PRESETS = {
     "closed-loop-two-step": {**IMPROVED_ONE_STEP, **CLOSED_LOOP, "moves": 2, "actions": 6},
     "closed-loop-random": {**IMPROVED_ONE_STEP, **CLOSED_LOOP, "goals": "random", "actions": 10},
     "closed-loop-physics": {**IMPROVED_ONE_STEP, **CLOSED_LOOP, "backend": "mujoco", "generations": 100, "actions": 4},
+    "closed-loop-traced": {**IMPROVED_ONE_STEP, "fitness": "per_action", "actions": 4, "layers": [[3, 2]], "kernel_size": 15, "generations": 100,
+                           "policy": {"inputs": ["current", "goal", "shift"], "checks": 1}},
     "quick": dict(backend="mujoco", moves=1, generations=12, population=16, tasks=16, eval_tasks=128, kernel_size=95, **IMPROVED),
 }
 """Named starting points; command-line options and config files override them."""

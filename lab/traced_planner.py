@@ -36,11 +36,12 @@ from evolve.paint import PaintCache
 from evolve.policy import cnn_forward, input_maps
 from evolve.run import stream
 from lab.cli import out_file, parser, run, seed_type
-from lab.traced_rules import R, Trace
+from lab.traced_rules import R
 from mjthread import make_backend, make_tasks, task_score
 from mjthread.cli import bounded_int
 from mjthread.files import write_json
-from mjthread.geometry import cell_to_point, distance
+from mjthread.geometry import cell_to_point
+from mjthread.trace import nearness, trace
 
 HERE = Path(__file__).resolve().parent.parent / "results"
 """The results folder."""
@@ -48,12 +49,7 @@ HERE = Path(__file__).resolve().parent.parent / "results"
 
 def traced_lines(rasters: np.ndarray, n: int) -> np.ndarray:
     """Each raster's thread traced into n points: (T, R, R) -> (T, n, 2)."""
-    return np.array([Trace(raster).line(n) for raster in rasters > 0])
-
-
-def nearness(lines: np.ndarray, goal_lines: np.ndarray) -> np.ndarray:
-    """Mean point distance to the goal line in the better of its two node orders, (T,)."""
-    return np.minimum(distance(lines, goal_lines), distance(lines, goal_lines[:, ::-1]))
+    return trace(rasters, n)[0]
 
 
 def planner_move(model, line: np.ndarray, goal_line: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

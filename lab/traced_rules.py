@@ -21,7 +21,6 @@ choice of ends is right on the start states.
 
 from __future__ import annotations
 
-from collections import deque
 from pathlib import Path
 
 import numpy as np
@@ -30,88 +29,13 @@ from evolve.policy import decode
 from evolve.run import stream
 from lab.cli import parser, run
 from mjthread import make_backend, make_tasks, task_score
-from mjthread.geometry import cell_to_point, point_to_cell
+from mjthread.geometry import cell_to_point
 from mjthread.files import write_json
+from mjthread.trace import Trace
 
 HERE = Path(__file__).resolve().parent.parent / "results"
 """The results folder."""
 R, ACTIONS, TASKS, SEED = 48, 4, 256, 777
-NEIGHBOURS = [(dr, dc) for dr in (-1, 0, 1) for dc in (-1, 0, 1) if dr or dc]
-RING2 = [(dr, dc) for dr in range(-2, 3) for dc in range(-2, 3) if max(abs(dr), abs(dc)) == 2]
-
-
-class Trace:
-    """A raster's thread cells in walking order: cells (m, 2) row, col and fraction (m,) in [0, 1] from one end."""
-
-    def __init__(self, raster: np.ndarray):
-        self.cells = [tuple(c) for c in np.argwhere(raster)]
-        self.index = {c: k for k, c in enumerate(self.cells)}
-        degree = [sum((r + a, c + b) in self.index for a, b in NEIGHBOURS) for r, c in self.cells]
-        far = int(np.argmax(self._hops(0)))
-        starts = dict.fromkeys([k for k, d in enumerate(degree) if d <= 1] + [far, int(np.argmax(self._hops(far)))])
-        # the walk that leaves the fewest cells unvisited, then the longest
-        walks = [self._walk(s) for s in starts]
-        order = min(walks, key=lambda w: (np.isnan(w).sum(), -np.nanmax(w)))
-        xy = np.array(self.cells, dtype=np.float64)
-        seen = ~np.isnan(order)
-        for k in np.flatnonzero(~seen):  # a cell the walk passed by takes its nearest visited cell's place
-            order[k] = order[seen][np.argmin(np.linalg.norm(xy[seen] - xy[k], axis=1))]
-        self.xy, self.fraction = xy, order / max(order.max(), 1.0)
-        self.ends = (int(np.argmin(order)), int(np.argmax(order)))
-
-    def _hops(self, source: int) -> np.ndarray:
-        """Steps from cell `source` to every cell over 8-neighbours, (m,)."""
-        hops = np.full(len(self.cells), -1.0)
-        hops[source], todo = 0.0, deque([source])
-        while todo:
-            k = todo.popleft()
-            for a, b in NEIGHBOURS:
-                j = self.index.get((self.cells[k][0] + a, self.cells[k][1] + b))
-                if j is not None and hops[j] < 0:
-                    hops[j] = hops[k] + 1
-                    todo.append(j)
-        return hops
-
-    def _walk(self, start: int) -> np.ndarray:
-        """Visit order from `start`, (m,) (NaN: not visited): each step to the unvisited cell one
-        (else two) cells away that turns least and leaves fewest unvisited neighbours."""
-        order = np.full(len(self.cells), np.nan)
-        order[start], k, heading = 0.0, start, None
-        for step in range(1, len(self.cells)):
-            best = None
-            for ring, cost0 in ((NEIGHBOURS, 0.0), (RING2, 1.0)):
-                for a, b in ring:
-                    j = self.index.get((self.cells[k][0] + a, self.cells[k][1] + b))
-                    if j is None or not np.isnan(order[j]):
-                        continue
-                    v = np.array([a, b], dtype=np.float64) / np.hypot(a, b)
-                    free = sum(np.isnan(order[i]) for i in (self.index.get((self.cells[j][0] + c, self.cells[j][1] + d))
-                                                              for c, d in NEIGHBOURS) if i is not None)
-                    cost = cost0 + (0.0 if heading is None else 1.0 - v @ heading) + 0.15 * free
-                    if best is None or cost < best[0]:
-                        best = (cost, j, v)
-                if best is not None:
-                    break
-            if best is None:
-                break
-            _, k, v = best
-            order[k] = step
-            turned = v if heading is None else heading + v
-            heading = v if np.linalg.norm(turned) < 1e-9 else turned / np.linalg.norm(turned)  # a U-turn restarts the heading
-        return order
-
-    def at(self, point: np.ndarray) -> float:
-        """Fraction of the cell holding `point` (x, y)."""
-        row, col = point_to_cell(point, R)
-        return float(self.fraction[self.index[(int(row), int(col))]])
-
-    def line(self, nodes: int) -> np.ndarray:
-        """`nodes` points (x, y) spaced evenly along the walk, (nodes, 2)."""
-        order = np.argsort(self.fraction, kind="stable")
-        points = cell_to_point(self.xy[order, 0].astype(int), self.xy[order, 1].astype(int), R)
-        s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(points, axis=0), axis=1))])
-        u = np.linspace(0.0, s[-1], nodes)
-        return np.stack([np.interp(u, s, points[:, 0]), np.interp(u, s, points[:, 1])], axis=1)
 
 
 def ends_match(current: Trace, goal: Trace) -> bool:
