@@ -8,9 +8,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from evolve.policy import decode, raster_mismatch
+from evolve.policy import decode
 from mjthread import Backend, Tasks, task_score
 from mjthread.geometry import cell_to_point, distance, point_to_cell
+from mjthread.raster import raster_mismatch
 
 DESCRIPTIONS = {
     "random": "pick a uniformly random node and place it at the centre of a uniformly random cell",

@@ -91,14 +91,6 @@ class PolicyConfig:
             raise ValueError(f"the shift input map and checks > 0 go together, got inputs {list(inputs)} and checks {self.checks}")
 
 
-def raster_mismatch(current: np.ndarray, goal: np.ndarray) -> np.ndarray:
-    """Cells in exactly one of the two rasters over cells in either: (..., R, R) x2 -> (...,) in
-    [0, 1] (0: the rasters agree). What the stop rule sees."""
-    a, b = np.asarray(current) != 0, np.asarray(goal) != 0
-    either = (a | b).sum(axis=(-2, -1))
-    return (a ^ b).sum(axis=(-2, -1)) / np.maximum(either, 1)
-
-
 def input_maps(current: np.ndarray, goal: np.ndarray, names: Sequence[str] = ("current", "goal"), *,
                shift: np.ndarray | None = None) -> np.ndarray:
     """The CNN's input maps: current, goal (..., R, R) {0, 1} -> (..., len(names), R, R) float32;

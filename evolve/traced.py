@@ -15,15 +15,9 @@ from __future__ import annotations
 import numpy as np
 
 from evolve.policy import PolicyConfig, cnn_forward, input_maps
-from mjthread import make_backend
-from mjthread.backends.kinematic import KinematicBackend
+from mjthread.backends.base import apply_unique
 from mjthread.geometry import SNAP_RADIUS, cell_to_point, snap_pick
-from mjthread.trace import nearness, trace
-
-
-def thread_model(backend) -> KinematicBackend:
-    """The model the checks predict with: the backend itself if kinematic, else the kinematic thread of as many nodes."""
-    return backend if isinstance(backend, KinematicBackend) else make_backend("kinematic", n_nodes=backend.n_nodes)
+from mjthread.trace import counterparts, nearness, trace
 
 
 def traced_move(kernels, policy: PolicyConfig, views: np.ndarray, goal_view: np.ndarray, goal_lines: np.ndarray,
@@ -31,32 +25,23 @@ def traced_move(kernels, policy: PolicyConfig, views: np.ndarray, goal_view: np.
     """The checked move of P policies on T tasks: views (P, T, R, R), or (T, R, R) shared;
     goal_view (T, R, R); goal_lines (T, n, 2) traced; states (P, T, n, 2) -> node (P*T,), target (P*T, 2)."""
     P, T, n = states.shape[:3]
-    R, B = goal_view.shape[-1], P * T
+    R, B, rows = goal_view.shape[-1], P * T, np.arange(P * T)
+    per_task = lambda a: np.broadcast_to(a, (P, T, *a.shape[-2:])).reshape(B, *a.shape[-2:])  # (P, T) or (T) leading
     lines, fractions = trace(views.reshape(-1, R, R), n)
-    lines = np.broadcast_to(lines.reshape(*views.shape[:-2], n, 2), (P, T, n, 2)).reshape(B, n, 2)
-    fractions = fractions.reshape(views.shape)
-    goal = np.broadcast_to(goal_lines, (P, T, n, 2)).reshape(B, n, 2)
-    on = fractions >= 0
-    point = np.where(on, np.rint(fractions * (n - 1)), 0).astype(np.int64)  # (..., R, R) line point of each cell
-    centres = cell_to_point(*np.meshgrid(np.arange(R), np.arange(R), indexing="ij"), R)
+    point, shifts = counterparts(fractions.reshape(views.shape), goal_lines)
+    lines, goal = per_task(lines.reshape(*views.shape[:-2], n, 2)), per_task(goal_lines)
+    mask, point = per_task(fractions.reshape(views.shape) >= 0).reshape(B, -1), per_task(point).reshape(B, -1)
     best, node, target = nearness(lines, goal), np.full(B, -1), np.zeros((B, 2))
-    rows = np.arange(B)
-    for way in (goal_lines, goal_lines[:, ::-1]):
-        counterpart = np.take_along_axis(np.broadcast_to(way, (*views.shape[:-2], n, 2)).reshape(-1, n, 2),
-                                         point.reshape(-1, R * R)[..., None], axis=1).reshape(*views.shape, 2)
-        shift = np.where(on, np.linalg.norm(centres - counterpart, axis=-1), 0.0) / 2.0
+    for shift, way in zip(shifts, (goal, goal[:, ::-1])):
         maps = cnn_forward(kernels, input_maps(views, goal_view, policy.inputs, shift=shift), device=device,
                            activation=policy.activation)[:, :, 0].cpu().numpy().reshape(B, R * R)
-        mask = np.broadcast_to(on, (P, T, R, R)).reshape(B, R * R)
         scores = np.where(mask, maps, -np.inf)
-        cells = scores.argmax(axis=1)[:, None] if policy.checks == 1 else np.argsort(-scores, axis=1, kind="stable")[:, :policy.checks]
-        way = np.broadcast_to(way, (P, T, n, 2)).reshape(B, n, 2)
+        cells = np.argpartition(-scores, policy.checks - 1, axis=1)[:, :policy.checks]  # the k best, in no order
         for cell in cells.T:
-            k = np.broadcast_to(point, (P, T, R, R)).reshape(B, R * R)[rows, cell]
-            place = way[rows, k]
-            cost = nearness(model.apply(lines, k, place), goal)
+            place = way[rows, point[rows, cell]]
+            cost = nearness(apply_unique(model, lines, point[rows, cell], place)[0], goal)
             better = mask[rows, cell] & (cost < best)
             best[better], target[better] = cost[better], place[better]
-            node[better] = snap_pick(states.reshape(B, n, 2)[better], cell_to_point(cell[better] // R, cell[better] % R, R),
-                                     SNAP_RADIUS)
+            pick = cell_to_point(cell[better] // R, cell[better] % R, R)
+            node[better] = snap_pick(states.reshape(B, n, 2)[better], pick, SNAP_RADIUS)
     return node, target

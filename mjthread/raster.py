@@ -57,3 +57,11 @@ def distance_map(rasters: np.ndarray, chunk: int = 256) -> np.ndarray:
     out = np.sqrt(out) * (2.0 / R)
     out[~np.isfinite(out)] = 2.0 * np.sqrt(2.0)
     return out.reshape(rasters.shape)
+
+
+def raster_mismatch(current: np.ndarray, goal: np.ndarray) -> np.ndarray:
+    """Cells in exactly one of the two rasters over cells in either: (..., R, R) x2 -> (...,) in
+    [0, 1] (0: the rasters agree). What the stop rule sees."""
+    a, b = np.asarray(current) != 0, np.asarray(goal) != 0
+    either = (a | b).sum(axis=(-2, -1))
+    return (a ^ b).sum(axis=(-2, -1)) / np.maximum(either, 1)

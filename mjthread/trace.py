@@ -15,6 +15,8 @@ from collections import deque
 
 import numpy as np
 
+from mjthread.backends import make_backend
+from mjthread.backends.kinematic import KinematicBackend
 from mjthread.geometry import cell_to_point, distance, point_to_cell
 
 NEIGHBOURS = [(dr, dc) for dr in (-1, 0, 1) for dc in (-1, 0, 1) if dr or dc]
@@ -126,6 +128,24 @@ def trace(rasters: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
     return lines[index], fractions[index]
 
 
+def counterparts(fractions: np.ndarray, goal_lines: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Each thread cell's point on its traced line and its distance to that point's counterpart on
+    the goal line, each way round: fractions (..., R, R) (-1 off the thread, as `trace` gives them),
+    goal_lines (..., n, 2) -> point (..., R, R) int64 and shifts (2, ..., R, R), over 2 (0 off the thread)."""
+    R, n, on = fractions.shape[-1], goal_lines.shape[-2], fractions >= 0
+    point = np.where(on, np.rint(fractions * (n - 1)), 0).astype(np.int64)
+    cells, goal = np.nonzero(on), np.broadcast_to(goal_lines, (*point.shape[:-2], n, 2))
+    centres, shifts = cell_to_point(cells[-2], cells[-1], R), np.zeros((2, *point.shape))
+    for way, index in enumerate((point[cells], n - 1 - point[cells])):
+        shifts[way][cells] = np.linalg.norm(centres - goal[(*cells[:-2], index)], axis=-1) / 2.0
+    return point, shifts
+
+
 def nearness(lines: np.ndarray, goal_lines: np.ndarray) -> np.ndarray:
     """Mean point distance to the goal line in the better of its two point orders: (..., n, 2) x2 -> (...,)."""
     return np.minimum(distance(lines, goal_lines), distance(lines, goal_lines[..., ::-1, :]))
+
+
+def thread_model(backend) -> KinematicBackend:
+    """The model the checks predict with: the backend itself if kinematic, else the kinematic thread of as many nodes."""
+    return backend if isinstance(backend, KinematicBackend) else make_backend("kinematic", n_nodes=backend.n_nodes)

@@ -14,10 +14,11 @@ from evolve.cli import main
 from evolve.config import PRESETS, TrainConfig, preset
 from evolve.ensemble import Ensemble
 from evolve.evaluate import Evaluator
-from evolve.policy import PolicyConfig, raster_mismatch
+from evolve.policy import PolicyConfig
 from evolve.run import Run, evaluate
 from mjthread import make_backend, make_tasks
 from mjthread.geometry import distance, order_free_distance, segment_lengths, task_score, turning_angles
+from mjthread.raster import raster_mismatch
 from mjthread.shapes import SHAPES, shape_turns
 from test_run import tiny
 

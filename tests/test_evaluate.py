@@ -3,7 +3,8 @@ import pytest
 
 from evolve import Architecture, Ensemble
 from evolve.baselines import oracle, oracle_in_cells, random_policy
-from evolve.evaluate import Evaluator, apply_unique
+from evolve.evaluate import Evaluator
+from mjthread.backends.base import apply_unique
 from mjthread import make_backend, make_tasks, task_score
 
 ARCH = Architecture(((2, 3), (3, 2)), kernel_size=5)

@@ -101,3 +101,27 @@ class Backend(abc.ABC):
 
     def close(self) -> None:
         """Free what the backend holds outside Python (rendering contexts); it stays usable."""
+
+
+def apply_unique(backend: Backend, states: np.ndarray, node: np.ndarray, target: np.ndarray) -> tuple[np.ndarray, int]:
+    """`backend.apply`, simulating each distinct (state, node, target) once.
+
+    states (B, n, 2), node (B,), target (B, 2). Returns the new states (B, n, 2) and the
+    number of distinct manipulations simulated. No-ops (node -1) are not simulated.
+    """
+    result = np.array(states, dtype=np.float64, copy=True)
+    moving = np.flatnonzero(node >= 0)
+    if moving.size == 0:
+        return result, 0
+    keys = np.concatenate([states[moving].reshape(moving.size, -1), node[moving, None], target[moving]], axis=1)
+    _, first, inverse = np.unique(keys, axis=0, return_index=True, return_inverse=True)
+    rows = moving[first]
+    result[moving] = backend.apply(states[rows], node[rows], target[rows])[inverse.reshape(-1)]
+    return result, rows.size
+
+
+def observe_unique(backend: Backend, states: np.ndarray, resolution: int) -> np.ndarray:
+    """`backend.observe`, looking at each distinct state once: (B, n, 2) -> (B, R, R)."""
+    flat = states.reshape(states.shape[0], -1)
+    _, first, inverse = np.unique(flat, axis=0, return_index=True, return_inverse=True)
+    return backend.observe(states[first], resolution)[inverse.reshape(-1)]
