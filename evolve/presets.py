@@ -42,7 +42,7 @@ PRESETS = {
     "closed-loop-two-step": {**IMPROVED_ONE_STEP, **CLOSED_LOOP, "moves": 2, "actions": 6},
     "closed-loop-random": {**IMPROVED_ONE_STEP, **CLOSED_LOOP, "goals": "random", "actions": 10},
     "closed-loop-physics": {**IMPROVED_ONE_STEP, **CLOSED_LOOP, "backend": "mujoco", "generations": 100, "actions": 4},
-    "closed-loop-traced": {**IMPROVED_ONE_STEP, "fitness": "per_action", "actions": 4, "layers": [[3, 2]], "kernel_size": 15, "generations": 100,
+    "closed-loop-traced": {**IMPROVED_ONE_STEP, "fitness": "per_action", "actions": 4, "layers": [[3, 2]], "kernel_size": 5, "generations": 100,
                            "policy": {"inputs": ["current", "goal", "shift"], "checks": 4}},
     "quick": dict(backend="mujoco", moves=1, generations=12, population=16, tasks=16, eval_tasks=128, kernel_size=95, **IMPROVED),
 }

@@ -273,7 +273,8 @@ def traced_planner() -> str:
             curve = " / ".join(f"{v:.3f}" for v in np.mean([e["per_action"] for e in entries], axis=0))
             taken = f"{np.mean([e['actions'] for e in entries]):.2f}" if "actions" in entries[0] else ""
             label = {"planner": "traced planner (model-based)", "greedy_oracle": "greedy oracle (privileged)",
-                     "heuristic": "heuristic iterated"}.get(name, f"`{name}` (model-based check)")
+                     "heuristic": "heuristic iterated"}.get(name, f"{name} (model-based)" if name.startswith("largest")
+                                                            else f"`{name}` (model-based check)")
             rows.append(f"| {task} | {label} ({len(entries)} x {d['tasks']}) | {curve} | "
                         f"{100 * np.mean([e['solved'] for e in entries]):.0f}% | {taken} |")
     return "\n".join(rows)

@@ -18,7 +18,8 @@ model-based baseline, never as a policy's score. With `--backend mujoco` the wor
 Beside it, on the same tasks: the iterated heuristic and the greedy node oracle
 (`evolve.baselines`), and each `--policies` shelf policy checked the same way: its CNN's k best
 picks and k best places (`--checks`, in the order of its maps) tried on the traced line, the best
-kept, or no move when none brings the line nearer (k = 1 turns the model into a stop rule).
+kept, or no move when none brings the line nearer (k = 1 turns the model into a stop rule); and
+the traced policy's rule with nothing evolved (`play_shift_rule`, k = each `--checks`).
 Tasks: for each seed, its 512 "final" tasks (those of the shelf's closed-loop evaluations).
 """
 
@@ -33,7 +34,8 @@ from evolve import shelf
 from evolve.baselines import closed_loop_baselines
 from evolve.ensemble import population_kernels
 from evolve.paint import PaintCache
-from evolve.policy import cnn_forward, input_maps
+from evolve.evaluate import Evaluator
+from evolve.policy import PolicyConfig, cnn_forward, input_maps
 from evolve.run import stream
 from lab.cli import out_file, parser, run, seed_type
 from lab.traced_rules import R
@@ -112,6 +114,17 @@ def play_checked(backend, model, tasks, policy, actions: int, checks: int) -> tu
     return np.stack(out, axis=1), taken
 
 
+def play_shift_rule(backend, tasks, actions: int, checks: int) -> tuple[np.ndarray, np.ndarray]:
+    """The traced policy (`evolve.traced`) with a kernel that passes its shift map through, nothing
+    evolved: each way round the k thread cells farthest from their counterparts, checked on the
+    model. Its score after each action (T, K) and the actions it took (T,)."""
+    kernel = np.zeros((1, 2, 3, 3, 3), np.float32)
+    kernel[0, 0, 2, 1, 1] = 1.0
+    policy = PolicyConfig(inputs=("current", "goal", "shift"), checks=checks)
+    rollout = Evaluator(backend, resolution=R, policy=policy, actions=actions).rollout_kernels([kernel], tasks)
+    return rollout.per_action[0], rollout.taken[0]
+
+
 def summary(steps: np.ndarray) -> dict:
     """Mean, std and per-action means of (T, K) scores, and the share solved (< 0.1) at the end."""
     return {"mean": float(steps[:, -1].mean()), "std": float(steps[:, -1].std()),
@@ -142,6 +155,9 @@ def main(argv: list[str] | None = None) -> int:
         entry = {"seed": seed, "planner": {**summary(steps), "actions": float(taken.mean())}}
         base = closed_loop_baselines(backend, tasks, actions=args.actions, seed=seed, resolution=R)
         entry.update({name: summary(base[name]) for name in ("heuristic", "greedy_oracle")})
+        for k in args.checks:
+            steps, taken = play_shift_rule(backend, tasks, args.actions, k)
+            entry[f"largest shift checked k={k}"] = {**summary(steps), "actions": float(taken.mean())}
         for policy in policies:
             if policy.evaluation.get("seed") != seed:
                 continue
@@ -153,7 +169,7 @@ def main(argv: list[str] | None = None) -> int:
     write_json(out, {"command": "python -m lab.traced_planner " + " ".join(argv if argv is not None else sys.argv[1:]),
                      "backend": args.backend, "model": "kinematic", "moves": moves, "actions": args.actions, "goals": args.goals,
                      "tasks": args.tasks, "score": "order-free" if tasks.order_free else "paper",
-                     "model_based": ["planner", "checked"], "privileged": ["greedy_oracle"], "seeds": rows})
+                     "model_based": ["planner", "checked", "largest shift checked"], "privileged": ["greedy_oracle"], "seeds": rows})
     print(f"wrote {out}")
     return 0
 

@@ -26,7 +26,7 @@ def test_a_tiny_study_writes_every_entry_and_bad_options_give_one_line(tmp_path,
     out = tmp_path / "p.json"
     assert main(["--tasks", "4", "--seeds", "0", "--actions", "2", "--out", str(out)]) == 0
     seed = json.loads(out.read_text())["seeds"][0]
-    assert set(seed) == {"seed", "planner", "heuristic", "greedy_oracle"}
+    assert set(seed) == {"seed", "planner", "heuristic", "greedy_oracle", "largest shift checked k=1", "largest shift checked k=4"}
     assert all(len(seed[k]["per_action"]) == 2 for k in ("planner", "heuristic", "greedy_oracle"))
     assert status(lambda: main(["--tasks", "0", "--out", str(tmp_path / "q.json")]), "p") == 2
     assert status(lambda: main(["--policies", "nope", "--out", str(tmp_path / "q.json")]), "p") == 2

@@ -1,0 +1,112 @@
+"""The traced policy and its tracing: mjthread.trace and evolve.traced against slow references."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from evolve import Architecture, Ensemble
+from evolve.evaluate import Evaluator
+from evolve.policy import PolicyConfig
+from evolve.traced import traced_move
+from mjthread import make_backend, make_tasks, task_score
+from mjthread.geometry import cell_to_point, snap_pick
+from mjthread.trace import Trace, counterparts, nearness, trace
+
+BACKEND = make_backend("kinematic", n_nodes=12)
+R = 48
+TRACED = PolicyConfig(inputs=("current", "goal", "shift"), checks=1)
+
+
+def rasters(seed: int, count: int) -> np.ndarray:
+    return BACKEND.observe(BACKEND.random_states(count, np.random.default_rng(seed)), R)
+
+
+def test_trace_is_each_rasters_walk_once_per_distinct_raster_and_empty_rasters_give_nothing():
+    views = rasters(0, 5)
+    batch = np.concatenate([views, views[:2], np.zeros((1, R, R), np.uint8)])
+    lines, fractions = trace(batch, 12)
+    assert lines.shape == (8, 12, 2) and fractions.shape == (8, R, R)
+    for k, raster in enumerate(views):
+        walk = Trace(raster > 0)
+        np.testing.assert_array_equal(lines[k], walk.line(12))
+        assert ((fractions[k] >= 0) == (raster > 0)).all()
+        np.testing.assert_array_equal(fractions[k][tuple(walk.xy.astype(int).T)], walk.fraction)
+    np.testing.assert_array_equal(lines[5:7], lines[:2])
+    assert (lines[7] == 0).all() and (fractions[7] == -1).all()
+
+
+@settings(max_examples=20, deadline=None)
+@given(st.integers(0, 10_000))
+def test_counterparts_agree_with_a_cell_by_cell_reference(seed):
+    views = rasters(seed, 2)
+    goal_lines = trace(rasters(seed + 1, 2), 12)[0]
+    _, fractions = trace(views, 12)
+    point, shifts = counterparts(fractions, goal_lines)
+    for t in range(2):
+        for r, c in zip(*np.nonzero(views[t])):
+            k = int(round(fractions[t, r, c] * 11))
+            centre = cell_to_point(r, c, R)
+            assert point[t, r, c] == k
+            assert np.isclose(shifts[0, t, r, c], np.linalg.norm(centre - goal_lines[t, k]) / 2)
+            assert np.isclose(shifts[1, t, r, c], np.linalg.norm(centre - goal_lines[t, 11 - k]) / 2)
+    assert (shifts[:, views == 0] == 0).all()
+
+
+def test_shift_and_checks_go_together():
+    for bad in (dict(inputs=("current", "shift")), dict(checks=2), dict(inputs=("shift",), checks=-1)):
+        with pytest.raises(ValueError, match="shift|checks"):
+            PolicyConfig(**bad)
+
+
+def largest_shift_reference(tasks, actions: int) -> np.ndarray:
+    """The traced policy with a kernel that passes the shift map through, task by task: each way
+    round the thread cell of the largest shift (first in row-major order), the better prediction
+    kept if it beats staying. Scores after each action, (T, K)."""
+    n, out = BACKEND.n_nodes, []
+    goal_lines = [Trace(g > 0).line(n) for g in BACKEND.observe(tasks.goal, R)]
+    for t in range(len(tasks)):
+        state, scores = tasks.start[t], []
+        goal = goal_lines[t]
+        for _ in range(actions):
+            walk = Trace(BACKEND.observe(state[None], R)[0] > 0)
+            line = walk.line(n)
+            best, move = nearness(line, goal), None
+            for way in (goal, goal[::-1]):
+                cells = sorted(map(tuple, walk.xy.astype(int)))
+                f = {tuple(cell): walk.fraction[k] for k, cell in enumerate(walk.xy.astype(int))}
+                shift = [np.linalg.norm(cell_to_point(*cell, R) - way[int(round(f[cell] * (n - 1)))]) for cell in cells]
+                cell = cells[int(np.argmax(shift))]
+                k = int(round(f[cell] * (n - 1)))
+                cost = nearness(BACKEND.apply(line[None], np.array([k]), way[k][None])[0], goal)
+                if cost < best:
+                    best, move = cost, (snap_pick(state, cell_to_point(*cell, R)), way[k])
+            if move is not None:
+                state = BACKEND.apply(state[None], np.array([move[0]]), move[1][None])[0]
+            scores.append(task_score(state, tasks.start[t], tasks.goal[t]))
+        out.append(scores)
+    return np.array(out)
+
+
+def test_the_traced_policy_with_a_pass_through_kernel_is_the_largest_shift_rule():
+    tasks = make_tasks(BACKEND, 6, moves=1, rng=np.random.default_rng(4))
+    kernel = np.zeros((1, 2, 3, 3, 3), np.float32)
+    kernel[0, 0, 2, 1, 1] = 1.0
+    rollout = Evaluator(BACKEND, policy=TRACED, actions=3).rollout_kernels([kernel], tasks)
+    np.testing.assert_allclose(rollout.per_action[0], largest_shift_reference(tasks, 3))
+
+
+def test_a_population_plays_as_its_members_do_alone_and_a_solved_task_is_left_alone():
+    rng = np.random.default_rng(7)
+    population = [Ensemble.random(rng, Architecture(((3, 2),), kernel_size=5)) for _ in range(3)]
+    tasks = make_tasks(BACKEND, 5, moves=1, rng=np.random.default_rng(8))
+    evaluator = Evaluator(BACKEND, policy=PolicyConfig(inputs=("current", "goal", "shift"), checks=2), actions=3)
+    together = evaluator.rollout(population, tasks)
+    for k, member in enumerate(population):
+        alone = evaluator.rollout([member], tasks)
+        np.testing.assert_array_equal(alone.per_action[0], together.per_action[k])
+    kernels = [np.random.default_rng(9).normal(size=(3, 2, 3, 5, 5)).astype(np.float32)]
+    views = BACKEND.observe(tasks.start, R)
+    states = np.broadcast_to(tasks.start, (3, *tasks.start.shape))
+    node, _ = traced_move(kernels, evaluator.policy, views, views, trace(views, 12)[0], states, BACKEND)
+    assert (node == -1).all()  # on the goal already: no move beats staying
