@@ -11,7 +11,7 @@ STAMP := $(VENV)/.installed
 SEEDS ?= 0 1 2
 STAMP_TIME := $(shell date +%Y%m%d-%H%M%S)
 
-.PHONY: run test shelf docs bench paper improved closed-loop physics physics-start paper-setting supervised studies direct clean
+.PHONY: run test shelf docs bench paper improved closed-loop closed-loop-traced physics physics-start paper-setting supervised studies direct clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -74,6 +74,19 @@ closed-loop: $(STAMP)
 	  $(call train-or-resume,runs/closed-loop-one-step-warm-s$$s,--preset closed-loop-one-step --set init_from=runs/improved-one-step-s$$s --seed $$s) || exit 1; \
 	done
 	$(PY) -m lab.collect runs/closed-loop-one-step-warm-s*
+
+# The traced policy in the closed loop (CNN picks on the traced thread, checked on a kinematic
+# model), 3 seeds from scratch; then each on the cable, on two-step tasks and on random goals.
+closed-loop-traced: $(STAMP)
+	for s in $(SEEDS); do \
+	  $(call train-or-resume,runs/closed-loop-traced-s$$s,--preset closed-loop-traced --seed $$s) || exit 1; \
+	done
+	$(PY) -m lab.collect runs/closed-loop-traced-s*
+	for s in $(SEEDS); do \
+	  $(VENV)/bin/evolve evaluate --policy closed-loop-traced-s$$s --backend mujoco --tasks 512 --json > results/closed-loop-traced-s$$s-on-mujoco.json && \
+	  $(VENV)/bin/evolve evaluate --policy closed-loop-traced-s$$s --moves 2 --actions 6 --tasks 512 --json > results/closed-loop-traced-s$$s-two-step.json && \
+	  $(VENV)/bin/evolve evaluate --policy closed-loop-traced-s$$s --goals random --actions 10 --tasks 512 --json > results/closed-loop-traced-s$$s-random.json || exit 1; \
+	done
 
 # The improved one-step preset trained on the physics backend (64 x 100 x 64), 3 seeds, collected the same way.
 physics: $(STAMP)

@@ -87,8 +87,9 @@ class PolicyConfig:
         validate.choice(self.stop, "stop", STOP_RULES)
         validate.number(self.stop_below, "stop_below", 0.0, 1.0)
         validate.integer(self.checks, "checks", 0, 64)
-        if ("shift" in inputs) != (self.checks > 0):
-            raise ValueError(f"the shift input map and checks > 0 go together, got inputs {list(inputs)} and checks {self.checks}")
+        if ("shift" in inputs) != (self.checks > 0) or (self.checks and "pick" in inputs):
+            raise ValueError(f"the shift input map and checks > 0 go together (and without the pick map), "
+                             f"got inputs {list(inputs)} and checks {self.checks}")
 
 
 def input_maps(current: np.ndarray, goal: np.ndarray, names: Sequence[str] = ("current", "goal"), *,

@@ -194,6 +194,15 @@ def headline() -> str:
         mean = lambda key: np.mean([r["final"][key]["mean"] for r in loops])
         rows.append(f"| 32 nodes, one-step, closed loop (up to 4 actions; {len(loops)} of 3 seeds) | | | "
                     f"{mean('policy'):.3f} (`closed-loop-one-step-warm-s*`) | {mean('heuristic'):.3f} (iterated) |")
+    for suffix, what in (("", "32 nodes, one-step, up to 4 actions"), ("-two-step", "32 nodes, two-step, up to 6 actions"),
+                         ("-random", "32 nodes, random goals (order-free score), up to 10 actions"),
+                         ("-on-mujoco", "the MuJoCo cable, one-step, up to 4 actions")):
+        traced = [load(f.name) for f in sorted(HERE.glob(f"closed-loop-traced-s*{suffix}.json"))
+                  if re.fullmatch(rf"closed-loop-traced-s\d+{suffix}", f.stem)]
+        if traced:
+            mean = lambda key: np.mean([r.get("final", r)[key]["mean"] for r in traced])
+            rows.append(f"| {what}: the traced policy (model-checked, {len(traced)} seeds) | | | "
+                        f"**{mean('policy'):.3f} (`closed-loop-traced-s*`)** | {mean('heuristic'):.3f} (iterated) |")
     return "\n".join(rows)
 
 
@@ -252,7 +261,9 @@ def closed_loop() -> str:
         d = load(path.name)
         f = d.get("final", d)  # a run's summary (lab.collect) or an evaluation (evolve evaluate --json)
         curve = lambda name: " / ".join(f"{v:.3f}" for v in f[name]["per_action"])
-        rows.append(f"| `{d.get('run', path.stem)}` ({d.get('backend') or f['backend']}) | {f['tasks']} {f.get('goals', 'moves')}-goal tasks, {f['actions']} actions, "
+        goals = f.get("goals", "moves")
+        task = f"{f['tasks']} {goals}-goal" + (f" {d['moves']}-step" if goals == "moves" else "")
+        rows.append(f"| `{d.get('run', path.stem)}` ({d.get('backend') or f['backend']}) | {task} tasks, {f['actions']} actions, "
                     f"{f.get('score', 'paper')} | {curve('policy')} | {f['policy']['actions']:.2f} | {100 * f['policy']['solved']:.0f}% | "
                     f"{f['heuristic']['mean']:.3f} | {f['greedy_oracle']['mean']:.3f} | {f['envelope']['mean']:.3f} |")
     return "\n".join(rows)

@@ -147,5 +147,8 @@ def nearness(lines: np.ndarray, goal_lines: np.ndarray) -> np.ndarray:
 
 
 def thread_model(backend) -> KinematicBackend:
-    """The model the checks predict with: the backend itself if kinematic, else the kinematic thread of as many nodes."""
-    return backend if isinstance(backend, KinematicBackend) else make_backend("kinematic", n_nodes=backend.n_nodes)
+    """A kinematic model of `backend`'s thread, to predict moves with: the backend itself if it is
+    kinematic, else the kinematic thread of as many nodes at the same spacing."""
+    if isinstance(backend, KinematicBackend):
+        return backend
+    return make_backend("kinematic", n_nodes=backend.n_nodes, spacing=backend.config.spacing)

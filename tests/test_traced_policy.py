@@ -11,7 +11,7 @@ from evolve.policy import PolicyConfig
 from evolve.traced import traced_move
 from mjthread import make_backend, make_tasks, task_score
 from mjthread.geometry import cell_to_point, snap_pick
-from mjthread.trace import Trace, counterparts, nearness, trace
+from mjthread.trace import Trace, counterparts, nearness, thread_model, trace
 
 BACKEND = make_backend("kinematic", n_nodes=12)
 R = 48
@@ -54,7 +54,8 @@ def test_counterparts_agree_with_a_cell_by_cell_reference(seed):
 
 
 def test_shift_and_checks_go_together():
-    for bad in (dict(inputs=("current", "shift")), dict(checks=2), dict(inputs=("shift",), checks=-1)):
+    for bad in (dict(inputs=("current", "shift")), dict(checks=2), dict(inputs=("shift",), checks=-1),
+                dict(inputs=("shift", "pick"), checks=1)):
         with pytest.raises(ValueError, match="shift|checks"):
             PolicyConfig(**bad)
 
@@ -110,3 +111,11 @@ def test_a_population_plays_as_its_members_do_alone_and_a_solved_task_is_left_al
     states = np.broadcast_to(tasks.start, (3, *tasks.start.shape))
     node, _ = traced_move(kernels, evaluator.policy, views, views, trace(views, 12)[0], states, BACKEND)
     assert (node == -1).all()  # on the goal already: no move beats staying
+
+
+def test_the_model_of_the_cable_is_the_kinematic_thread_of_its_nodes_and_spacing():
+    assert thread_model(BACKEND) is BACKEND
+    cable = make_backend("mujoco", n_nodes=10, spacing=0.05)
+    model = thread_model(cable)
+    assert (model.n_nodes, model.config.spacing) == (10, 0.05)
+    cable.close()
