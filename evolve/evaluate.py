@@ -21,12 +21,11 @@ import torch
 from evolve.ensemble import Ensemble, population_kernels
 from evolve.paint import PaintCache
 from evolve.policy import PolicyConfig, cnn_forward, decode, input_maps, pick_term
-from evolve.traced import traced_move
 from mjthread import Backend, Tasks, task_score, validate
 from mjthread.backends.base import apply_unique, observe_unique
 from mjthread.geometry import point_to_cell
 from mjthread.raster import raster_mismatch
-from mjthread.trace import thread_model, trace
+from mjthread.trace import checked_move, thread_model, trace
 
 
 @dataclasses.dataclass
@@ -154,9 +153,11 @@ class Evaluator:
                 if keep_maps:
                     maps_kept += [maps_kept[-1] if maps_kept else np.zeros((P, T, 2, R, R), np.float32)] * (actions - move)
                 break
-            if policy.checks:
-                node, target = traced_move(kernels, policy, observed, goal_view, goal_lines, current, model, self.device)
-                maps = torch.zeros((P, T, 2, R, R))
+            if policy.checks:  # the traced policy: its pick map on each way round's shift map, checked
+                pick_scores = lambda shift: cnn_forward(kernels, input_maps(observed, goal_view, policy.inputs, shift=shift),
+                                                        device=self.device, activation=policy.activation)[:, :, 0].cpu().numpy()
+                node, target, picked = checked_move(pick_scores, observed, goal_lines, current, model, policy.checks)
+                maps = torch.as_tensor(_action_maps(picked, target, node >= 0, R).reshape(P, T, 2, R, R))
             else:
                 maps = cnn_forward(kernels, input_maps(observed, goal_view, policy.inputs), device=self.device,
                                    activation=policy.activation, logits=pick_input is not None)
@@ -188,6 +189,14 @@ class Evaluator:
             per_action[:, :, move] = task_score(current, tasks.start[None], tasks.goal[None], order_free=tasks.order_free)
         return Rollout(per_action[:, :, -1], states, nodes, targets, maps_kept, simulated, timings, backend.failures - failures,
                        per_action, taken.reshape(P, T))
+
+
+def _action_maps(cell: np.ndarray, target: np.ndarray, acted: np.ndarray, R: int) -> np.ndarray:
+    """One-hot maps of the traced policy's pick cell (B,) and place target (B, 2) where it acted: (B, 2, R, R)."""
+    maps, rows = np.zeros((len(cell), 2, R * R), np.float32), np.flatnonzero(acted)
+    place = np.ravel_multi_index(point_to_cell(target[rows], R), (R, R))
+    maps[rows, 0, cell[rows]], maps[rows, 1, place] = 1.0, 1.0
+    return maps.reshape(-1, 2, R, R)
 
 
 def _place_after_pick(logits: np.ndarray, kernels: np.ndarray, states: np.ndarray, node: np.ndarray) -> np.ndarray:

@@ -35,7 +35,7 @@ thread, the heuristic's place; sparse like the rasters, so that a kernel's sum o
 does not swamp the other maps), and `pick`: the cell of the node the pick grasped, one-hot (zeros while
 the pick map is computed; one-layer CNNs only, see `pick_term`), so that the place map can
 depend on the pick; `shift`: on each thread cell its distance to its counterpart on the traced
-goal line, over 2 (the traced policy's, `evolve.traced`; `checks` > 0 only)."""
+goal line, over 2 (the traced policy's, `mjthread.trace.checked_move`; `checks` > 0 only)."""
 ACTIVATIONS = ("softmax", "relu")
 """What follows each hidden convolution layer."""
 DIRECT_BELOW = 7
@@ -71,7 +71,7 @@ class PolicyConfig:
     stop_below: float = 0.0
     """With stop "observed": the mismatch (`raster_mismatch`) at or below which the policy stops."""
     checks: int = 0
-    """0: the maps' argmaxes act. k > 0: the traced policy (`evolve.traced`): the pick map's k best
+    """0: the maps' argmaxes act. k > 0: the traced policy (`mjthread.trace.checked_move`): the pick map's k best
     thread cells each way round, placed on their counterparts and checked on a kinematic model."""
 
     def __post_init__(self):
@@ -95,7 +95,7 @@ class PolicyConfig:
 def input_maps(current: np.ndarray, goal: np.ndarray, names: Sequence[str] = ("current", "goal"), *,
                shift: np.ndarray | None = None) -> np.ndarray:
     """The CNN's input maps: current, goal (..., R, R) {0, 1} -> (..., len(names), R, R) float32;
-    `shift` (..., R, R) is the map of that name (`evolve.traced`), needed when it is named."""
+    `shift` (..., R, R) is the map of that name (`mjthread.trace.checked_move`), needed when it is named."""
     current, goal = (validate.real(x, f"input_maps: {name}", np.float32) for x, name in ((current, "current"), (goal, "goal")))
     R = current.shape[-1]
     unknown = [name for name in names if name not in INPUT_MAPS] if len(names) else ["(no names)"]

@@ -19,7 +19,8 @@ Beside it, on the same tasks: the iterated heuristic and the greedy node oracle
 (`evolve.baselines`), and each `--policies` shelf policy checked the same way: its CNN's k best
 picks and k best places (`--checks`, in the order of its maps) tried on the traced line, the best
 kept, or no move when none brings the line nearer (k = 1 turns the model into a stop rule); and
-the traced policy's rule with nothing evolved (`play_shift_rule`, k = each `--checks`).
+the traced policy's rule with nothing evolved (`play_shift_rule`, k = each `--checks`), on the
+cable also checked on the cable's own simulation instead of the kinematic model.
 Tasks: for each seed, its 512 "final" tasks (those of the shelf's closed-loop evaluations).
 """
 
@@ -43,7 +44,7 @@ from mjthread import make_backend, make_tasks, task_score
 from mjthread.cli import bounded_int
 from mjthread.files import write_json
 from mjthread.geometry import cell_to_point
-from mjthread.trace import nearness, trace
+from mjthread.trace import checked_move, nearness, trace
 
 HERE = Path(__file__).resolve().parent.parent / "results"
 """The results folder."""
@@ -115,7 +116,7 @@ def play_checked(backend, model, tasks, policy, actions: int, checks: int) -> tu
 
 
 def play_shift_rule(backend, tasks, actions: int, checks: int) -> tuple[np.ndarray, np.ndarray]:
-    """The traced policy (`evolve.traced`) with a kernel that passes its shift map through, nothing
+    """The traced policy (`mjthread.trace.checked_move`) with a kernel that passes its shift map through, nothing
     evolved: each way round the k thread cells farthest from their counterparts, checked on the
     model. Its score after each action (T, K) and the actions it took (T,)."""
     kernel = np.zeros((1, 2, 3, 3, 3), np.float32)
@@ -123,6 +124,19 @@ def play_shift_rule(backend, tasks, actions: int, checks: int) -> tuple[np.ndarr
     policy = PolicyConfig(inputs=("current", "goal", "shift"), checks=checks)
     rollout = Evaluator(backend, resolution=R, policy=policy, actions=actions).rollout_kernels([kernel], tasks)
     return rollout.per_action[0], rollout.taken[0]
+
+
+def play_shift_rule_on_world(backend, tasks, actions: int, checks: int) -> tuple[np.ndarray, np.ndarray]:
+    """`play_shift_rule` with every candidate checked on the world itself (on the cable: its own
+    simulation, not the kinematic model): where the cable's gap lies, in the model or the rasters."""
+    n, state, out, taken = backend.n_nodes, tasks.start, [], np.zeros(len(tasks), np.int64)
+    goal_lines = trace(backend.observe(tasks.goal, R), n)[0]
+    for _ in range(actions):
+        node, target, _ = checked_move(lambda shift: shift, backend.observe(state, R), goal_lines, state[None], backend, checks)
+        taken += node >= 0
+        state = backend.apply(state, node, target)
+        out.append(task_score(state, tasks.start, tasks.goal, order_free=tasks.order_free))
+    return np.stack(out, axis=1), taken
 
 
 def summary(steps: np.ndarray) -> dict:
@@ -158,6 +172,9 @@ def main(argv: list[str] | None = None) -> int:
         for k in args.checks:
             steps, taken = play_shift_rule(backend, tasks, args.actions, k)
             entry[f"largest shift checked k={k}"] = {**summary(steps), "actions": float(taken.mean())}
+            if args.backend == "mujoco":
+                steps, taken = play_shift_rule_on_world(backend, tasks, args.actions, k)
+                entry[f"largest shift checked on the cable k={k}"] = {**summary(steps), "actions": float(taken.mean())}
         for policy in policies:
             if policy.evaluation.get("seed") != seed:
                 continue

@@ -1,4 +1,4 @@
-"""The traced policy and its tracing: mjthread.trace and evolve.traced against slow references."""
+"""The traced policy and its tracing: mjthread.trace and the evaluator's traced policy against slow references."""
 
 import numpy as np
 import pytest
@@ -8,10 +8,9 @@ from hypothesis import strategies as st
 from evolve import Architecture, Ensemble
 from evolve.evaluate import Evaluator
 from evolve.policy import PolicyConfig
-from evolve.traced import traced_move
 from mjthread import make_backend, make_tasks, task_score
 from mjthread.geometry import cell_to_point, snap_pick
-from mjthread.trace import Trace, counterparts, nearness, thread_model, trace
+from mjthread.trace import Trace, checked_move, counterparts, nearness, thread_model, trace
 
 BACKEND = make_backend("kinematic", n_nodes=12)
 R = 48
@@ -106,11 +105,11 @@ def test_a_population_plays_as_its_members_do_alone_and_a_solved_task_is_left_al
     for k, member in enumerate(population):
         alone = evaluator.rollout([member], tasks)
         np.testing.assert_array_equal(alone.per_action[0], together.per_action[k])
-    kernels = [np.random.default_rng(9).normal(size=(3, 2, 3, 5, 5)).astype(np.float32)]
     views = BACKEND.observe(tasks.start, R)
     states = np.broadcast_to(tasks.start, (3, *tasks.start.shape))
-    node, _ = traced_move(kernels, evaluator.policy, views, views, trace(views, 12)[0], states, BACKEND)
-    assert (node == -1).all()  # on the goal already: no move beats staying
+    scores = lambda shift: np.random.default_rng(9).normal(size=(3, *shift.shape))
+    node, _, cell = checked_move(scores, views, trace(views, 12)[0], states, BACKEND, 2)
+    assert (node == -1).all() and (cell == -1).all()  # on the goal already: no move beats staying
 
 
 def test_the_model_of_the_cable_is_the_kinematic_thread_of_its_nodes_and_spacing():
