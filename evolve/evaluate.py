@@ -133,7 +133,7 @@ class Evaluator:
         taken = np.zeros(P * T, np.int64)
         simulated = 0
         if policy.checks:
-            model, goal_lines = thread_model(backend), trace(goal_view, n)[0]
+            model, goal_lines = backend if policy.model == "world" else thread_model(backend), trace(goal_view, n)[0]
         for move in range(actions):
             if move == 0:
                 observed = backend.observe(tasks.start, R)  # shared by the population (T, R, R)

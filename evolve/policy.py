@@ -72,7 +72,9 @@ class PolicyConfig:
     """With stop "observed": the mismatch (`raster_mismatch`) at or below which the policy stops."""
     checks: int = 0
     """0: the maps' argmaxes act. k > 0: the traced policy (`mjthread.trace.checked_move`): the pick map's k best
-    thread cells each way round, placed on their counterparts and checked on a kinematic model."""
+    thread cells each way round, placed on their counterparts and checked on a model of the thread."""
+    model: str = "kinematic"
+    """What the checks predict with: "kinematic" (`mjthread.trace.thread_model`) or "world" (the backend itself)."""
 
     def __post_init__(self):
         inputs = tuple(self.inputs) if isinstance(self.inputs, (list, tuple)) else self.inputs
@@ -87,6 +89,7 @@ class PolicyConfig:
         validate.choice(self.stop, "stop", STOP_RULES)
         validate.number(self.stop_below, "stop_below", 0.0, 1.0)
         validate.integer(self.checks, "checks", 0, 64)
+        validate.choice(self.model, "model", ("kinematic", "world"))
         if ("shift" in inputs) != (self.checks > 0) or (self.checks and "pick" in inputs):
             raise ValueError(f"the shift input map and checks > 0 go together (and without the pick map), "
                              f"got inputs {list(inputs)} and checks {self.checks}")

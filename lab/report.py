@@ -189,20 +189,25 @@ def headline() -> str:
     physics = load("physics-search.json")["variants"]["kinematic_start"]["pooled"]
     rows.append(f"| the MuJoCo cable, one-step | | | **{physics['policy']['mean']:.3f} (`physics-one-step-s*`)** | "
                 f"{physics['heuristic']['mean']:.3f} |")
-    loops = [load(f.name) for f in sorted(HERE.glob("closed-loop-one-step-warm-s*.json")) if f.stem[-1].isdigit()]
-    if loops:
-        mean = lambda key: np.mean([r["final"][key]["mean"] for r in loops])
-        rows.append(f"| 32 nodes, one-step, closed loop (up to 4 actions; {len(loops)} of 3 seeds) | | | "
-                    f"{mean('policy'):.3f} (`closed-loop-one-step-warm-s*`) | {mean('heuristic'):.3f} (iterated) |")
-    for suffix, what in (("", "32 nodes, one-step, up to 4 actions"), ("-two-step", "32 nodes, two-step, up to 6 actions"),
-                         ("-random", "32 nodes, random goals (order-free score), up to 10 actions"),
-                         ("-on-mujoco", "the MuJoCo cable, one-step, up to 4 actions")):
-        traced = [load(f.name) for f in sorted(HERE.glob(f"closed-loop-traced-s*{suffix}.json"))
-                  if re.fullmatch(rf"closed-loop-traced-s\d+{suffix}", f.stem)]
-        if traced:
-            mean = lambda key: np.mean([r.get("final", r)[key]["mean"] for r in traced])
-            rows.append(f"| {what}: the traced policy (model-checked, {len(traced)} seeds) | | | "
-                        f"**{mean('policy'):.3f} (`closed-loop-traced-s*`)** | {mean('heuristic'):.3f} (iterated) |")
+    return "\n".join(rows)
+
+
+def closed_loop_headline() -> str:
+    """The closed-loop summary beside the headline table: the CNN and the traced policy, each pooled over
+    its seeds (results/closed-loop-*.json), with the iterated heuristic on the same tasks."""
+    def pooled_mean(pattern: str):
+        runs = [load(f.name) for f in sorted(HERE.glob("closed-loop-*.json")) if re.fullmatch(pattern, f.stem)]
+        mean = lambda key: np.mean([r.get("final", r)[key]["mean"] for r in runs])
+        return (f"{mean('policy'):.3f}" + ("" if len(runs) == 3 else f" ({len(runs)} of 3 seeds)"), mean("heuristic")) if runs else ("", None)
+
+    rows = ["| closed loop: tasks, actions | CNN (`closed-loop-one-step-warm-s*`) | "
+            "traced (`closed-loop-traced-s*`) | heuristic, iterated |", "|---|---|---|---|"]
+    for suffix, what in (("", "one-step, 4"), ("-two-step", "two-step, 6"), ("-random", "random goals (order-free), 10"),
+                         ("-on-mujoco", "the cable, one-step, 4")):
+        cnn, _ = pooled_mean(rf"closed-loop-one-step-warm-s\d{suffix}") if suffix in ("", "-on-mujoco") else ("", None)
+        traced, heuristic = pooled_mean(rf"closed-loop-traced-s\d{suffix}")
+        if heuristic is not None:
+            rows.append(f"| {what} | {cnn} | **{traced}** | {heuristic:.3f} |")
     return "\n".join(rows)
 
 
@@ -294,7 +299,8 @@ def traced_planner() -> str:
 TABLES = {"supervised": supervised, "sweep": sweep, "main": main_table, "transfer": transfer, "resolution": resolution,
           "transfer-full-budget": lambda: transfer("transfer-full-budget"), "direct": direct, "scale": scale,
           "setting": lambda: main_table("setting-", "16 extensible nodes, 60 degrees"), "headline": headline, "shelf": shelf, "summary": summary,
-          "closed-loop": closed_loop, "traced-planner": traced_planner}
+          "closed-loop": closed_loop, "traced-planner": traced_planner,
+          "closed-loop-headline": closed_loop_headline}
 """Table name -> its printer; any other name is a study's (results/NAME.json)."""
 
 

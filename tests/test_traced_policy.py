@@ -1,5 +1,7 @@
 """The traced policy and its tracing: mjthread.trace and the evaluator's traced policy against slow references."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -54,8 +56,8 @@ def test_counterparts_agree_with_a_cell_by_cell_reference(seed):
 
 def test_shift_and_checks_go_together():
     for bad in (dict(inputs=("current", "shift")), dict(checks=2), dict(inputs=("shift",), checks=-1),
-                dict(inputs=("shift", "pick"), checks=1)):
-        with pytest.raises(ValueError, match="shift|checks"):
+                dict(inputs=("shift", "pick"), checks=1), dict(inputs=("shift",), checks=1, model="cable")):
+        with pytest.raises(ValueError, match="shift|checks|model"):
             PolicyConfig(**bad)
 
 
@@ -105,6 +107,8 @@ def test_a_population_plays_as_its_members_do_alone_and_a_solved_task_is_left_al
     for k, member in enumerate(population):
         alone = evaluator.rollout([member], tasks)
         np.testing.assert_array_equal(alone.per_action[0], together.per_action[k])
+    on_world = Evaluator(BACKEND, policy=dataclasses.replace(evaluator.policy, model="world"), actions=3)
+    np.testing.assert_array_equal(on_world.rollout(population, tasks).per_action, together.per_action)  # the same model here
     views = BACKEND.observe(tasks.start, R)
     states = np.broadcast_to(tasks.start, (3, *tasks.start.shape))
     scores = lambda shift: np.random.default_rng(9).normal(size=(3, *shift.shape))
