@@ -77,15 +77,18 @@ closed-loop: $(STAMP)
 
 # The traced policy in the closed loop (CNN picks on the traced thread, checked on a kinematic
 # model), 3 seeds from scratch; then each on the cable, on two-step tasks and on random goals.
+# The -world runs check on the world itself: the same training here, the cable's own simulation there.
 closed-loop-traced: $(STAMP)
 	for s in $(SEEDS); do \
 	  $(call train-or-resume,runs/closed-loop-traced-s$$s,--preset closed-loop-traced --seed $$s) || exit 1; \
+	  $(call train-or-resume,runs/closed-loop-traced-world-s$$s,--preset closed-loop-traced --set policy.model=world --seed $$s) || exit 1; \
 	done
-	$(PY) -m lab.collect runs/closed-loop-traced-s*
+	$(PY) -m lab.collect runs/closed-loop-traced-s* runs/closed-loop-traced-world-s*
 	for s in $(SEEDS); do \
 	  $(VENV)/bin/evolve evaluate --policy closed-loop-traced-s$$s --backend mujoco --tasks 512 --json > results/closed-loop-traced-s$$s-on-mujoco.json && \
 	  $(VENV)/bin/evolve evaluate --policy closed-loop-traced-s$$s --moves 2 --actions 6 --tasks 512 --json > results/closed-loop-traced-s$$s-two-step.json && \
-	  $(VENV)/bin/evolve evaluate --policy closed-loop-traced-s$$s --goals random --actions 10 --tasks 512 --json > results/closed-loop-traced-s$$s-random.json || exit 1; \
+	  $(VENV)/bin/evolve evaluate --policy closed-loop-traced-s$$s --goals random --actions 10 --tasks 512 --json > results/closed-loop-traced-s$$s-random.json && \
+	  $(VENV)/bin/evolve evaluate --policy closed-loop-traced-world-s$$s --backend mujoco --tasks 512 --json > results/closed-loop-traced-world-s$$s-on-mujoco.json || exit 1; \
 	done
 
 # The improved one-step preset trained on the physics backend (64 x 100 x 64), 3 seeds, collected the same way.

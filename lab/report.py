@@ -201,11 +201,12 @@ def closed_loop_headline() -> str:
         return (f"{mean('policy'):.3f}" + ("" if len(runs) == 3 else f" ({len(runs)} of 3 seeds)"), mean("heuristic")) if runs else ("", None)
 
     rows = ["| closed loop: tasks, actions | CNN (`closed-loop-one-step-warm-s*`) | "
-            "traced (`closed-loop-traced-s*`) | heuristic, iterated |", "|---|---|---|---|"]
-    for suffix, what in (("", "one-step, 4"), ("-two-step", "two-step, 6"), ("-random", "random goals (order-free), 10"),
-                         ("-on-mujoco", "the cable, one-step, 4")):
-        cnn, _ = pooled_mean(rf"closed-loop-one-step-warm-s\d{suffix}") if suffix in ("", "-on-mujoco") else ("", None)
-        traced, heuristic = pooled_mean(rf"closed-loop-traced-s\d{suffix}")
+            "traced (`closed-loop-traced[-world]-s*`) | heuristic, iterated |", "|---|---|---|---|"]
+    for kind, suffix, what in (("", "", "one-step, 4"), ("", "-two-step", "two-step, 6"), ("", "-random", "random goals (order-free), 10"),
+                               ("", "-on-mujoco", "the cable, one-step, 4"),
+                               ("-world", "-on-mujoco", "the cable, one-step, 4, checked on the cable")):
+        cnn, _ = pooled_mean(rf"closed-loop-one-step-warm-s\d{suffix}") if suffix in ("", "-on-mujoco") and not kind else ("", None)
+        traced, heuristic = pooled_mean(rf"closed-loop-traced{kind}-s\d{suffix}")
         if heuristic is not None:
             rows.append(f"| {what} | {cnn} | **{traced}** | {heuristic:.3f} |")
     return "\n".join(rows)

@@ -7,7 +7,7 @@ into a line of n evenly spaced points. Two traced lines then correspond point by
 way round or the other (`nearness` takes the better; `counterparts` gives each thread cell its
 counterpart on the goal line), and `checked_move` acts on that correspondence: the traced
 policy's move (`PolicyConfig.checks`), each candidate checked on a kinematic model of the thread
-(`thread_model`). Pure Python per raster (about 0.8 ms for a 48 x 48 one); `trace` traces each
+(`thread_model`). Pure Python per raster (under a millisecond for a 48 x 48 one); `trace` traces each
 distinct raster once.
 """
 
