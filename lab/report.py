@@ -204,7 +204,7 @@ def closed_loop_headline() -> str:
             "traced (`closed-loop-traced[-world]-s*`) | heuristic, iterated |", "|---|---|---|---|"]
     for kind, suffix, what in (("", "", "one-step, 4"), ("", "-two-step", "two-step, 6"), ("", "-random", "random goals (order-free), 10"),
                                ("", "-on-mujoco", "the cable, one-step, 4"),
-                               ("-world", "-on-mujoco", "the cable, one-step, 4, checked on the cable")):
+                               ("-world", "-on-mujoco", "the cable, one-step, 4, checks on the cable")):
         cnn, _ = pooled_mean(rf"closed-loop-one-step-warm-s\d{suffix}") if suffix in ("", "-on-mujoco") and not kind else ("", None)
         traced, heuristic = pooled_mean(rf"closed-loop-traced{kind}-s\d{suffix}")
         if heuristic is not None:
