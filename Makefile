@@ -90,6 +90,12 @@ closed-loop-traced: $(STAMP)
 	  $(VENV)/bin/evolve evaluate --policy closed-loop-traced-s$$s --goals random --actions 10 --tasks 512 --json > results/closed-loop-traced-s$$s-random.json && \
 	  $(VENV)/bin/evolve evaluate --policy closed-loop-traced-world-s$$s --backend mujoco --tasks 512 --json > results/closed-loop-traced-world-s$$s-on-mujoco.json || exit 1; \
 	done
+	# and through the shelf on an unseen task seed
+	$(VENV)/bin/evolve verify --seed 20261218 closed-loop-traced-s0 closed-loop-traced-s1 closed-loop-traced-s2
+	for s in $(SEEDS); do \
+	  $(VENV)/bin/evolve evaluate --policy closed-loop-traced-s$$s --goals random --actions 10 --tasks 512 --seed 20261218 --json > results/closed-loop-traced-s$$s-random-unseen.json && \
+	  $(VENV)/bin/evolve evaluate --policy closed-loop-traced-world-s$$s --backend mujoco --tasks 512 --seed 20261218 --json > results/closed-loop-traced-world-s$$s-on-mujoco-unseen.json || exit 1; \
+	done
 
 # The improved one-step preset trained on the physics backend (64 x 100 x 64), 3 seeds, collected the same way.
 physics: $(STAMP)
