@@ -133,7 +133,7 @@ class Evaluator:
         taken = np.zeros(P * T, np.int64)
         simulated = 0
         if policy.checks:
-            model, goal_lines = backend if policy.model == "world" else thread_model(backend), trace(goal_view, n)[0]
+            model, goal_lines = thread_model(backend, policy.model), trace(goal_view, n)[0]
         for move in range(actions):
             if move == 0:
                 observed = backend.observe(tasks.start, R)  # shared by the population (T, R, R)
@@ -157,25 +157,26 @@ class Evaluator:
                 pick_scores = lambda shift: cnn_forward(kernels, input_maps(observed, goal_view, policy.inputs, shift=shift),
                                                         device=self.device, activation=policy.activation)[:, :, 0].cpu().numpy()
                 node, target, picked = checked_move(pick_scores, observed, goal_lines, current, model, policy.checks)
-                maps = torch.as_tensor(_action_maps(picked, target, node >= 0, R).reshape(P, T, 2, R, R))
+                lap("cnn")
+                if keep_maps:
+                    maps_kept.append(_action_maps(picked, target, node >= 0, R).reshape(P, T, 2, R, R))
             else:
                 maps = cnn_forward(kernels, input_maps(observed, goal_view, policy.inputs), device=self.device,
                                    activation=policy.activation, logits=pick_input is not None)
-            lap("cnn")
-            flat_maps = maps.reshape(P * T, 2, R, R)
-            masks = dict(pick_mask=views.reshape(P * T, R, R) if policy.pick_on_thread else None,
-                         place_mask=np.broadcast_to(goal_view, (P, T, R, R)).reshape(P * T, R, R)
-                         if policy.place_on_goal else None)
-            if not policy.checks:
+                lap("cnn")
+                flat_maps = maps.reshape(P * T, 2, R, R)
+                masks = dict(pick_mask=views.reshape(P * T, R, R) if policy.pick_on_thread else None,
+                             place_mask=np.broadcast_to(goal_view, (P, T, R, R)).reshape(P * T, R, R)
+                             if policy.place_on_goal else None)
                 node, target = decode(flat_maps, current.reshape(P * T, n, 2), **masks)
-            if pick_input is not None:  # the place map again, now seeing the grasped node's cell
-                flat_maps = _place_after_pick(flat_maps.cpu().numpy(), kernels[0][:, 1, pick_input],
-                                              current.reshape(P * T, n, 2), node)
-                node, target = decode(flat_maps, current.reshape(P * T, n, 2), **masks)
-                if keep_maps:  # maps as without the pick map: softmaxed
-                    maps = torch.softmax(torch.as_tensor(flat_maps).reshape(P, T, 2, R * R), dim=-1).reshape(P, T, 2, R, R)
-            if keep_maps:
-                maps_kept.append(maps.cpu().numpy())
+                if pick_input is not None:  # the place map again, now seeing the grasped node's cell
+                    flat_maps = _place_after_pick(flat_maps.cpu().numpy(), kernels[0][:, 1, pick_input],
+                                                  current.reshape(P * T, n, 2), node)
+                    node, target = decode(flat_maps, current.reshape(P * T, n, 2), **masks)
+                    if keep_maps:  # maps as without the pick map: softmaxed
+                        maps = torch.softmax(torch.as_tensor(flat_maps).reshape(P, T, 2, R * R), dim=-1).reshape(P, T, 2, R, R)
+                if keep_maps:
+                    maps_kept.append(maps.cpu().numpy())
             node = np.where(active, node, -1)
             taken += node >= 0
             lap("decode")

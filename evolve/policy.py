@@ -74,7 +74,7 @@ class PolicyConfig:
     """0: the maps' argmaxes act. k > 0: the traced policy (`mjthread.trace.checked_move`): the pick map's k best
     thread cells each way round, placed on their counterparts and checked on a model of the thread."""
     model: str = "kinematic"
-    """What the checks predict with: "kinematic" (`mjthread.trace.thread_model`) or "world" (the backend itself)."""
+    """What the checks predict with (`mjthread.trace.thread_model`): "kinematic" (the kinematic thread) or "world" (the backend)."""
 
     def __post_init__(self):
         inputs = tuple(self.inputs) if isinstance(self.inputs, (list, tuple)) else self.inputs

@@ -50,11 +50,6 @@ HERE = Path(__file__).resolve().parent.parent / "results"
 """The results folder."""
 
 
-def traced_lines(rasters: np.ndarray, n: int) -> np.ndarray:
-    """Each raster's thread traced into n points: (T, R, R) -> (T, n, 2)."""
-    return trace(rasters, n)[0]
-
-
 def planner_move(model, line: np.ndarray, goal_line: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Every node onto its goal node, both ways round, on the `model` backend: (line node (T,),
     target (T, 2), predicted nearness (T,)); node -1 where no move beats staying."""
@@ -68,37 +63,45 @@ def planner_move(model, line: np.ndarray, goal_line: np.ndarray) -> tuple[np.nda
     return node, target, best
 
 
-def play_planner(backend, model, tasks, actions: int) -> tuple[np.ndarray, np.ndarray]:
-    """The planner's score in the `backend` world after each action (T, K) and the actions it took (T,)."""
-    n, state, out, taken = backend.n_nodes, tasks.start, [], np.zeros(len(tasks), np.int64)
-    goal_lines = traced_lines(backend.observe(tasks.goal, R), n)
+def play(backend, tasks, actions: int, choose) -> tuple[np.ndarray, np.ndarray]:
+    """An episode of `actions` moves in the `backend` world, each chosen by choose(state (T, n, 2),
+    view (T, R, R), goal_view, goal_lines (T, n, 2)) -> node (T,) (-1: none), target (T, 2).
+    The score after each action (T, K) and the actions taken (T,)."""
+    state, out, taken = tasks.start, [], np.zeros(len(tasks), np.int64)
+    goal_view = backend.observe(tasks.goal, R)
+    goal_lines = trace(goal_view, backend.n_nodes)[0]
     for _ in range(actions):
-        line = traced_lines(backend.observe(state, R), n)
-        node, target, _ = planner_move(model, line, goal_lines)
-        grasp = np.linalg.norm(state - line[np.arange(len(line)), np.maximum(node, 0)][:, None], axis=2).argmin(axis=1)
+        node, target = choose(state, backend.observe(state, R), goal_view, goal_lines)
         taken += node >= 0
-        state = backend.apply(state, np.where(node >= 0, grasp, -1), target)
+        state = backend.apply(state, node, target)
         out.append(task_score(state, tasks.start, tasks.goal, order_free=tasks.order_free))
     return np.stack(out, axis=1), taken
+
+
+def play_planner(backend, model, tasks, actions: int) -> tuple[np.ndarray, np.ndarray]:
+    """The planner's score in the `backend` world after each action (T, K) and the actions it took (T,)."""
+    def choose(state, view, goal_view, goal_lines):
+        line = trace(view, backend.n_nodes)[0]
+        node, target, _ = planner_move(model, line, goal_lines)
+        grasp = np.linalg.norm(state - line[np.arange(len(line)), np.maximum(node, 0)][:, None], axis=2).argmin(axis=1)
+        return np.where(node >= 0, grasp, -1), target
+
+    return play(backend, tasks, actions, choose)
 
 
 def play_checked(backend, model, tasks, policy, actions: int, checks: int) -> tuple[np.ndarray, np.ndarray]:
     """A shelf policy whose k best picks x k best places are tried on the traced line: its score
     after each action (T, K) and the actions it took (T,)."""
-    T, n, cfg = len(tasks), backend.n_nodes, policy.config.policy_config
+    T, cfg = len(tasks), policy.config.policy_config
     kernels = population_kernels([policy.ensemble], policy.ensemble.architecture.kernel_size_at(R), PaintCache())
-    goal_view = backend.observe(tasks.goal, R)
-    goal_lines = traced_lines(goal_view, n)
-    state, out, taken = tasks.start, [], np.zeros(T, np.int64)
 
     def best_cells(values, mask):
         return np.argsort(-np.where(mask.reshape(T, -1) > 0, values.reshape(T, -1), -np.inf), axis=1, kind="stable")[:, :checks]
 
-    for _ in range(actions):
-        view = backend.observe(state, R)
+    def choose(state, view, goal_view, goal_lines):
         maps = cnn_forward(kernels, input_maps(view, goal_view, cfg.inputs), activation=cfg.activation)[0].numpy()
         picks, places = best_cells(maps[:, 0], view), best_cells(maps[:, 1], goal_view)
-        line = traced_lines(view, n)
+        line = trace(view, backend.n_nodes)[0]
         best, node, target = nearness(line, goal_lines), np.full(T, -1), np.zeros((T, 2))
         for a in range(checks):
             pick = cell_to_point(picks[:, a] // R, picks[:, a] % R, R)
@@ -109,10 +112,9 @@ def play_checked(backend, model, tasks, policy, actions: int, checks: int) -> tu
                 cost = nearness(model.apply(line, on_line, place), goal_lines)
                 better = cost < best
                 best[better], node[better], target[better] = cost[better], grasp[better], place[better]
-        taken += node >= 0
-        state = backend.apply(state, node, target)
-        out.append(task_score(state, tasks.start, tasks.goal, order_free=tasks.order_free))
-    return np.stack(out, axis=1), taken
+        return node, target
+
+    return play(backend, tasks, actions, choose)
 
 
 def play_shift_rule(backend, tasks, actions: int, checks: int) -> tuple[np.ndarray, np.ndarray]:
@@ -129,14 +131,10 @@ def play_shift_rule(backend, tasks, actions: int, checks: int) -> tuple[np.ndarr
 def play_shift_rule_on_world(backend, tasks, actions: int, checks: int) -> tuple[np.ndarray, np.ndarray]:
     """`play_shift_rule` with every candidate checked on the world itself (on the cable: its own
     simulation, not the kinematic model): where the cable's gap lies, in the model or the rasters."""
-    n, state, out, taken = backend.n_nodes, tasks.start, [], np.zeros(len(tasks), np.int64)
-    goal_lines = trace(backend.observe(tasks.goal, R), n)[0]
-    for _ in range(actions):
-        node, target, _ = checked_move(lambda shift: shift, backend.observe(state, R), goal_lines, state[None], backend, checks)
-        taken += node >= 0
-        state = backend.apply(state, node, target)
-        out.append(task_score(state, tasks.start, tasks.goal, order_free=tasks.order_free))
-    return np.stack(out, axis=1), taken
+    def choose(state, view, goal_view, goal_lines):
+        return checked_move(lambda shift: shift, view, goal_lines, state[None], backend, checks)[:2]
+
+    return play(backend, tasks, actions, choose)
 
 
 def summary(steps: np.ndarray) -> dict:

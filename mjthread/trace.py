@@ -163,6 +163,7 @@ def checked_move(pick_scores, views: np.ndarray, goal_lines: np.ndarray, states:
     """
     P, T, n = states.shape[:3]
     R, B, rows = views.shape[-1], P * T, np.arange(P * T)
+    states = states.reshape(B, n, 2)
     per_task = lambda a: np.broadcast_to(a, (P, T, *a.shape[-2:])).reshape(B, *a.shape[-2:])  # (P, T) or (T) leading
     lines, fractions = trace(views.reshape(-1, R, R), n)
     point, shifts = counterparts(fractions.reshape(views.shape), goal_lines)
@@ -177,13 +178,13 @@ def checked_move(pick_scores, views: np.ndarray, goal_lines: np.ndarray, states:
             better = mask[rows, cell] & (cost < best)
             best[better], target[better], picked[better] = cost[better], place[better], cell[better]
             pick = cell_to_point(cell[better] // R, cell[better] % R, R)
-            node[better] = snap_pick(states.reshape(B, n, 2)[better], pick, SNAP_RADIUS)
+            node[better] = snap_pick(states[better], pick, SNAP_RADIUS)
     return node, target, picked
 
 
-def thread_model(backend) -> KinematicBackend:
-    """A kinematic model of `backend`'s thread, to predict moves with: the backend itself if it is
-    kinematic, else the kinematic thread of as many nodes at the same spacing."""
-    if isinstance(backend, KinematicBackend):
+def thread_model(backend, kind: str = "kinematic"):
+    """What the checks predict `backend`'s moves with: the backend itself for `kind` "world" or when it
+    is kinematic; else ("kinematic") the kinematic thread of as many nodes at the same spacing."""
+    if kind == "world" or isinstance(backend, KinematicBackend):
         return backend
     return make_backend("kinematic", n_nodes=backend.n_nodes, spacing=backend.config.spacing)
