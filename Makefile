@@ -11,7 +11,7 @@ STAMP := $(VENV)/.installed
 SEEDS ?= 0 1 2
 STAMP_TIME := $(shell date +%Y%m%d-%H%M%S)
 
-.PHONY: run test shelf docs bench paper improved closed-loop closed-loop-traced physics physics-start paper-setting supervised studies direct clean
+.PHONY: run test shelf docs bench paper improved closed-loop closed-loop-traced closed-loop-shift physics physics-start paper-setting supervised studies direct clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -96,6 +96,28 @@ closed-loop-traced: $(STAMP)
 	  $(VENV)/bin/evolve evaluate --policy closed-loop-traced-s$$s --goals random --actions 10 --tasks 512 --seed 20261218 --json > results/closed-loop-traced-s$$s-random-unseen.json && \
 	  $(VENV)/bin/evolve evaluate --policy closed-loop-traced-world-s$$s --backend mujoco --tasks 512 --seed 20261218 --json > results/closed-loop-traced-world-s$$s-on-mujoco-unseen.json || exit 1; \
 	done
+
+# The traced policy with one input map (shift) and a 3 x 3 kernel, the hand rule's neighbourhood:
+# the same evaluations as closed-loop-traced (-world checks on the cable), -k16 with 16 checks;
+# then how much of a goal's node order the rasters hold (lab.orientation, results/orientation.json).
+SHIFT := --preset closed-loop-traced --set kernel_size=3 --set 'layers=[[1, 2]]' --set 'policy.inputs=["shift"]'
+closed-loop-shift: $(STAMP)
+	for s in $(SEEDS); do \
+	  $(call train-or-resume,runs/closed-loop-traced-shift-s$$s,$(SHIFT) --seed $$s) || exit 1; \
+	  $(call train-or-resume,runs/closed-loop-traced-shift-world-s$$s,$(SHIFT) --set policy.model=world --seed $$s) || exit 1; \
+	  $(call train-or-resume,runs/closed-loop-traced-shift-k16-s$$s,$(SHIFT) --set policy.checks=16 --seed $$s) || exit 1; \
+	done
+	$(PY) -m lab.collect runs/closed-loop-traced-shift-s* runs/closed-loop-traced-shift-world-s* runs/closed-loop-traced-shift-k16-s*
+	for s in $(SEEDS); do for p in closed-loop-traced-shift closed-loop-traced-shift-k16; do \
+	  $(VENV)/bin/evolve evaluate --policy $$p-s$$s --moves 2 --actions 6 --tasks 512 --json > results/$$p-s$$s-two-step.json && \
+	  $(VENV)/bin/evolve evaluate --policy $$p-s$$s --goals random --actions 10 --tasks 512 --json > results/$$p-s$$s-random.json && \
+	  $(VENV)/bin/evolve evaluate --policy $$p-s$$s --seed 20261218 --json > results/$$p-s$$s-unseen.json && \
+	  $(VENV)/bin/evolve evaluate --policy $$p-s$$s --goals random --actions 10 --tasks 512 --seed 20261218 --json > results/$$p-s$$s-random-unseen.json || exit 1; \
+	done; \
+	  $(VENV)/bin/evolve evaluate --policy closed-loop-traced-shift-world-s$$s --backend mujoco --tasks 512 --json > results/closed-loop-traced-shift-world-s$$s-on-mujoco.json && \
+	  $(VENV)/bin/evolve evaluate --policy closed-loop-traced-shift-world-s$$s --backend mujoco --tasks 512 --seed 20261218 --json > results/closed-loop-traced-shift-world-s$$s-on-mujoco-unseen.json || exit 1; \
+	done
+	$(PY) -m lab.orientation --seeds $(SEEDS) --tasks 128
 
 # The improved one-step preset trained on the physics backend (64 x 100 x 64), 3 seeds, collected the same way.
 physics: $(STAMP)

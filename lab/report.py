@@ -193,22 +193,22 @@ def headline() -> str:
 
 
 def closed_loop_headline() -> str:
-    """The closed-loop summary beside the headline table: the CNN and the traced policy, each pooled over
+    """The closed-loop summary beside the headline table: the CNN and the traced policies, each pooled over
     its seeds (results/closed-loop-*.json), with the iterated heuristic on the same tasks."""
     def pooled_mean(pattern: str):
         runs = [load(f.name) for f in sorted(HERE.glob("closed-loop-*.json")) if re.fullmatch(pattern, f.stem)]
         mean = lambda key: np.mean([r.get("final", r)[key]["mean"] for r in runs])
         return (f"{mean('policy'):.3f}" + ("" if len(runs) == 3 else f" ({len(runs)} of 3 seeds)"), mean("heuristic")) if runs else ("", None)
 
-    rows = ["| closed loop: tasks, actions | CNN (`closed-loop-one-step-warm-s*`) | "
-            "traced (`closed-loop-traced[-world]-s*`) | heuristic, iterated |", "|---|---|---|---|"]
+    groups = ("closed-loop-traced", "closed-loop-traced-shift")
+    rows = ["| closed loop: tasks, actions | CNN `closed-loop-one-step-warm-s*` | "
+            + " | ".join(f"traced `{g}[-world]-s*`" for g in groups) + " | heuristic, iterated |", "|---|---|---|---|---|"]
     for kind, suffix, what in (("", "", "one-step, 4"), ("", "-two-step", "two-step, 6"), ("", "-random", "random goals (order-free), 10"),
-                               ("", "-on-mujoco", "the cable, one-step, 4"),
-                               ("-world", "-on-mujoco", "the cable, one-step, 4, checks on the cable")):
-        cnn, _ = pooled_mean(rf"closed-loop-one-step-warm-s\d{suffix}") if suffix in ("", "-on-mujoco") and not kind else ("", None)
-        traced, heuristic = pooled_mean(rf"closed-loop-traced{kind}-s\d{suffix}")
-        if heuristic is not None:
-            rows.append(f"| {what} | {cnn} | **{traced}** | {heuristic:.3f} |")
+                               ("-world", "-on-mujoco", "the cable, one-step, 4 (traced: checked on the cable)")):
+        cnn, _ = pooled_mean(rf"closed-loop-one-step-warm-s\d{suffix}") if suffix in ("", "-on-mujoco") else ("", None)
+        traced = [pooled_mean(rf"{group}{kind}-s\d{suffix}") for group in groups]
+        if traced[0][1] is not None:
+            rows.append(f"| {what} | {cnn} | " + " | ".join(f"**{mean}**" if mean else "" for mean, _ in traced) + f" | {traced[0][1]:.3f} |")
     return "\n".join(rows)
 
 
@@ -297,11 +297,25 @@ def traced_planner() -> str:
     return "\n".join(rows)
 
 
+def orientation() -> str:
+    """How much of a goal's node order the rasters hold (results/orientation.json), pooled over seeds."""
+    d, rows = load("orientation.json"), []
+    for moves in sorted({r["moves"] for r in d["rows"]}):
+        here = [r for r in d["rows"] if r["moves"] == moves]
+        mean = lambda get: f"{np.mean([get(r) for r in here]):.3f}"
+        rows.append(f"| {moves}-step, {here[0]['actions']} actions | {len(here)} x {d['tasks']} | {mean(lambda r: r['identified'])} | "
+                    f"{mean(lambda r: r['ordered_nearer'])} | {mean(lambda r: r['price'])} | {mean(lambda r: r['guessed'])} | "
+                    + " | ".join(mean(lambda r, k=k: r[k]["mean"]) for k in ("search", "search, order kept", "search, order given")) + " |")
+    return "\n".join(["| tasks | seeds x tasks | order identified (exact nodes and model) | ordered start nearer | price of a wrong guess | "
+                      "the guess reached exactly | search on traced lines | order kept | order given (privileged) |",
+                      "|---|---|---|---|---|---|---|---|---|", *rows])
+
+
 TABLES = {"supervised": supervised, "sweep": sweep, "main": main_table, "transfer": transfer, "resolution": resolution,
           "transfer-full-budget": lambda: transfer("transfer-full-budget"), "direct": direct, "scale": scale,
           "setting": lambda: main_table("setting-", "16 extensible nodes, 60 degrees"), "headline": headline, "shelf": shelf, "summary": summary,
           "closed-loop": closed_loop, "traced-planner": traced_planner,
-          "closed-loop-headline": closed_loop_headline}
+          "closed-loop-headline": closed_loop_headline, "orientation": orientation}
 """Table name -> its printer; any other name is a study's (results/NAME.json)."""
 
 
