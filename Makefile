@@ -98,14 +98,14 @@ closed-loop-traced: $(STAMP)
 	done
 
 # The traced policy with one input map (shift) and a 3 x 3 kernel, the hand rule's neighbourhood:
-# the same evaluations as closed-loop-traced (-world checks on the cable), -k16 with 16 checks;
-# then how much of a goal's node order the rasters hold (lab.orientation, results/orientation.json).
+# the same evaluations as closed-loop-traced (-world checks on the cable), and -k16 with 16 checks
+# (50 generations); then how much of a goal's node order the rasters hold (lab.orientation).
 SHIFT := --preset closed-loop-traced --set kernel_size=3 --set 'layers=[[1, 2]]' --set 'policy.inputs=["shift"]'
 closed-loop-shift: $(STAMP)
 	for s in $(SEEDS); do \
 	  $(call train-or-resume,runs/closed-loop-traced-shift-s$$s,$(SHIFT) --seed $$s) || exit 1; \
 	  $(call train-or-resume,runs/closed-loop-traced-shift-world-s$$s,$(SHIFT) --set policy.model=world --seed $$s) || exit 1; \
-	  $(call train-or-resume,runs/closed-loop-traced-shift-k16-s$$s,$(SHIFT) --set policy.checks=16 --seed $$s) || exit 1; \
+	  $(call train-or-resume,runs/closed-loop-traced-shift-k16-s$$s,$(SHIFT) --set policy.checks=16 --generations 50 --seed $$s) || exit 1; \
 	done
 	$(PY) -m lab.collect runs/closed-loop-traced-shift-s* runs/closed-loop-traced-shift-world-s* runs/closed-loop-traced-shift-k16-s*
 	for s in $(SEEDS); do for p in closed-loop-traced-shift closed-loop-traced-shift-k16; do \
