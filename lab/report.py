@@ -200,9 +200,9 @@ def closed_loop_headline() -> str:
         mean = lambda key: np.mean([r.get("final", r)[key]["mean"] for r in runs])
         return (f"{mean('policy'):.3f}" + ("" if len(runs) == 3 else f" ({len(runs)} of 3 seeds)"), mean("heuristic")) if runs else ("", None)
 
-    groups = ("closed-loop-traced", "closed-loop-traced-shift")
-    rows = ["| closed loop: tasks, actions | CNN `closed-loop-one-step-warm-s*` | "
-            + " | ".join(f"traced `{g}[-world]-s*`" for g in groups) + " | heuristic, iterated |", "|---|---|---|---|---|"]
+    groups = ("closed-loop-traced-shift", "closed-loop-traced-shift-k16")
+    rows = ["| closed loop: tasks, actions | CNN `closed-loop-one-step-warm-s*` | traced `closed-loop-traced-shift[-world]-s*` | "
+            "16 checks `-shift-k16-s*` | heuristic, iterated |", "|---|---|---|---|---|"]
     for kind, suffix, what in (("", "", "one-step, 4"), ("", "-two-step", "two-step, 6"), ("", "-random", "random goals (order-free), 10"),
                                ("-world", "-on-mujoco", "the cable, one-step, 4 (traced: checked on the cable)")):
         cnn, _ = pooled_mean(rf"closed-loop-one-step-warm-s\d{suffix}") if suffix in ("", "-on-mujoco") else ("", None)
