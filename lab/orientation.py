@@ -24,7 +24,7 @@ import numpy as np
 
 from evolve.run import stream
 from lab.cli import out_file, parser, run, seed_type
-from lab.traced_planner import HERE, play, summary
+from lab.traced_planner import HERE, nearest_node, play, summary
 from lab.traced_rules import R
 from mjthread import make_backend, make_tasks
 from mjthread.cli import bounded_int
@@ -70,18 +70,22 @@ def play_search(backend, model, tasks, depth: int, actions: int, order: str) -> 
     def choose(state, view, goal_view, goal_lines):
         nonlocal predicted
         line, rows = trace(view, backend.n_nodes)[0], np.arange(len(state))
+        plan, first = lambda rows, lines: best_plan(model, lines, goal_lines[rows], depth), None
         if order == "given":
             flip = reversed_to(line, state) != reversed_to(goal_lines, tasks.goal)
         elif order == "kept" and predicted is not None:
             flip = reversed_to(line, predicted)
         else:
-            flip = reversed_is_better(model, line, goal_lines, depth)
+            value, first = plan(rows, line)
+            flip = best_plan(model, line, goal_lines[:, ::-1], depth)[0] < value
+        if first is None:
+            first = np.full(len(rows), -1)
+            first[~flip] = plan(~flip, line[~flip])[1]
         line = np.where(flip[:, None, None], line[:, ::-1], line)
-        first = best_plan(model, line, goal_lines, depth)[1]
+        first[flip] = plan(flip, line[flip])[1]  # each line is planned once, in the order matched to the goal's
         k = np.maximum(first, 0)
         predicted = np.where((first >= 0)[:, None, None], model.apply(line, k, goal_lines[rows, k]), line)
-        grasp = np.linalg.norm(state - line[rows, k][:, None], axis=2).argmin(axis=1)
-        return np.where(first >= 0, grasp, -1), goal_lines[rows, k]
+        return np.where(first >= 0, nearest_node(state, line[rows, k]), -1), goal_lines[rows, k]
 
     return play(backend, tasks, actions, choose)
 

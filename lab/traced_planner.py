@@ -63,6 +63,11 @@ def planner_move(model, line: np.ndarray, goal_line: np.ndarray) -> tuple[np.nda
     return node, target, best
 
 
+def nearest_node(state: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """The node of each state (T, n, 2) nearest its point (T, 2): what grasping there takes, (T,)."""
+    return np.linalg.norm(state - points[:, None], axis=2).argmin(axis=1)
+
+
 def play(backend, tasks, actions: int, choose) -> tuple[np.ndarray, np.ndarray]:
     """An episode of `actions` moves in the `backend` world, each chosen by choose(state (T, n, 2),
     view (T, R, R), goal_view, goal_lines (T, n, 2)) -> node (T,) (-1: none), target (T, 2).
@@ -83,7 +88,7 @@ def play_planner(backend, model, tasks, actions: int) -> tuple[np.ndarray, np.nd
     def choose(state, view, goal_view, goal_lines):
         line = trace(view, backend.n_nodes)[0]
         node, target, _ = planner_move(model, line, goal_lines)
-        grasp = np.linalg.norm(state - line[np.arange(len(line)), np.maximum(node, 0)][:, None], axis=2).argmin(axis=1)
+        grasp = nearest_node(state, line[np.arange(len(line)), np.maximum(node, 0)])
         return np.where(node >= 0, grasp, -1), target
 
     return play(backend, tasks, actions, choose)
