@@ -326,6 +326,7 @@ def main(argv: list[str] | None = None) -> int:
     began, failed = time.time(), 0
     later = [job for job in jobs if job[1].get("init_from")]  # runs that start from another run's population wait for it
     first = sources(later, args.runs) + [job for job in jobs if not job[1].get("init_from")]
+    first = list({job[0]: job for job in first}.values())  # a source that is also a run of the study trains once
     with concurrent.futures.ProcessPoolExecutor(args.jobs) as pool:
         for wave in ([], []) if args.collect else (first, later):
             for done in concurrent.futures.as_completed([pool.submit(train_one, *job) for job in wave]):

@@ -27,6 +27,8 @@ def tiny_study(monkeypatch):
 def test_tiny_study_trains_every_variant_and_collects_them(tmp_path, capsys):
     out = tmp_path / "tiny.json"
     assert main(["tiny", "--runs", str(tmp_path / "runs"), "--out", str(out), "--jobs", "2"]) == 0
+    finished = [line.split()[1] for line in capsys.readouterr().err.splitlines() if line.startswith("finished ")]
+    assert sorted(finished) == sorted(set(finished))  # paper-sS, which warm-sS starts from, is trained once
     result = json.loads(out.read_text())
     study = STUDIES["tiny"]
     assert set(result["variants"]) == set(study["variants"]) and result["seeds"] == [0, 1]
