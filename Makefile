@@ -99,7 +99,8 @@ closed-loop-traced: $(STAMP)
 
 # The traced policy with one input map (shift) and a 3 x 3 kernel, the hand rule's neighbourhood:
 # the same evaluations as closed-loop-traced (-world checks on the cable), and -k16 with 16 checks
-# (50 generations); then how much of a goal's node order the rasters hold (lab.orientation).
+# (50 generations); then how much of a goal's node order the rasters hold (lab.orientation) and
+# where it is lost (lab.inverse).
 SHIFT := --preset closed-loop-traced --set kernel_size=3 --set 'layers=[[1, 2]]' --set 'policy.inputs=["shift"]'
 closed-loop-shift: $(STAMP)
 	for s in $(SEEDS); do \
@@ -118,6 +119,7 @@ closed-loop-shift: $(STAMP)
 	  $(VENV)/bin/evolve evaluate --policy closed-loop-traced-shift-world-s$$s --backend mujoco --tasks 512 --seed 20261218 --json > results/closed-loop-traced-shift-world-s$$s-on-mujoco-unseen.json || exit 1; \
 	done
 	$(PY) -m lab.orientation --seeds $(SEEDS) --tasks 128
+	$(PY) -m lab.inverse --seeds $(SEEDS) --tasks 64
 
 # The improved one-step preset trained on the physics backend (64 x 100 x 64), 3 seeds, collected the same way.
 physics: $(STAMP)

@@ -36,22 +36,30 @@ ACTIONS = {1: 4, 2: 6}
 """Actions per episode for goals of each number of moves (the closed-loop presets')."""
 
 
+def move_distances(model, line: np.ndarray, goal: np.ndarray, depth: int) -> tuple[np.ndarray, np.ndarray | None]:
+    """Distances to `goal` (T, n, 2) of every plan of one move, a node k of `line` onto the same
+    node of `goal` predicted by `model` (T, n), and with `depth` 2 of every pair of such moves,
+    k then j (T, n, n; None with `depth` 1)."""
+    T, n = line.shape[:2]
+    goals, rows = np.repeat(goal, n, axis=0), np.arange(T * n)
+    ones, pairs = np.empty((T, n)), np.empty((T, n, n)) if depth == 2 else None
+    for k in range(n):
+        after = model.apply(line, np.full(T, k), goal[:, k])
+        ones[:, k] = distance(after, goal)
+        if depth == 2:
+            pairs[:, k] = distance(model.apply(np.repeat(after, n, axis=0), rows % n, goals[rows, rows % n]), goals).reshape(T, n)
+    return ones, pairs
+
+
 def best_plan(model, line: np.ndarray, goal: np.ndarray, depth: int) -> tuple[np.ndarray, np.ndarray]:
     """The best plan of up to `depth` (1 or 2) moves, each a node of `line` onto the same node of
     `goal` (T, n, 2), predicted by `model`: its distance to the goal (T,) (staying included) and
     its first node (T,) (-1: stay)."""
-    T, n = line.shape[:2]
-    value, first, rows = distance(line, goal), np.full(T, -1), np.arange(T * n)
-    goals = np.repeat(goal, n, axis=0)
-    for k in range(n):
-        after = model.apply(line, np.full(T, k), goal[:, k])
-        reached = distance(after, goal)
-        if depth == 2:
-            both = model.apply(np.repeat(after, n, axis=0), rows % n, goals[rows, rows % n])
-            reached = np.minimum(reached, distance(both, goals).reshape(T, n).min(axis=1))
-        better = reached < value
-        value[better], first[better] = reached[better], k
-    return value, first
+    ones, pairs = move_distances(model, line, goal, depth)
+    reached = ones if pairs is None else np.minimum(ones, pairs.min(axis=2))
+    stay = distance(line, goal)
+    better = reached.min(axis=1) < stay
+    return np.where(better, reached.min(axis=1), stay), np.where(better, reached.argmin(axis=1), -1)
 
 
 def reversed_is_better(model, line: np.ndarray, goal: np.ndarray, depth: int) -> np.ndarray:

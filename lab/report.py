@@ -311,11 +311,25 @@ def orientation() -> str:
                       "|---|---|---|---|---|---|---|---|---|", *rows])
 
 
+
+def inverse() -> str:
+    """Where a two-step goal's node order is lost (results/inverse.json), pooled over seeds."""
+    d = load("inverse.json")
+    kinds = ("nodes", "start traced", "goal traced", "both traced")
+    mean = lambda get: f"{np.mean([get(r) for r in d['rows']]):.3f}"
+    cells = [mean(lambda r, k=k: r[k]["identified"]) + " (" + mean(lambda r, k=k: r[k]["ordered"]) + " / "
+             + mean(lambda r, k=k: r[k]["reversed"]) + ")" for k in kinds]
+    return "\n".join(["| seeds x tasks | trace error, start / goal | " + " | ".join(f"identified: {k}" for k in kinds)
+                      + " | reversed plan's raster: cells differing (median) | twins |",
+                      "|---|---|" + "---|" * len(kinds) + "---|---|",
+                      f"| {len(d['rows'])} x {d['tasks']} | {mean(lambda r: r['trace_error']['start'])} / {mean(lambda r: r['trace_error']['goal'])} | "
+                      + " | ".join(cells) + f" | {np.mean([r['differing'] for r in d['rows']]):.1f} | {mean(lambda r: r['twins'])} |"])
+
 TABLES = {"supervised": supervised, "sweep": sweep, "main": main_table, "transfer": transfer, "resolution": resolution,
           "transfer-full-budget": lambda: transfer("transfer-full-budget"), "direct": direct, "scale": scale,
           "setting": lambda: main_table("setting-", "16 extensible nodes, 60 degrees"), "headline": headline, "shelf": shelf, "summary": summary,
           "closed-loop": closed_loop, "traced-planner": traced_planner,
-          "closed-loop-headline": closed_loop_headline, "orientation": orientation}
+          "closed-loop-headline": closed_loop_headline, "orientation": orientation, "inverse": inverse}
 """Table name -> its printer; any other name is a study's (results/NAME.json)."""
 
 
