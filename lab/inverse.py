@@ -24,7 +24,7 @@ import numpy as np
 
 from evolve.run import stream
 from lab.cli import out_file, parser, run, seed_type
-from lab.orientation import move_distances
+from lab.orientation import move_distances, reversed_to
 from lab.traced_planner import HERE
 from lab.traced_rules import R
 from mjthread import make_backend, make_tasks
@@ -49,11 +49,10 @@ def searched_plans(model, line: np.ndarray, goal: np.ndarray, k: np.ndarray, j: 
     of `line`, `goal` (R, n, 2), k, j (R,): the distance of each to the goal (R,) and its first target (R, 2)."""
     target = goal[np.arange(len(goal)), k]
     value = distance(two_moves(model, line, k, target, j, goal), goal)
+    lines, ks, js, goals = (np.repeat(a, len(DIRECTIONS), axis=0) for a in (line, k, j, goal))
     for step in STEPS:
         tries = np.clip(target[:, None] + step * DIRECTIONS, -FIELD_HALF, FIELD_HALF)  # (R, 8, 2)
-        reached = distance(two_moves(model, *(np.repeat(a, len(DIRECTIONS), axis=0) for a in (line, k)), tries.reshape(-1, 2),
-                                     *(np.repeat(a, len(DIRECTIONS), axis=0) for a in (j, goal))),
-                           np.repeat(goal, len(DIRECTIONS), axis=0)).reshape(len(goal), -1)
+        reached = distance(two_moves(model, lines, ks, tries.reshape(-1, 2), js, goals), goals).reshape(len(goal), -1)
         best = reached.argmin(axis=1)
         better = reached[np.arange(len(goal)), best] < value
         value[better], target[better] = reached[better, best[better]], tries[better, best[better]]
@@ -74,8 +73,7 @@ def nearest_plan(model, line: np.ndarray, goal: np.ndarray, candidates: int) -> 
 def traced(backend, states: np.ndarray) -> np.ndarray:
     """The states' rasters traced into lines, each turned to the node order of its state: (T, n, 2)."""
     line = trace(backend.observe(states, R), backend.n_nodes)[0]
-    turn = distance(line, states[:, ::-1]) < distance(line, states)
-    return np.where(turn[:, None, None], line[:, ::-1], line)
+    return np.where(reversed_to(line, states)[:, None, None], line[:, ::-1], line)
 
 
 def study(backend, tasks, candidates: int) -> dict:

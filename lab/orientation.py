@@ -62,6 +62,11 @@ def best_plan(model, line: np.ndarray, goal: np.ndarray, depth: int) -> tuple[np
     return np.where(better, reached.min(axis=1), stay), np.where(better, reached.argmin(axis=1), -1)
 
 
+def reversed_to(line: np.ndarray, nodes: np.ndarray) -> np.ndarray:
+    """Whether each line (T, n, 2) runs the other way round from its nodes (T, n, 2): (T,) bool."""
+    return distance(line, nodes[:, ::-1]) < distance(line, nodes)
+
+
 def reversed_is_better(model, line: np.ndarray, goal: np.ndarray, depth: int) -> np.ndarray:
     """Whether the best plan onto the goal in reversed node order ends nearer than in the given order: (T,) bool."""
     return best_plan(model, line, goal[:, ::-1], depth)[0] < best_plan(model, line, goal, depth)[0]
@@ -72,7 +77,6 @@ def play_search(backend, model, tasks, depth: int, actions: int, order: str) -> 
     order: how the traced line's node order is matched to the goal line's, "searched" before every
     action, "kept" (searched before the first, then the order of the search's own prediction of
     the line, which it remembers) or "given" by the true nodes (privileged)."""
-    reversed_to = lambda line, nodes: distance(line, nodes[:, ::-1]) < distance(line, nodes)
     predicted = None
 
     def choose(state, view, goal_view, goal_lines):

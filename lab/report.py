@@ -311,7 +311,6 @@ def orientation() -> str:
                       "|---|---|---|---|---|---|---|---|---|", *rows])
 
 
-
 def inverse() -> str:
     """Where a two-step goal's node order is lost (results/inverse.json), pooled over seeds."""
     d = load("inverse.json")
@@ -324,6 +323,7 @@ def inverse() -> str:
                       "|---|---|" + "---|" * len(kinds) + "---|---|",
                       f"| {len(d['rows'])} x {d['tasks']} | {mean(lambda r: r['trace_error']['start'])} / {mean(lambda r: r['trace_error']['goal'])} | "
                       + " | ".join(cells) + f" | {np.mean([r['differing'] for r in d['rows']]):.1f} | {mean(lambda r: r['twins'])} |"])
+
 
 TABLES = {"supervised": supervised, "sweep": sweep, "main": main_table, "transfer": transfer, "resolution": resolution,
           "transfer-full-budget": lambda: transfer("transfer-full-budget"), "direct": direct, "scale": scale,
