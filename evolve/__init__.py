@@ -3,7 +3,8 @@
 The public API (README, docs/policy.md), stable across versions:
 
 - training: `TrainConfig`, `preset`, `Run`;
-- trained policies: `Policy`, `load_policy` (a shelf name or a file), `policies` (the shelf);
+- trained policies: `Policy`, `load_policy` (a shelf name or a file), `policies` (the shelf), and
+  what they answer with: `Action` (`Policy.act`), `Episode` (`Policy.episode`);
 - the pieces: `Ensemble`, `Architecture`, `CPPN`, `CPPNConfig`, `PolicyConfig`,
   `input_maps`, `cnn_forward`, `decode`.
 
@@ -18,7 +19,7 @@ PUBLIC = {
     "Policy": "evolve.shelf", "load_policy": ("evolve.shelf", "load"), "policies": "evolve.shelf",
     "Ensemble": "evolve.ensemble", "Architecture": "evolve.ensemble", "CPPN": "evolve.cppn",
     "CPPNConfig": "evolve.cppn", "PolicyConfig": "evolve.policy", "input_maps": "evolve.policy",
-    "cnn_forward": "evolve.policy", "decode": "evolve.policy",
+    "cnn_forward": "evolve.policy", "decode": "evolve.policy", "Action": "evolve.actors", "Episode": "evolve.actors",
 }
 """Public name -> the module that defines it (or module and name there)."""
 

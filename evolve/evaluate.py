@@ -16,16 +16,13 @@ import time
 from typing import Sequence
 
 import numpy as np
-import torch
 
+from evolve.actors import StopRule, make_actor
 from evolve.ensemble import Ensemble, population_kernels
 from evolve.paint import PaintCache
-from evolve.policy import PolicyConfig, cnn_forward, decode, input_maps, pick_term
+from evolve.policy import PolicyConfig
 from mjthread import Backend, Tasks, task_score, validate
 from mjthread.backends.base import apply_unique, observe_unique
-from mjthread.geometry import point_to_cell
-from mjthread.raster import raster_mismatch
-from mjthread.trace import checked_move, thread_model, trace
 
 
 @dataclasses.dataclass
@@ -103,7 +100,8 @@ class Evaluator:
         return result
 
     def rollout_kernels(self, kernels: list[np.ndarray], tasks: Tasks, *, keep_maps: bool = False) -> Rollout:
-        """`rollout` from painted kernels, per layer (P, out, in, k, k)."""
+        """`rollout` from painted kernels, per layer (P, out, in, k, k): each individual's actor
+        (`evolve.actors`) plays every task's episode, the stop rule ending it early."""
         backend, R = self.backend, self.resolution
         P, T, n = kernels[0].shape[0], len(tasks), backend.n_nodes
         timings = dict.fromkeys(("cnn", "observe", "decode", "simulate"), 0.0)
@@ -115,10 +113,7 @@ class Evaluator:
             timings[name] += now - clock
             clock = now
 
-        policy = self.policy
-        pick_input = policy.inputs.index("pick") if "pick" in policy.inputs else None
-        if pick_input is not None and len(kernels) != 1:
-            raise ValueError(f"the pick input map needs a one-layer CNN, got {len(kernels)} layers")
+        actor = make_actor(kernels, self.policy, backend, device=self.device)
         actions = self.actions or tasks.moves
         if actions < 1:
             raise ValueError("actions must be >= 1 for goals not made by moves (random, shapes)")
@@ -129,21 +124,15 @@ class Evaluator:
         nodes = np.empty((P, T, actions), np.int64)
         targets = np.empty((P, T, actions, 2))
         per_action = np.empty((P, T, actions))
-        active, mismatch = np.ones(P * T, bool), None
         taken = np.zeros(P * T, np.int64)
         simulated = 0
-        if policy.checks:
-            model, goal_lines = thread_model(backend, policy.model), trace(goal_view, n)[0]
+        goal, stop = actor.goal(goal_view), StopRule(self.policy, goal_view, P * T)
         for move in range(actions):
             if move == 0:
                 observed = backend.observe(tasks.start, R)  # shared by the population (T, R, R)
-                views = np.broadcast_to(observed, (P, T, R, R))
             else:
-                views = observed = observe_unique(backend, current.reshape(P * T, n, 2), R).reshape(P, T, R, R)
-            if policy.stop == "observed":  # go on while the last action shrank the mismatch the policy sees
-                seen = raster_mismatch(views, goal_view).reshape(P * T)
-                active &= (seen > policy.stop_below) & (True if mismatch is None else seen < mismatch)
-                mismatch = seen
+                observed = observe_unique(backend, current.reshape(P * T, n, 2), R).reshape(P, T, R, R)
+            active = stop.update(np.broadcast_to(observed, (P, T, R, R)))
             lap("observe")
             if not active.any():  # every episode has stopped: the rest of them changes nothing
                 nodes[:, :, move:], targets[:, :, move:] = -1, 0.0
@@ -153,31 +142,11 @@ class Evaluator:
                 if keep_maps:
                     maps_kept += [maps_kept[-1] if maps_kept else np.zeros((P, T, 2, R, R), np.float32)] * (actions - move)
                 break
-            if policy.checks:  # the traced policy: its pick map on each way round's shift map, checked
-                pick_scores = lambda shift: cnn_forward(kernels, input_maps(observed, goal_view, policy.inputs, shift=shift),
-                                                        device=self.device, activation=policy.activation)[:, :, 0].cpu().numpy()
-                node, target, picked = checked_move(pick_scores, observed, goal_lines, current, model, policy.checks)
-                lap("cnn")
-                if keep_maps:
-                    maps_kept.append(_action_maps(picked, target, node >= 0, R).reshape(P, T, 2, R, R))
-            else:
-                maps = cnn_forward(kernels, input_maps(observed, goal_view, policy.inputs), device=self.device,
-                                   activation=policy.activation, logits=pick_input is not None)
-                lap("cnn")
-                flat_maps = maps.reshape(P * T, 2, R, R)
-                masks = dict(pick_mask=views.reshape(P * T, R, R) if policy.pick_on_thread else None,
-                             place_mask=np.broadcast_to(goal_view, (P, T, R, R)).reshape(P * T, R, R)
-                             if policy.place_on_goal else None)
-                node, target = decode(flat_maps, current.reshape(P * T, n, 2), **masks)
-                if pick_input is not None:  # the place map again, now seeing the grasped node's cell
-                    flat_maps = _place_after_pick(flat_maps.cpu().numpy(), kernels[0][:, 1, pick_input],
-                                                  current.reshape(P * T, n, 2), node)
-                    node, target = decode(flat_maps, current.reshape(P * T, n, 2), **masks)
-                    if keep_maps:  # maps as without the pick map: softmaxed
-                        maps = torch.softmax(torch.as_tensor(flat_maps).reshape(P, T, 2, R * R), dim=-1).reshape(P, T, 2, R, R)
-                if keep_maps:
-                    maps_kept.append(maps.cpu().numpy())
-            node = np.where(active, node, -1)
+            decision = actor.act(observed, goal, states=current.reshape(P * T, n, 2), keep_maps=keep_maps)
+            lap("cnn")
+            if keep_maps:
+                maps_kept.append(decision.maps.reshape(P, T, 2, R, R))
+            node, target = np.where(active, decision.node, -1), decision.place
             taken += node >= 0
             lap("decode")
             after, count = apply_unique(backend, current.reshape(P * T, n, 2), node, target)
@@ -190,24 +159,3 @@ class Evaluator:
             per_action[:, :, move] = task_score(current, tasks.start[None], tasks.goal[None], order_free=tasks.order_free)
         return Rollout(per_action[:, :, -1], states, nodes, targets, maps_kept, simulated, timings, backend.failures - failures,
                        per_action, taken.reshape(P, T))
-
-
-def _action_maps(cell: np.ndarray, target: np.ndarray, acted: np.ndarray, R: int) -> np.ndarray:
-    """One-hot maps of the traced policy's pick cell (B,) and place target (B, 2) where it acted: (B, 2, R, R)."""
-    maps, rows = np.zeros((len(cell), 2, R * R), np.float32), np.flatnonzero(acted)
-    place = np.ravel_multi_index(point_to_cell(target[rows], R), (R, R))
-    maps[rows, 0, cell[rows]], maps[rows, 1, place] = 1.0, 1.0
-    return maps.reshape(-1, 2, R, R)
-
-
-def _place_after_pick(logits: np.ndarray, kernels: np.ndarray, states: np.ndarray, node: np.ndarray) -> np.ndarray:
-    """logits (B, 2, R, R) with the grasped node's one-hot cell added to the place map's input
-    through each individual's place kernel on the pick map, kernels (P, k, k); B = P x T."""
-    B, R = logits.shape[0], logits.shape[-1]
-    grasped = states[np.arange(B), np.maximum(node, 0)]
-    rows, cols = point_to_cell(grasped, R)
-    individual = np.repeat(np.arange(kernels.shape[0]), B // kernels.shape[0])
-    term = pick_term(np.asarray(kernels, np.float32)[individual], rows, cols, R)
-    out = logits.copy()
-    out[:, 1] += np.where((node >= 0)[:, None, None], term, 0.0)
-    return out

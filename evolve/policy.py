@@ -35,7 +35,7 @@ thread, the heuristic's place; sparse like the rasters, so that a kernel's sum o
 does not swamp the other maps), and `pick`: the cell of the node the pick grasped, one-hot (zeros while
 the pick map is computed; one-layer CNNs only, see `pick_term`), so that the place map can
 depend on the pick; `shift`: on each thread cell its distance to its counterpart on the traced
-goal line, over 2 (the traced policy's, `mjthread.trace.checked_move`; `checks` > 0 only)."""
+goal line, over 2 (the traced policy's, `evolve.actors.checked_move`; `checks` > 0 only)."""
 ACTIVATIONS = ("softmax", "relu")
 """What follows each hidden convolution layer."""
 DIRECT_BELOW = 7
@@ -71,10 +71,10 @@ class PolicyConfig:
     stop_below: float = 0.0
     """With stop "observed": the mismatch (`raster_mismatch`) at or below which the policy stops."""
     checks: int = 0
-    """0: the maps' argmaxes act. k > 0: the traced policy (`mjthread.trace.checked_move`): the pick map's k best
+    """0: the maps' argmaxes act. k > 0: the traced policy (`evolve.actors.TracedActor`): the pick map's k best
     thread cells each way round, placed on their counterparts and checked on a model of the thread."""
     model: str = "kinematic"
-    """What the checks predict with (`mjthread.trace.thread_model`): "kinematic" (the kinematic thread) or "world" (the backend)."""
+    """What the checks predict with (`evolve.actors.thread_model`): "kinematic" (the kinematic thread) or "world" (the backend)."""
 
     def __post_init__(self):
         inputs = tuple(self.inputs) if isinstance(self.inputs, (list, tuple)) else self.inputs
@@ -215,11 +215,17 @@ def decode(maps, states: np.ndarray, *, snap: float = SNAP_RADIUS, pick_mask=Non
         if mask is not None and validate.real(mask, name, None).shape != (B, R, R):
             raise ValueError(f"{name} must have shape ({B}, {R}, {R}), got {np.shape(mask)}")
     snap = validate.number(snap, "snap", 0.0)
+    pick, place = argmax_cells(maps, pick_mask, place_mask)
+    return snap_pick(states, cell_to_point(pick // R, pick % R, R), snap), cell_to_point(place // R, place % R, R)
+
+
+def argmax_cells(maps, pick_mask=None, place_mask=None) -> tuple[np.ndarray, np.ndarray]:
+    """The first argmax cell of each map: maps (B, 2, R, R) -> pick, place (B,) int64 (row * R + col),
+    each restricted to the nonzero cells of its mask (B, R, R) when given (a row with none is unrestricted)."""
+    maps = maps.detach().cpu().numpy() if isinstance(maps, torch.Tensor) else np.asarray(maps)
+    B, R = maps.shape[0], maps.shape[-1]
     flat = maps.reshape(B, 2, R * R)
-    best = [_masked_argmax(flat[:, k], mask, B, R) for k, mask in ((0, pick_mask), (1, place_mask))]
-    pick = cell_to_point(best[0] // R, best[0] % R, R)
-    target = cell_to_point(best[1] // R, best[1] % R, R)
-    return snap_pick(states, pick, snap), target
+    return tuple(_masked_argmax(flat[:, k], mask, B, R) for k, mask in ((0, pick_mask), (1, place_mask)))
 
 
 def _masked_argmax(values: np.ndarray, mask, B: int, R: int) -> np.ndarray:

@@ -28,7 +28,7 @@ IMPROVED_ONE_STEP = dict(backend="kinematic", moves=1, generations=200, populati
 CLOSED_LOOP = dict(fitness="per_action", policy={**IMPROVED["policy"], "stop": "observed"})
 """What the closed-loop presets add to improved-one-step: episodes of several actions (each
 preset's `actions`), the observed stop rule, and selection on the mean score over the actions.
-`closed-loop-traced` is the traced policy instead (`mjthread.trace.checked_move`): its CNN picks on the traced
+`closed-loop-traced` is the traced policy instead (`evolve.actors.checked_move`): its CNN picks on the traced
 thread and a kinematic model checks each pick, which is also its stop."""
 
 PRESETS = {

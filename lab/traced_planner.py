@@ -32,6 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from evolve import shelf
+from evolve.actors import checked_move, nearness
 from evolve.baselines import closed_loop_baselines
 from evolve.ensemble import population_kernels
 from evolve.paint import PaintCache
@@ -43,8 +44,8 @@ from lab.traced_rules import R
 from mjthread import make_backend, make_tasks, task_score
 from mjthread.cli import bounded_int
 from mjthread.files import write_json
-from mjthread.geometry import cell_to_point
-from mjthread.trace import checked_move, nearness, trace
+from mjthread.geometry import cell_to_point, snap_pick
+from mjthread.trace import trace
 
 HERE = Path(__file__).resolve().parent.parent / "results"
 """The results folder."""
@@ -123,7 +124,7 @@ def play_checked(backend, model, tasks, policy, actions: int, checks: int) -> tu
 
 
 def play_shift_rule(backend, tasks, actions: int, checks: int) -> tuple[np.ndarray, np.ndarray]:
-    """The traced policy (`mjthread.trace.checked_move`) with a kernel that passes its shift map through, nothing
+    """The traced policy (`evolve.actors.checked_move`) with a kernel that passes its shift map through, nothing
     evolved: each way round the k thread cells farthest from their counterparts, checked on the
     model. Its score after each action (T, K) and the actions it took (T,)."""
     kernel = np.zeros((1, 2, 3, 3, 3), np.float32)
@@ -137,7 +138,8 @@ def play_shift_rule_on_world(backend, tasks, actions: int, checks: int) -> tuple
     """`play_shift_rule` with every candidate checked on the world itself (on the cable: its own
     simulation, not the kinematic model): where the cable's gap lies, in the model or the rasters."""
     def choose(state, view, goal_view, goal_lines):
-        return checked_move(lambda shift: shift, view, goal_lines, state[None], backend, checks)[:2]
+        cell, target = checked_move(lambda shift: shift, view, goal_lines, backend, checks, 1)
+        return np.where(cell >= 0, snap_pick(state, cell_to_point(cell // R, cell % R, R)), -1), target
 
     return play(backend, tasks, actions, choose)
 

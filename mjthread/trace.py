@@ -4,10 +4,8 @@ A binary raster shows where the thread lies but not which of its cells came from
 `Trace` walks a raster's cells from an end, going as straight as the cells allow, and gives
 each cell its fraction of the way along; `trace` does that for a batch, resampling each walk
 into a line of n evenly spaced points. Two traced lines then correspond point by point, one
-way round or the other (`nearness` takes the better; `counterparts` gives each thread cell its
-counterpart on the goal line), and `checked_move` acts on that correspondence: the traced
-policy's move (`PolicyConfig.checks`), each candidate checked on a kinematic model of the thread
-(`thread_model`). Pure Python per raster (under a millisecond for a 48 x 48 one); `trace` traces each
+way round or the other: the traced policy (`evolve.actors.TracedActor`) acts on that
+correspondence. Pure Python per raster (under a millisecond for a 48 x 48 one); `trace` traces each
 distinct raster once.
 """
 
@@ -18,10 +16,7 @@ from collections import deque
 
 import numpy as np
 
-from mjthread.backends import make_backend
-from mjthread.backends.base import apply_unique
-from mjthread.backends.kinematic import KinematicBackend
-from mjthread.geometry import SNAP_RADIUS, cell_to_point, distance, point_to_cell, snap_pick
+from mjthread.geometry import cell_to_point, point_to_cell
 
 NEIGHBOURS = [(dr, dc) for dr in (-1, 0, 1) for dc in (-1, 0, 1) if dr or dc]
 RING2 = [(dr, dc) for dr in range(-2, 3) for dc in range(-2, 3) if max(abs(dr), abs(dc)) == 2]
@@ -130,61 +125,3 @@ def trace(rasters: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
             lines[k] = walk.line(n)
             fractions[k][tuple(walk.xy.astype(int).T)] = walk.fraction
     return lines[index], fractions[index]
-
-
-def counterparts(fractions: np.ndarray, goal_lines: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Each thread cell's point on its traced line and its distance to that point's counterpart on
-    the goal line, each way round: fractions (..., R, R) (-1 off the thread, as `trace` gives them),
-    goal_lines (..., n, 2) -> point (..., R, R) int64 and shifts (2, ..., R, R), over 2 (0 off the thread)."""
-    R, n, on = fractions.shape[-1], goal_lines.shape[-2], fractions >= 0
-    point = np.where(on, np.rint(fractions * (n - 1)), 0).astype(np.int64)
-    cells, goal = np.nonzero(on), np.broadcast_to(goal_lines, (*point.shape[:-2], n, 2))
-    centres, shifts = cell_to_point(cells[-2], cells[-1], R), np.zeros((2, *point.shape))
-    for way, index in enumerate((point[cells], n - 1 - point[cells])):
-        shifts[way][cells] = np.linalg.norm(centres - goal[(*cells[:-2], index)], axis=-1) / 2.0
-    return point, shifts
-
-
-def nearness(lines: np.ndarray, goal_lines: np.ndarray) -> np.ndarray:
-    """Mean point distance to the goal line in the better of its two point orders: (..., n, 2) x2 -> (...,)."""
-    return np.minimum(distance(lines, goal_lines), distance(lines, goal_lines[..., ::-1, :]))
-
-
-def checked_move(pick_scores, views: np.ndarray, goal_lines: np.ndarray, states: np.ndarray, model,
-                 checks: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """A move chosen by a pick map over the traced thread and checked on a model (the traced policy's).
-
-    views (P, T, R, R), or (T, R, R) shared by P players; goal_lines (T, n, 2) traced; states
-    (P, T, n, 2); pick_scores(shift) maps one way round's shift maps (shaped like views, see
-    `counterparts`) to pick scores (P, T, R, R). Each way round, the `checks` best thread cells
-    each propose a move of that cell's point onto its counterpart; `model` predicts every one
-    from the traced line, and the move predicted nearest the goal line is taken, none if no move
-    beats staying. Returns node (P*T,) (-1: none), target (P*T, 2) and the picked cell (P*T,) (row * R + col).
-    """
-    P, T, n = states.shape[:3]
-    R, B, rows = views.shape[-1], P * T, np.arange(P * T)
-    states = states.reshape(B, n, 2)
-    per_task = lambda a: np.broadcast_to(a, (P, T, *a.shape[-2:])).reshape(B, *a.shape[-2:])  # (P, T) or (T) leading
-    lines, fractions = trace(views.reshape(-1, R, R), n)
-    point, shifts = counterparts(fractions.reshape(views.shape), goal_lines)
-    lines, goal = per_task(lines.reshape(*views.shape[:-2], n, 2)), per_task(goal_lines)
-    mask, point = per_task(fractions.reshape(views.shape) >= 0).reshape(B, -1), per_task(point).reshape(B, -1)
-    best, node, target, picked = nearness(lines, goal), np.full(B, -1), np.zeros((B, 2)), np.full(B, -1)
-    for shift, way in zip(shifts, (goal, goal[:, ::-1])):
-        scores = np.where(mask, np.asarray(pick_scores(shift)).reshape(B, R * R), -np.inf)
-        for cell in np.argpartition(-scores, checks - 1, axis=1)[:, :checks].T:  # the k best, in no order
-            place = way[rows, point[rows, cell]]
-            cost = nearness(apply_unique(model, lines, point[rows, cell], place)[0], goal)
-            better = mask[rows, cell] & (cost < best)
-            best[better], target[better], picked[better] = cost[better], place[better], cell[better]
-            pick = cell_to_point(cell[better] // R, cell[better] % R, R)
-            node[better] = snap_pick(states[better], pick, SNAP_RADIUS)
-    return node, target, picked
-
-
-def thread_model(backend, kind: str = "kinematic"):
-    """What the checks predict `backend`'s moves with: the backend itself for `kind` "world" or when it
-    is kinematic; else ("kinematic") the kinematic thread of as many nodes at the same spacing."""
-    if kind == "world" or isinstance(backend, KinematicBackend):
-        return backend
-    return make_backend("kinematic", n_nodes=backend.n_nodes, spacing=backend.config.spacing)

@@ -4,19 +4,23 @@ import pytest
 from absl.testing import absltest
 from dm_env import test_utils
 
-from mjthread import ThreadEnv, make_backend, task_score
+from mjthread import ThreadEnv, make_backend, make_tasks, task_score
 from mjthread.backends.mujoco_camera import rendering_problem
 from mjthread.env import decode_action
 from mjthread.geometry import SNAP_RADIUS, cell_to_point, point_to_cell
 
 
-def pick_and_place_actions(env, count, seed=0):
-    """Actions that pick a random node of the current state and place it in a random cell."""
+def pick_and_place_actions(env, count, seed=0, stop=0.0):
+    """Actions that pick a random node of the current state and place it at a random point, as cells
+    (the legacy integer form) or points with a stop flag set with probability `stop`."""
     rng = np.random.default_rng(seed)
     for _ in range(count):
         state = env.state if env.state is not None else np.zeros((env.backend.n_nodes, 2))
-        row, col = point_to_cell(state[rng.integers(len(state))])
-        yield np.array([row, col, *rng.integers(0, 48, 2)], dtype=np.int64)
+        node = state[rng.integers(len(state))]
+        if not stop:
+            yield np.array([*point_to_cell(node), *rng.integers(0, 48, 2)], dtype=np.int64)
+        else:
+            yield np.array([*node, *rng.uniform(-1, 1, 2), float(rng.uniform() < stop)])
 
 
 class KinematicThreadEnvTest(test_utils.EnvironmentTestMixin, absltest.TestCase):
@@ -27,13 +31,30 @@ class KinematicThreadEnvTest(test_utils.EnvironmentTestMixin, absltest.TestCase)
         return pick_and_place_actions(self.environment, 12)
 
 
+class GivenTasksThreadEnvTest(test_utils.EnvironmentTestMixin, absltest.TestCase):
+    def make_object_under_test(self):
+        backend = make_backend("kinematic", n_nodes=12)
+        return ThreadEnv(backend, tasks=make_tasks(backend, 3, moves=1, rng=np.random.default_rng(0), goals="random"), actions=3)
+
+    def make_action_sequence(self):
+        return pick_and_place_actions(self.environment, 12, stop=0.2)
+
+
+class ShapeGoalsThreadEnvTest(test_utils.EnvironmentTestMixin, absltest.TestCase):
+    def make_object_under_test(self):
+        return ThreadEnv(make_backend("kinematic", n_nodes=12), goals="shapes", actions=4, seed=1)
+
+    def make_action_sequence(self):
+        return pick_and_place_actions(self.environment, 12, stop=0.2)
+
+
 class MujocoThreadEnvTest(test_utils.EnvironmentTestMixin, absltest.TestCase):
     def make_object_under_test(self):
         observation = "raster" if rendering_problem() else "render"
-        return ThreadEnv(make_backend("mujoco", n_nodes=8, observation=observation), moves=2, seed=0)
+        return ThreadEnv(make_backend("mujoco", n_nodes=8, observation=observation), moves=1, actions=2, goals="random", seed=0)
 
     def make_action_sequence(self):
-        return pick_and_place_actions(self.environment, 8)
+        return pick_and_place_actions(self.environment, 6, stop=0.2)
 
 
 def test_episode_ends_after_its_moves_with_minus_the_task_score():
@@ -71,8 +92,10 @@ def test_same_seed_same_episodes():
 
 def test_decode_snaps_to_the_nearest_node_within_the_radius():
     state = np.stack([cell_to_point(23, 23), cell_to_point(23, 25), cell_to_point(5, 5)])
-    node, target = decode_action([22, 25, 0, 47], state)
-    assert node == 1 and np.allclose(target, cell_to_point(0, 47))
+    node, target, stop = decode_action([22, 25, 0, 47], state)
+    assert node == 1 and np.allclose(target, cell_to_point(0, 47)) and not stop
+    assert decode_action([*cell_to_point(22, 25), 0.5, -0.25, 0.0], state)[:2] == (1, pytest.approx([0.5, -0.25]))
+    assert decode_action([*cell_to_point(22, 25), 0.5, 0.5, 1.0], state)[::2] == (-1, True)
     assert decode_action([23, 22, 0, 0], state)[0] == 0
     two_cells = 2 * 2.0 / 48
     assert two_cells < SNAP_RADIUS < 3 * 2.0 / 48
@@ -80,7 +103,8 @@ def test_decode_snaps_to_the_nearest_node_within_the_radius():
     assert decode_action([23, 29, 0, 0], state)[0] == -1  # four cells away: nothing
 
 
-@pytest.mark.parametrize("action", [[0, 0, 0], [0, 0, 0, 48], [-1, 0, 0, 0], [0.5, 0, 0, 0]])
+@pytest.mark.parametrize("action", [[0, 0, 0], [0, 0, 0, 48], [-1, 0, 0, 0], [0.5, 0, 0, 0], [1.5, 0, 0, 0, 0.0],
+                                    [np.nan, 0, 0, 0, 0.0], [0, 0, 0, 0, 0, 0]])
 def test_bad_actions_name_the_action(action):
     env = ThreadEnv("kinematic", seed=0)
     env.reset()
@@ -88,7 +112,8 @@ def test_bad_actions_name_the_action(action):
         env.step(np.array(action))
 
 
-@pytest.mark.parametrize("kwargs, name", [({"moves": 0}, "moves"), ({"seed": -1}, "seed"), ({"seed": 1.5}, "seed")])
+@pytest.mark.parametrize("kwargs, name", [({"moves": 0}, "moves"), ({"seed": -1}, "seed"), ({"seed": 1.5}, "seed"),
+                                          ({"actions": 0}, "actions"), ({"goals": "circle"}, "goals"), ({"tasks": 3}, "tasks")])
 def test_bad_arguments_name_the_argument(kwargs, name):
     with pytest.raises(ValueError, match=name):
         ThreadEnv("kinematic", **kwargs)

@@ -1,4 +1,4 @@
-"""The traced policy and its tracing: mjthread.trace and the evaluator's traced policy against slow references."""
+"""The traced policy and its tracing: mjthread.trace, evolve.actors and the evaluator's traced policy against slow references."""
 
 import dataclasses
 
@@ -12,7 +12,8 @@ from evolve.evaluate import Evaluator
 from evolve.policy import PolicyConfig
 from mjthread import make_backend, make_tasks, task_score
 from mjthread.geometry import cell_to_point, snap_pick
-from mjthread.trace import Trace, checked_move, counterparts, nearness, thread_model, trace
+from evolve.actors import checked_move, counterparts, nearness, thread_model
+from mjthread.trace import Trace, trace
 
 BACKEND = make_backend("kinematic", n_nodes=12)
 R = 48
@@ -110,10 +111,9 @@ def test_a_population_plays_as_its_members_do_alone_and_a_solved_task_is_left_al
     on_world = Evaluator(BACKEND, policy=dataclasses.replace(evaluator.policy, model="world"), actions=3)
     np.testing.assert_array_equal(on_world.rollout(population, tasks).per_action, together.per_action)  # the same model here
     views = BACKEND.observe(tasks.start, R)
-    states = np.broadcast_to(tasks.start, (3, *tasks.start.shape))
     scores = lambda shift: np.random.default_rng(9).normal(size=(3, *shift.shape))
-    node, _, cell = checked_move(scores, views, trace(views, 12)[0], states, BACKEND, 2)
-    assert (node == -1).all() and (cell == -1).all()  # on the goal already: no move beats staying
+    cell, _ = checked_move(scores, views, trace(views, 12)[0], BACKEND, 2, 3)
+    assert (cell == -1).all()  # on the goal already: no move beats staying
 
 
 def test_the_model_of_the_cable_is_the_kinematic_thread_of_its_nodes_and_spacing():

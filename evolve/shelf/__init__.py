@@ -16,8 +16,12 @@ import json
 import os
 from pathlib import Path
 
+import numpy as np
+
+from evolve.actors import Action, Actor, Episode, make_actor, rasters
 from evolve.config import TrainConfig
-from evolve.ensemble import Ensemble
+from evolve.ensemble import Ensemble, population_kernels
+from evolve.paint import PaintCache
 from evolve.run import SUMMARY_KEYS, Run, config_backend, evaluate, machines, recorded_environment
 from mjthread import Backend, provenance as records, validate
 from mjthread.files import read_json, write_text
@@ -50,6 +54,7 @@ class Policy:
     """Per-task scores of the recorded evaluation: name -> (tasks,) list."""
 
     def __post_init__(self):
+        object.__setattr__(self, "_actors", {})
         for name, kind in (("name", str), ("config", TrainConfig), ("ensemble", Ensemble), ("evaluation", dict), ("provenance", dict), ("scores", dict)):
             validate.instance(getattr(self, name), name, kind)
         if not self.name:
@@ -61,6 +66,48 @@ class Policy:
         same = self.evaluation.get("backend", self.config.backend) == self.config.backend
         replayed = {"backend_options": self.config.backend_options if same else {}}  # what `backend()` builds
         validate.agrees({**replayed, **self.evaluation}, replayed, "config" if same else "the backend defaults", "evaluation.")
+
+    def act(self, current, goal, *, backend: Backend | str | None = None, maps: bool = False) -> Action:
+        """One action from two binary rasters, the thread now and the goal: (R, R) each, or (B, R, R) for a
+        batch (uint8, bool or floats in [0, 1]); no node positions needed. One step with no memory (a stop
+        rule that compares with the previous action needs `episode`). `backend` (a Backend or a name;
+        default the recorded evaluation's): what a traced policy's checks predict with and how many nodes
+        its traced lines hold. maps: also return the CNN's maps."""
+        return self.episode(goal, backend=backend).act(current, maps=maps)
+
+    def episode(self, goal, *, backend: Backend | str | None = None) -> Episode:
+        """This policy acting towards `goal` (rasters as in `act`), remembering what its stop rule needs:
+        call `.act(current)` once per action."""
+        view = rasters(goal, "goal")
+        return Episode(self._actor(view.shape[-1], backend), view)
+
+    def agent(self, *, backend: Backend | str | None = None):
+        """`agent(timestep) -> action` for `mjthread.ThreadEnv`: a new episode at each first timestep, then
+        one action per step, [pick_x, pick_y, place_x, place_y, stop] (float64 (5,))."""
+        episode = None
+
+        def agent(timestep) -> np.ndarray:
+            nonlocal episode
+            observation = timestep.observation
+            if episode is None or timestep.first():
+                episode = self.episode(observation["goal"], backend=backend)
+            action = episode.act(observation["current"])
+            return np.array([*action.pick, *action.place, float(action.stop)])
+
+        return agent
+
+    def _actor(self, resolution: int, backend) -> Actor:
+        """This policy's actor at `resolution` on `backend` (painted once per resolution and backend)."""
+        key = (resolution, backend if isinstance(backend, (str, type(None))) else id(backend))
+        if key not in self._actors:
+            if backend is None or isinstance(backend, str):
+                backend = self.backend(backend) if self.config.policy_config.checks else None
+            elif not isinstance(backend, Backend):
+                raise ValueError(f"backend must be a Backend or a backend name, got {backend!r}")
+            size = self.ensemble.architecture.kernel_size_at(resolution)
+            kernels = population_kernels([self.ensemble], size, PaintCache(), device=self.config.device)
+            self._actors[key] = make_actor(kernels, self.config.policy_config, backend, device=self.config.device)
+        return self._actors[key]
 
     def backend(self, name: str | None = None) -> Backend:
         """The backend of the recorded evaluation (else the training one), or another one by name."""

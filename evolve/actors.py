@@ -1,0 +1,308 @@
+"""Actors: one per policy kind, each turning a batch of observations into actions.
+
+An actor sees only rasters: the thread now, (P, T, R, R) for P individuals on T tasks or
+(T, R, R) shared by them, and the goal, (T, R, R). It answers with a pick cell and a place
+point per (individual, task), and snaps the pick onto the thread's nodes only where it is given
+them (the evaluator does; `Policy.act` does not). The evaluator's episode loop and
+`Policy.act` / `episode` / `agent` all call the same actor, so they cannot drift apart.
+
+- `CNNActor`: the CNN's maps, each argmax (optionally masked to the thread and the goal) is
+  the pick cell and the place cell; with the `pick` input map, the place map is computed again
+  seeing the grasped point.
+- `TracedActor`: the traced policy (`PolicyConfig.checks` > 0). Both rasters are traced along
+  the thread (`mjthread.trace`); the CNN's pick map over each thread cell's distance to its
+  goal counterpart ranks the cells, the `checks` best each way round propose putting that
+  cell's point onto its counterpart, a model of the thread predicts each from the traced line
+  (`thread_model`), and the move predicted nearest the goal line is taken, none if no move
+  beats staying (the actor then holds back).
+
+`StopRule` is the memory a stop rule keeps between the actions of an episode.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import torch
+
+from evolve.policy import PolicyConfig, argmax_cells, cnn_forward, input_maps, pick_term
+from mjthread.backends import make_backend
+from mjthread.backends.base import apply_unique
+from mjthread.backends.kinematic import KinematicBackend
+from mjthread.geometry import SNAP_RADIUS, cell_to_point, distance, point_to_cell, snap_pick
+from mjthread.raster import raster_mismatch
+from mjthread.trace import trace
+
+
+@dataclasses.dataclass(frozen=True)
+class Decision:
+    """What an actor decided for B = P x T observations."""
+
+    pick: np.ndarray
+    """Pick cell, (B,) int64 row * R + col."""
+    place: np.ndarray
+    """Place point in table coordinates, (B, 2) float64."""
+    acts: np.ndarray
+    """(B,) bool: False where the policy holds back (the traced policy found no move better than staying)."""
+    node: np.ndarray | None = None
+    """The node the pick grasps, (B,) int64 (-1: none or held back); only where the states were given."""
+    maps: np.ndarray | None = None
+    """The maps behind the decision, (B, 2, R, R) float32; only when asked for."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Goal:
+    """The goal as an actor keeps it for a batch of episodes."""
+
+    view: np.ndarray
+    """Goal rasters, (T, R, R)."""
+    lines: np.ndarray | None = None
+    """The traced policy's traced goal lines, (T, n, 2)."""
+
+
+class StopRule:
+    """The stop rule's memory over B episodes (`PolicyConfig.stop`): which of them go on."""
+
+    def __init__(self, policy: PolicyConfig, goal_view: np.ndarray, batch: int):
+        self.policy, self.goal_view = policy, goal_view
+        self.active = np.ones(batch, bool)
+        """(B,) bool: the episodes that have not stopped."""
+        self._mismatch = None
+
+    def update(self, views: np.ndarray) -> np.ndarray:
+        """Before an action, the rasters seen now (..., T, R, R) -> `active` (B,): with stop "observed",
+        an episode goes on while its last action shrank the mismatch it sees and that is above stop_below."""
+        if self.policy.stop == "observed":
+            seen = raster_mismatch(views, self.goal_view).reshape(-1)
+            self.active &= (seen > self.policy.stop_below) & (True if self._mismatch is None else seen < self._mismatch)
+            self._mismatch = seen
+        return self.active
+
+
+class Actor:
+    """Base: kernels per layer (P, out, in, k, k), the policy's options, the backend it acts on."""
+
+    def __init__(self, kernels: list, policy: PolicyConfig, backend, *, device: str = "cpu"):
+        self.kernels, self.policy, self.backend, self.device = kernels, policy, backend, device
+        self.players = int(kernels[0].shape[0])
+
+    def goal(self, goal_view: np.ndarray) -> Goal:
+        """What the actor keeps of the goal rasters (T, R, R) for an episode."""
+        return Goal(goal_view)
+
+    def act(self, views: np.ndarray, goal: Goal, *, states: np.ndarray | None = None, keep_maps: bool = False) -> Decision:
+        """Actions for views (P, T, R, R) or (T, R, R) shared by the P players; states (P*T, n, 2) when known."""
+        raise NotImplementedError
+
+    def _forward(self, maps: np.ndarray, logits: bool = False) -> torch.Tensor:
+        return cnn_forward(self.kernels, maps, device=self.device, activation=self.policy.activation, logits=logits)
+
+
+class CNNActor(Actor):
+    """The maps' argmaxes act (the paper's decoding, with the policy's masks)."""
+
+    def act(self, views, goal, *, states=None, keep_maps=False):
+        policy, P, R = self.policy, self.players, views.shape[-1]
+        T = goal.view.shape[0]
+        pick_input = policy.inputs.index("pick") if "pick" in policy.inputs else None
+        maps = self._forward(input_maps(views, goal.view, policy.inputs), logits=pick_input is not None)
+        flat = maps.reshape(P * T, 2, R, R)
+        seen = np.broadcast_to(views, (P, T, R, R)).reshape(P * T, R, R)
+        masks = (seen if policy.pick_on_thread else None,
+                 np.broadcast_to(goal.view, (P, T, R, R)).reshape(P * T, R, R) if policy.place_on_goal else None)
+        pick, place = argmax_cells(flat, *masks)
+        node = None if states is None else snap_pick(states, cell_to_point(pick // R, pick % R, R), SNAP_RADIUS)
+        if pick_input is not None:  # the place map again, now seeing the grasped point's cell
+            held = np.ones(P * T, bool) if node is None else node >= 0
+            grasped = cell_to_point(pick // R, pick % R, R) if node is None else states[np.arange(P * T), np.maximum(node, 0)]
+            flat = _place_after_pick(flat.cpu().numpy(), self.kernels[0][:, 1, pick_input], grasped, held)
+            pick, place = argmax_cells(flat, *masks)
+            if keep_maps:  # maps as without the pick map: softmaxed
+                flat = torch.softmax(torch.as_tensor(flat).reshape(P * T, 2, R * R), dim=-1).reshape(P * T, 2, R, R)
+        kept = np.asarray(flat.cpu().numpy() if isinstance(flat, torch.Tensor) else flat, np.float32) if keep_maps else None
+        return Decision(pick, cell_to_point(place // R, place % R, R), np.ones(P * T, bool), node, kept)
+
+
+class TracedActor(Actor):
+    """The traced policy: a pick map over the traced thread, each candidate checked on a model."""
+
+    def __init__(self, kernels, policy, backend, *, device="cpu"):
+        super().__init__(kernels, policy, backend, device=device)
+        self.model = thread_model(backend, policy.model)
+
+    def goal(self, goal_view):
+        return Goal(goal_view, trace(goal_view, self.backend.n_nodes)[0])
+
+    def act(self, views, goal, *, states=None, keep_maps=False):
+        P, R, policy = self.players, views.shape[-1], self.policy
+        pick_scores = lambda shift: self._forward(input_maps(views, goal.view, policy.inputs, shift=shift))[:, :, 0].cpu().numpy()
+        pick, place = checked_move(pick_scores, views, goal.lines, self.model, policy.checks, P)
+        acts = pick >= 0
+        node = None
+        if states is not None:
+            node = np.full(len(pick), -1)
+            node[acts] = snap_pick(states[acts], cell_to_point(pick[acts] // R, pick[acts] % R, R), SNAP_RADIUS)
+        maps = _action_maps(pick, place, acts if node is None else node >= 0, R) if keep_maps else None
+        return Decision(np.maximum(pick, 0), place, acts, node, maps)
+
+
+def make_actor(kernels: list, policy: PolicyConfig, backend, *, device: str = "cpu") -> Actor:
+    """The actor of `policy`'s kind over painted kernels, per layer (P, out, in, k, k)."""
+    pick_input = "pick" in policy.inputs
+    if pick_input and len(kernels) != 1:
+        raise ValueError(f"the pick input map needs a one-layer CNN, got {len(kernels)} layers")
+    return (TracedActor if policy.checks else CNNActor)(kernels, policy, backend, device=device)
+
+
+def _place_after_pick(logits: np.ndarray, kernels: np.ndarray, grasped: np.ndarray, held: np.ndarray) -> np.ndarray:
+    """logits (B, 2, R, R) with the grasped point's one-hot cell, grasped (B, 2), added to the place map's
+    input through each individual's place kernel on the pick map, kernels (P, k, k), where held (B,); B = P x T."""
+    B, R = logits.shape[0], logits.shape[-1]
+    rows, cols = point_to_cell(grasped, R)
+    individual = np.repeat(np.arange(kernels.shape[0]), B // kernels.shape[0])
+    term = pick_term(np.asarray(kernels, np.float32)[individual], rows, cols, R)
+    out = logits.copy()
+    out[:, 1] += np.where(held[:, None, None], term, 0.0)
+    return out
+
+
+def _action_maps(cell: np.ndarray, target: np.ndarray, acted: np.ndarray, R: int) -> np.ndarray:
+    """One-hot maps of the traced policy's pick cell (B,) and place target (B, 2) where it acted: (B, 2, R, R)."""
+    maps, rows = np.zeros((len(cell), 2, R * R), np.float32), np.flatnonzero(acted)
+    place = np.ravel_multi_index(point_to_cell(target[rows], R), (R, R))
+    maps[rows, 0, cell[rows]], maps[rows, 1, place] = 1.0, 1.0
+    return maps.reshape(-1, 2, R, R)
+
+
+def counterparts(fractions: np.ndarray, goal_lines: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Each thread cell's point on its traced line and its distance to that point's counterpart on
+    the goal line, each way round: fractions (..., R, R) (-1 off the thread, as `trace` gives them),
+    goal_lines (..., n, 2) -> point (..., R, R) int64 and shifts (2, ..., R, R), over 2 (0 off the thread)."""
+    R, n, on = fractions.shape[-1], goal_lines.shape[-2], fractions >= 0
+    point = np.where(on, np.rint(fractions * (n - 1)), 0).astype(np.int64)
+    cells, goal = np.nonzero(on), np.broadcast_to(goal_lines, (*point.shape[:-2], n, 2))
+    centres, shifts = cell_to_point(cells[-2], cells[-1], R), np.zeros((2, *point.shape))
+    for way, index in enumerate((point[cells], n - 1 - point[cells])):
+        shifts[way][cells] = np.linalg.norm(centres - goal[(*cells[:-2], index)], axis=-1) / 2.0
+    return point, shifts
+
+
+def nearness(lines: np.ndarray, goal_lines: np.ndarray) -> np.ndarray:
+    """Mean point distance to the goal line in the better of its two point orders: (..., n, 2) x2 -> (...,)."""
+    return np.minimum(distance(lines, goal_lines), distance(lines, goal_lines[..., ::-1, :]))
+
+
+def checked_move(pick_scores, views: np.ndarray, goal_lines: np.ndarray, model, checks: int,
+                 players: int) -> tuple[np.ndarray, np.ndarray]:
+    """A move chosen by a pick map over the traced thread and checked on a model (the traced policy's).
+
+    views (P, T, R, R), or (T, R, R) shared by P = `players`; goal_lines (T, n, 2) traced;
+    pick_scores(shift) maps one way round's shift maps (shaped like views, see `counterparts`)
+    to pick scores (P, T, R, R). Each way round, the `checks` best thread cells each propose a
+    move of that cell's point onto its counterpart; `model` predicts every one from the traced
+    line, and the move predicted nearest the goal line is taken, none if no move beats staying.
+    Returns the picked cell (P*T,) (row * R + col; -1: none) and the place target (P*T, 2).
+    """
+    P, T, n = players, goal_lines.shape[0], goal_lines.shape[1]
+    R, B, rows = views.shape[-1], P * T, np.arange(P * T)
+    per_task = lambda a: np.broadcast_to(a, (P, T, *a.shape[-2:])).reshape(B, *a.shape[-2:])  # (P, T) or (T) leading
+    lines, fractions = trace(views.reshape(-1, R, R), n)
+    point, shifts = counterparts(fractions.reshape(views.shape), goal_lines)
+    lines, goal = per_task(lines.reshape(*views.shape[:-2], n, 2)), per_task(goal_lines)
+    mask, point = per_task(fractions.reshape(views.shape) >= 0).reshape(B, -1), per_task(point).reshape(B, -1)
+    best, target, picked = nearness(lines, goal), np.zeros((B, 2)), np.full(B, -1)
+    for shift, way in zip(shifts, (goal, goal[:, ::-1])):
+        scores = np.where(mask, np.asarray(pick_scores(shift)).reshape(B, R * R), -np.inf)
+        for cell in np.argpartition(-scores, checks - 1, axis=1)[:, :checks].T:  # the k best, in no order
+            place = way[rows, point[rows, cell]]
+            cost = nearness(apply_unique(model, lines, point[rows, cell], place)[0], goal)
+            better = mask[rows, cell] & (cost < best)
+            best[better], target[better], picked[better] = cost[better], place[better], cell[better]
+    return picked, target
+
+
+def thread_model(backend, kind: str = "kinematic"):
+    """What the checks predict `backend`'s moves with: the backend itself for `kind` "world" or when it
+    is kinematic; else ("kinematic") the kinematic thread of as many nodes at the same spacing."""
+    if kind == "world" or isinstance(backend, KinematicBackend):
+        return backend
+    return make_backend("kinematic", n_nodes=backend.n_nodes, spacing=backend.config.spacing)
+
+
+@dataclasses.dataclass(frozen=True)
+class Action:
+    """A policy's action on one observation, or on a batch of B (a leading axis on every field)."""
+
+    pick: np.ndarray
+    """Where to pick the thread up, table coordinates: (2,) or (B, 2) float64 (the pick cell's centre)."""
+    place: np.ndarray
+    """Where to put that point down, table coordinates: (2,) or (B, 2) float64."""
+    pick_cell: np.ndarray
+    """The pick cell (row, col): (2,) or (B, 2) int64."""
+    place_cell: np.ndarray
+    """The cell holding `place` (row, col): (2,) or (B, 2) int64."""
+    stop: bool | np.ndarray
+    """The policy chooses not to act: bool or (B,) bool (False for a policy without a stop rule
+    that acts; the traced policy stops where no move it checks beats staying)."""
+    maps: np.ndarray | None = None
+    """With maps=True: the CNN's maps, (2, R, R) or (B, 2, R, R) float32 (pick, place; the traced
+    policy's: its chosen cells, one-hot)."""
+
+
+class Episode:
+    """A policy acting towards fixed goals, one action per `act`, keeping its stop rule's memory.
+
+    goal: binary rasters (R, R) for one episode or (B, R, R) for a batch (uint8, bool or floats in
+    [0, 1]). Once an episode's `stop` is set it stays set."""
+
+    def __init__(self, actor: Actor, goal):
+        view = rasters(goal, "goal")
+        self.single = view.ndim == 2
+        self.actor, self.view = actor, view.reshape(-1, *view.shape[-2:])
+        self._goal = actor.goal(self.view)
+        self._stop = StopRule(actor.policy, self.view, len(self.view))
+        self.stopped = np.zeros(len(self.view), bool)
+        """(B,) bool: the episodes that have stopped."""
+
+    def act(self, current, *, maps: bool = False) -> Action:
+        """The next action from the thread now: binary rasters shaped like the goal's."""
+        view = rasters(current, "current")
+        if view.shape[-2:] != self.view.shape[-2:] or (view.ndim == 2) != self.single or view.size != self.view.size:
+            raise ValueError(f"current must be rasters shaped like the goal's {self.view.shape[-2:] if self.single else self.view.shape}, "
+                             f"got {view.shape}")
+        view = view.reshape(self.view.shape)
+        active = self._stop.update(view)
+        decision = self.actor.act(view, self._goal, keep_maps=maps)
+        self.stopped |= ~active | ~decision.acts
+        R = view.shape[-1]
+        pick_cell = np.stack([decision.pick // R, decision.pick % R], axis=-1)
+        pick = cell_to_point(pick_cell[:, 0], pick_cell[:, 1], R)
+        place_cell = np.stack(point_to_cell(decision.place, R), axis=-1)
+        one = (lambda a: a[0]) if self.single else (lambda a: a)
+        return Action(one(pick), one(decision.place.copy()), one(pick_cell), one(place_cell),
+                      bool(self.stopped[0]) if self.single else self.stopped.copy(),
+                      None if decision.maps is None else one(decision.maps))
+
+
+def rasters(value, name: str) -> np.ndarray:
+    """Binary rasters (R, R) or (B, R, R) from uint8 or bool in {0, 1} or floats in [0, 1] (on at >= 0.5):
+    uint8 of the same shape; one ValueError naming `name` otherwise (or for a raster with no thread cell)."""
+    if isinstance(value, torch.Tensor):
+        value = value.detach().cpu().numpy()
+    arr = np.asarray(value)
+    if arr.dtype == object or not (arr.dtype == bool or np.issubdtype(arr.dtype, np.integer) or np.issubdtype(arr.dtype, np.floating)):
+        raise ValueError(f"{name} must be a raster of uint8, bool or floats in [0, 1], got dtype {arr.dtype}")
+    if arr.ndim not in (2, 3) or arr.shape[-1] != arr.shape[-2] or not 8 <= arr.shape[-1] <= 1024 or arr.size == 0:
+        raise ValueError(f"{name} must be a square raster (R, R) or a batch (B, R, R) with 8 <= R <= 1024, got shape {arr.shape}")
+    if np.issubdtype(arr.dtype, np.floating):
+        if not np.isfinite(arr).all() or arr.min() < 0 or arr.max() > 1:
+            raise ValueError(f"{name} must hold values in [0, 1] (no NaN or infinite ones)")
+        arr = arr >= 0.5
+    elif arr.dtype != bool and (arr.min() < 0 or arr.max() > 1):
+        raise ValueError(f"{name} must hold 0 and 1 (a binary raster), got values {arr.min()}..{arr.max()}")
+    arr = arr.astype(np.uint8)
+    empty = ~arr.reshape(-1, arr.shape[-1] ** 2).any(axis=1)
+    if empty.any():
+        raise ValueError(f"{name} shows no thread (no cell on{f' in raster {int(np.argmax(empty))}' if arr.ndim == 3 else ''})")
+    return arr
