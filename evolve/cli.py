@@ -1,5 +1,5 @@
-"""The `evolve` command line (also `python -m evolve`): train, evaluate, video, figures, and the
-shelf's policies, verify, shelve and compare; `evolve COMMAND --help` tells each one's options.
+"""The `evolve` command line (also `python -m evolve`): train, evaluate, video, solve, figures, and
+the shelf's policies, verify, shelve and compare; `evolve COMMAND --help` tells each one's options.
 """
 
 from __future__ import annotations
@@ -157,6 +157,94 @@ def video(args: argparse.Namespace) -> None:
     width, height = layout.size
     print(f"wrote {args.out}: {count} frames of {width}x{height} at {args.fps:g} fps, {args.tasks} {moves}-move tasks "
           f"on {backend.name} (seed {args.seed}) by {policy.name}")
+
+
+def solve(args: argparse.Namespace) -> None:
+    """One episode from --start to --goal (or the one a record holds), printed, filmed, recorded."""
+    from evolve import shelf, solve as play
+    from mjthread.geometry import order_free_distance
+    from mjthread.specs import make_thread
+    from mjthread.video import FORMATS
+
+    if args.out is not None and args.out.suffix.lower() not in FORMATS:
+        raise ConfigError(f"--out {args.out}: the video file must end in {' or '.join(FORMATS)}")
+    if args.record is not None and args.record.suffix.lower() != ".json":
+        raise ConfigError(f"--record {args.record}: the episode record must be a .json file")
+    if args.replay is not None:
+        given = [f"--{k}" for k in ("policy", "start", "goal", "backend", "actions", "seed") if getattr(args, k) is not None]
+        if given:
+            raise ConfigError(f"--replay plays the recorded policy, backend, start and goal; drop {', '.join(given)}")
+        record = play.read_record(args.replay)
+        policy = shelf.load(record["policy"])
+        play.check_replayable(record, args.replay, policy)
+        backend = policy.backend(record["backend"])
+        start, goal, actions, seed = np.array(record["start"]), np.array(record["goal"]), record["actions"], record["seed"]
+        specs, named = {"start": record["start_spec"], "goal": record["goal_spec"]}, record["policy"]
+        described = dict(specs)
+    else:
+        missing = [f"--{k}" for k in ("policy", "start", "goal") if getattr(args, k) is None]
+        if missing:
+            raise ConfigError(f"solve needs {', '.join(missing)} (or --replay FILE)")
+        policy, named = shelf.load(args.policy), args.policy
+        backend = policy.backend(args.backend)
+        actions, seed = 10 if args.actions is None else args.actions, 0 if args.seed is None else args.seed
+        rng = np.random.default_rng(seed)
+        threads = {k: make_thread(getattr(args, k), backend, rng=rng, name=f"--{k}") for k in ("start", "goal")}
+        start, goal = threads["start"].state, threads["goal"].state
+        specs = {"start": args.start, "goal": args.goal}
+        described = {k: play.describe(threads[k], specs[k]) for k in specs}
+        if order_free_distance(start, goal) == 0:
+            raise ConfigError("--start and --goal are the same thread: nothing to solve")
+    for path in (args.out, args.record):
+        if path is not None:
+            _writable(path.parent)
+    solution = play.solve(policy, backend, start, goal, actions=actions, maps=args.out is not None, name=named)
+    if args.replay is not None:
+        play.compare(record, solution, args.replay)
+    options = policy.config.backend_options if backend.name == policy.config.backend else {}
+    if args.record is not None:
+        from mjthread.files import write_json
+
+        write_json(args.record, solution.to_record(specs=specs, seed=seed, limit=actions, digest=play.policy_digest(policy),
+                                                   options=options))
+    if args.out is not None:
+        _solve_video(args.out, backend, solution, named)
+    _print(json.dumps(_solve_json(solution, specs, seed), indent=2) if args.json else _solve_text(solution, described, actions, args))
+
+
+def _solve_json(solution, specs: dict, seed: int) -> dict:
+    return {"policy": solution.policy, "backend": solution.backend, **specs, "seed": seed, "score": "order-free",
+            "actions": [{"pick": a.pick.tolist(), "place": a.place.tolist(), "pick_cell": a.pick_cell.tolist(),
+                         "place_cell": a.place_cell.tolist(), "node": int(node), "score": float(score)}
+                        for a, node, score in zip(solution.actions, solution.nodes, solution.scores)],
+            "final": solution.final, "stopped": solution.stopped, "heuristic": solution.heuristic}
+
+
+def _solve_text(solution, described: dict, actions: int, args) -> str:
+    lines = [f"{solution.policy} on {solution.backend}: from {described['start']} to {described['goal']}, at most {actions} "
+             f"actions; the score is order-free (0 solved, 1 unchanged)"]
+    for k, (a, node, score) in enumerate(zip(solution.actions, solution.nodes, solution.scores)):
+        grasp = f"node {node:2d}" if node >= 0 else "no node"
+        lines.append(f"  action {k + 1:2d}  pick ({a.pick[0]:+.3f}, {a.pick[1]:+.3f}) {grasp}  "
+                     f"place ({a.place[0]:+.3f}, {a.place[1]:+.3f})  score {score:.3f}")
+    lines.append(f"the policy stopped after {len(solution.actions)} actions" if solution.stopped else f"all {actions} actions taken")
+    lines.append(f"final score {solution.final:.3f} (the iterated heuristic on the same start and goal: {solution.heuristic:.3f})")
+    lines += [f"wrote {path}" for path in (args.out, args.record) if path is not None]
+    if args.replay is not None:
+        lines.append(f"replayed {args.replay} bit-identically")
+    return "\n".join(lines)
+
+
+def _solve_video(path: Path, backend, solution, name: str) -> None:
+    from evolve.video import VideoLayout, episode_frames
+    from mjthread.video import write_video
+
+    layout = VideoLayout(frames_per_move=20, hold=10)
+    maps = [a.maps for a in solution.actions]
+    targets = np.array([a.place for a in solution.actions]).reshape(-1, 2)
+    frames = episode_frames(backend, solution.goal, solution.states, solution.nodes, targets, maps, layout,
+                            title=Path(name).stem, closed=True, score=solution.final, taken=len(solution.actions))
+    write_video(path, frames, fps=layout.fps)
 
 
 def figures(args: argparse.Namespace) -> None:
@@ -390,6 +478,19 @@ def parser() -> argparse.ArgumentParser:
     v.add_argument("--frames-per-move", type=frames, default=30, help="frames per manipulation, at most 1000 (default 30)")
     v.add_argument("--hold", type=frames, default=10, help="frames on each task's start and end, at most 1000 (default 10)")
     v.set_defaults(handler=video)
+
+    o = sub.add_parser("solve", help="play one episode of a policy from your start to your goal (a shape, a state file, a drawing)")
+    o.add_argument("--policy", metavar="NAME_OR_FILE", help="a shelf policy by name (`evolve policies`), a policy file, or a run's best.json")
+    o.add_argument("--start", metavar="SPEC", help="random, shape:NAME[@x,y,degrees], FILE.json or FILE.npy (an (n, 2) state), or FILE.png/.jpg (a drawn line)")
+    o.add_argument("--goal", metavar="SPEC", help="as --start; a drawn goal is scored on its traced line")
+    o.add_argument("--backend", choices=sorted(BACKENDS), help="simulate on this backend (default: the policy's recorded one)")
+    o.add_argument("--actions", type=bounded_int(1, 1000), help="most actions, at most 1000 (default 10)")
+    o.add_argument("--seed", type=non_negative, help="seed of random starts and goals and random shape poses (default 0)")
+    o.add_argument("--out", type=output_path, help="a video of the episode, .mp4 or .gif")
+    o.add_argument("--json", action="store_true", help="print JSON instead of text")
+    o.add_argument("--record", type=output_path, help="write the episode (specs, states, actions, scores, policy, commit) to this .json")
+    o.add_argument("--replay", type=Path, help="play a recorded episode again and check it bit-identically")
+    o.set_defaults(handler=solve)
 
     f = sub.add_parser("figures", help="PNG figures of a run: tasks, outcomes, kernels, learning curve, scores")
     _source(f)

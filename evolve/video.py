@@ -48,34 +48,43 @@ def policy_video(path, ensemble: Ensemble, evaluator: Evaluator | Backend, tasks
     """Write a video of `ensemble` playing `tasks` with `evaluator` (its backend, resolution,
     device and policy options; a bare backend means the paper's at 48). Returns the frame count."""
     evaluator = evaluator if isinstance(evaluator, Evaluator) else Evaluator(evaluator)
-    backend = evaluator.backend
     rollout = evaluator.rollout([ensemble], tasks, keep_maps=True)
-    frames: list[np.ndarray] = []
-    K, size = len(tasks), layout.panel
     actions = rollout.nodes.shape[2]
     closed = actions != tasks.moves  # an episode: actions after it stopped are not shown
-    for t in range(K):
-        start, goal = tasks.start[t], tasks.goal[t]
-        for move in range(actions):
-            maps = rollout.maps[move][0, t]
-            before = rollout.states[move][0, t]
-            node, target = int(rollout.nodes[0, t, move]), rollout.targets[0, t, move]
-            marks = (before[node] if node >= 0 else None, target)
-            side = [heatmap(maps[0], size), heatmap(maps[1], size)]
-            label = f"task {t + 1}/{K}  {'action' if closed else 'move'} {move + 1}/{actions}  " + (
-                f"pick node {node}" if node >= 0 else "no node near the pick")
-            if move == 0:
-                still = _overlay(backend.render(start[None], size=size)[0], start, goal, *marks)
-                frames += [_frame(still, side, f"task {t + 1}/{K}  start (white) and goal (green)")] * layout.hold
-            if closed and node < 0:
-                continue
-            for image in backend.manipulation_images(before, node, target, count=layout.frames_per_move, size=size):
-                frames.append(_frame(_overlay(image, start, goal, *marks), side, label))
-        end = _overlay(backend.render(rollout.states[-1][0, t][None], size=size)[0], start, goal, None, None)
-        used = f"after {int(rollout.taken[0, t])} actions  " if closed else ""
-        score = f"task {t + 1}/{K}  {used}score {rollout.scores[0, t]:.3f}  (0 = solved, 1 = unchanged)"
-        frames += [_frame(end, side, score)] * layout.hold
+    frames: list[np.ndarray] = []
+    for t in range(len(tasks)):
+        frames += episode_frames(evaluator.backend, tasks.goal[t], [s[0, t] for s in rollout.states], rollout.nodes[0, t],
+                                 rollout.targets[0, t], [m[0, t] for m in rollout.maps], layout,
+                                 title=f"task {t + 1}/{len(tasks)}", closed=closed, score=float(rollout.scores[0, t]),
+                                 taken=int(rollout.taken[0, t]))
     return write_video(path, frames, fps=layout.fps)
+
+
+def episode_frames(backend: Backend, goal: np.ndarray, states: Sequence[np.ndarray], nodes: np.ndarray, targets: np.ndarray,
+                   maps: Sequence[np.ndarray], layout: VideoLayout, *, title: str, closed: bool, score: float,
+                   taken: int) -> list[np.ndarray]:
+    """The frames of one episode: goal (n, 2), the states before each action and after the last (K + 1, each
+    (n, 2)), its nodes (K,) (-1: none), targets (K, 2) and maps (K, each (2, R, R)); `closed`: an episode
+    of several actions (one that picked nothing is not shown)."""
+    size, actions, start = layout.panel, len(nodes), states[0]
+    frames: list[np.ndarray] = []
+    side = [np.zeros((size, size, 3), np.uint8)] * 2
+    for move in range(actions):
+        before, node, target = states[move], int(nodes[move]), targets[move]
+        marks = (before[node] if node >= 0 else None, target)
+        side = [heatmap(maps[move][0], size), heatmap(maps[move][1], size)]
+        label = f"{title}  {'action' if closed else 'move'} {move + 1}/{actions}  " + (
+            f"pick node {node}" if node >= 0 else "no node near the pick")
+        if move == 0:
+            still = _overlay(backend.render(start[None], size=size)[0], start, goal, *marks)
+            frames += [_frame(still, side, f"{title}  start (white) and goal (green)")] * layout.hold
+        if closed and node < 0:
+            continue
+        for image in backend.manipulation_images(before, node, target, count=layout.frames_per_move, size=size):
+            frames.append(_frame(_overlay(image, start, goal, *marks), side, label))
+    end = _overlay(backend.render(states[-1][None], size=size)[0], start, goal, None, None)
+    used = f"after {taken} actions  " if closed else ""
+    return frames + [_frame(end, side, f"{title}  {used}score {score:.3f}  (0 = solved, 1 = unchanged)")] * layout.hold
 
 
 def _overlay(image, start, goal, pick, place) -> np.ndarray:

@@ -42,18 +42,22 @@ def version(package: str) -> str | None:
         return None
 
 
+def commit() -> str | None:
+    """The git commit of the installed source (None: not in a git checkout)."""
+    try:
+        return subprocess.run(["git", "rev-parse", "HEAD"], cwd=Path(__file__).resolve().parent, capture_output=True,
+                              text=True, timeout=5).stdout.strip() or None
+    except (OSError, subprocess.SubprocessError):
+        return None
+
+
 def record(**extra) -> dict:
     """Versions, machine, command and commit now, then `extra` (e.g. the torch version and threads)."""
     import mujoco
 
-    try:
-        commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=Path(__file__).resolve().parent, capture_output=True,
-                                text=True, timeout=5).stdout.strip() or None
-    except (OSError, subprocess.SubprocessError):
-        commit = None
     return {
         "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "command": sys.argv, "mjthread": version("mjthread"),
-        "git_commit": commit, "python": platform.python_version(), "platform": platform.platform(),
+        "git_commit": commit(), "python": platform.python_version(), "platform": platform.platform(),
         "cpu": cpu_model(), "cpus": os.cpu_count(), "numpy": np.__version__, "mujoco": mujoco.__version__,
         "dm_control": version("dm_control") or version("dm-control"), **extra,
     }

@@ -74,6 +74,26 @@ def named_shapes(count: int, n_nodes: int, spacing: float, limit: float, rng: np
     return placed(heading0, turns, spacing, rng)
 
 
+def named_shape(name: str, n_nodes: int, spacing: float, limit: float, *, pose=None,
+                rng: np.random.Generator | None = None) -> np.ndarray:
+    """One named shape (SHAPES), (n_nodes, 2): at `pose` (x, y, degrees: its nodes' centroid and the
+    heading of its first segment), else turned, mirrored and placed at random by `rng` as in
+    `named_shapes`. ValueError when the shape at that pose leaves the field."""
+    turns = shape_turns(name, max(n_nodes - 2, 0), limit)[None]
+    if pose is None:
+        rng = np.random.default_rng() if rng is None else rng
+        mirror = -1.0 if rng.uniform() < 0.5 else 1.0
+        return placed(rng.uniform(0.0, 2.0 * np.pi, size=(1, 1)), turns * mirror, spacing, rng)[0]
+    x, y, degrees = pose
+    headings = np.radians(degrees) + np.concatenate([[0.0], np.cumsum(turns[0])])
+    walk = np.concatenate([[[0.0, 0.0]], np.cumsum(spacing * np.stack([np.cos(headings), np.sin(headings)], axis=-1), axis=0)])
+    state = walk - walk.mean(axis=0) + np.array([x, y])
+    if np.abs(state).max() > FIELD_HALF:
+        raise ValueError(f"shape {name} at {x:g},{y:g},{degrees:g} leaves the field [-1, 1]^2 (it spans "
+                         f"{np.ptp(state[:, 0]):.2f} x {np.ptp(state[:, 1]):.2f}; move its centre inwards)")
+    return state
+
+
 def drawn(kind: str, count: int, n_nodes: int, spacing: float, max_angle: float, rng: np.random.Generator) -> np.ndarray:
     """`random_walks` (kind "random") or `named_shapes` (kind "shapes"): (count, n_nodes, 2)."""
     if kind not in DRAWS:

@@ -27,6 +27,8 @@ class Backend(abc.ABC):
     """Maximum distance between neighbouring nodes (field units)."""
     failures: int = 0
     """Manipulations that failed (diverged and were left undone) since the backend was made."""
+    angle_limit: float
+    """The largest turning angle between adjacent segments of the states it draws, radians."""
 
     def random_states(self, count: int, rng: np.random.Generator) -> np.ndarray:
         """`count` random initial states, (count, n, 2), reproducible from `rng`."""

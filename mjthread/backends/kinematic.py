@@ -84,12 +84,13 @@ class KinematicBackend(Backend):
         self.config = KinematicConfig(**options)
         self.n_nodes = self.config.n_nodes
         self.spacing = self.config.spacing
+        self.angle_limit = self.config.max_angle_rad
 
     def draw(self, count: int, rng: np.random.Generator, kind: str = "random") -> np.ndarray:
         """Smooth random walks inside the field, or named shapes within the angle limit, steps of
         one spacing (`mjthread.shapes`): (count, n, 2)."""
         cfg = self.config
-        return drawn(kind, validate.integer(count, "count", 1, validate.MAX_BATCH), cfg.n_nodes, cfg.spacing, cfg.max_angle_rad, rng)
+        return drawn(kind, validate.integer(count, "count", 1, validate.MAX_BATCH), cfg.n_nodes, cfg.spacing, self.angle_limit, rng)
 
     def drag_frames(self, states: np.ndarray, node: np.ndarray, target: np.ndarray) -> list[np.ndarray]:
         """The states after every drag sub-step, for pictures: list of (M, n, 2), one per sub-step.

@@ -72,6 +72,7 @@ class MujocoBackend(Backend):
         self.scene = Scene(self.config)
         self.n_nodes = self.config.n_nodes
         self.spacing = self.config.spacing
+        self.angle_limit = math.radians(self.config.shape_angle)
         self.failures = 0
         """Simulations that diverged since this backend was made (manipulations and settles)."""
         self.last_failed = np.zeros(0, dtype=bool)
@@ -91,7 +92,7 @@ class MujocoBackend(Backend):
         """Kinematic random walks or named shapes (`mjthread.shapes`) within `shape_angle`, before
         they are laid on the table: (count, n, 2)."""
         cfg = self.config
-        return drawn(kind, validate.integer(count, "count", 1, validate.MAX_BATCH), cfg.n_nodes, cfg.spacing, math.radians(cfg.shape_angle), rng)
+        return drawn(kind, validate.integer(count, "count", 1, validate.MAX_BATCH), cfg.n_nodes, cfg.spacing, self.angle_limit, rng)
 
     def settle(self, states: np.ndarray) -> np.ndarray:
         """Drawn states (B, n, 2) laid on the table and simulated until they rest: (B, n, 2)."""
