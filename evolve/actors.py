@@ -211,14 +211,21 @@ def checked_move(pick_scores, views: np.ndarray, goal_lines: np.ndarray, model, 
     point, shifts = counterparts(fractions.reshape(views.shape), goal_lines)
     lines, goal = per_task(lines.reshape(*views.shape[:-2], n, 2)), per_task(goal_lines)
     mask, point = per_task(fractions.reshape(views.shape) >= 0).reshape(B, -1), per_task(point).reshape(B, -1)
-    best, target, picked = nearness(lines, goal), np.zeros((B, 2)), np.full(B, -1)
+    cells, places = [], []
     for shift, way in zip(shifts, (goal, goal[:, ::-1])):
         scores = np.where(mask, np.asarray(pick_scores(shift)).reshape(B, R * R), -np.inf)
         for cell in np.argpartition(-scores, checks - 1, axis=1)[:, :checks].T:  # the k best, in no order
-            place = way[rows, point[rows, cell]]
-            cost = nearness(apply_unique(model, lines, point[rows, cell], place)[0], goal)
-            better = mask[rows, cell] & (cost < best)
-            best[better], target[better], picked[better] = cost[better], place[better], cell[better]
+            cells.append(cell)
+            places.append(way[rows, point[rows, cell]])
+    C = len(cells)
+    cells, places = np.stack(cells), np.stack(places)  # (C, B), (C, B, 2): every candidate predicted in one batch
+    predicted = apply_unique(model, np.broadcast_to(lines, (C, B, n, 2)).reshape(C * B, n, 2),
+                             point[rows, cells].reshape(-1), places.reshape(C * B, 2))[0]
+    costs = nearness(predicted.reshape(C, B, n, 2), goal)
+    best, target, picked = nearness(lines, goal), np.zeros((B, 2)), np.full(B, -1)
+    for cell, place, cost in zip(cells, places, costs):
+        better = mask[rows, cell] & (cost < best)
+        best[better], target[better], picked[better] = cost[better], place[better], cell[better]
     return picked, target
 
 
