@@ -87,14 +87,15 @@ def image_line(path: str | os.PathLike, n_nodes: int, spacing: float, *, thresho
 
     ImageError naming the file when the drawing is not one piece, or is more than MAX_LENGTH_MISMATCH
     shorter or longer than the thread, or the thread laid along it leaves the field."""
-    raster = _thin(read_image(path, resolution=LINE_RESOLUTION, threshold=threshold, thread=thread))
+    ink = read_image(path, resolution=LINE_RESOLUTION, threshold=threshold, thread=thread)
+    raster = _thin(ink)
     pieces = _pieces(raster)
     if pieces != 1:
         raise ImageError(f"image {path}: the drawing is {pieces} separate pieces; draw the thread as one stroke")
     walk = Trace(raster)
     _, first = np.unique(walk.fraction, return_index=True)  # cells the walk passed by share a visited cell's fraction
     cells = walk.xy[first].astype(int)
-    drawn = _smooth(cell_to_point(cells[:, 0], cells[:, 1], LINE_RESOLUTION))
+    drawn = _reach(_smooth(cell_to_point(cells[:, 0], cells[:, 1], LINE_RESOLUTION)), ink, ink.sum() / (2 * len(cells)))
     length, wanted = float(np.linalg.norm(np.diff(drawn, axis=0), axis=1).sum()), (n_nodes - 1) * spacing
     ratio = length / wanted
     if abs(ratio - 1) > MAX_LENGTH_MISMATCH:
@@ -206,6 +207,22 @@ def _smooth(points: np.ndarray, window: int = 7) -> np.ndarray:
     total = np.concatenate([[[0.0, 0.0]], np.cumsum(points, axis=0)])
     index = np.arange(len(points))
     return (total[index + reach + 1] - total[index - reach]) / (2 * reach + 1)[:, None]
+
+
+def _reach(line: np.ndarray, ink: np.ndarray, half_width: float) -> np.ndarray:
+    """A thinned line (m, 2) lengthened at each end to where the stroke ends, less its half width in
+    cells (thinning eats into a stroke's ends): (m + 2, 2)."""
+    R, cell = ink.shape[-1], 2.0 / ink.shape[-1]
+    ends = []
+    for end, inner in ((line[0], line[min(4, len(line) - 1)]), (line[-1], line[max(-5, -len(line))])):
+        way = (end - inner) / max(np.linalg.norm(end - inner), 1e-12)
+        steps = end + way * (cell / 4) * np.arange(1, 4 * R)[:, None]
+        cols, rows = np.floor((steps[:, 0] + 1) / cell).astype(int), np.floor((1 - steps[:, 1]) / cell).astype(int)
+        inside = (rows >= 0) & (rows < R) & (cols >= 0) & (cols < R)
+        inside[inside] &= ink[rows[inside], cols[inside]] != 0
+        out = int(np.argmin(inside)) if not inside.all() else len(inside)  # the first step off the stroke
+        ends.append(end + way * max(0.0, out * cell / 4 - half_width * cell))
+    return np.concatenate([ends[:1], line, ends[1:]])
 
 
 def _densify(line: np.ndarray, per_segment: int) -> np.ndarray:

@@ -122,7 +122,11 @@ def _state_file(path: str, name: str) -> np.ndarray:
             value = np.load(path, allow_pickle=False)
         else:
             value = json.loads(Path(path).read_text())
-            value = value.get("state") if isinstance(value, dict) else value
+            if isinstance(value, dict) and "state" not in value:
+                raise SpecError(f"{where}: the state must be a list of [x, y] pairs, or an object holding one under \"state\"")
+            value = value["state"] if isinstance(value, dict) else value
+    except SpecError:
+        raise
     except (OSError, ValueError, UnicodeDecodeError, RecursionError) as exc:
         raise SpecError(f"{where}: not a state file ({type(exc).__name__}: {str(exc).splitlines()[0][:80] if str(exc) else ''})") from None
     try:

@@ -4,6 +4,7 @@ line (exit 2) or one ValueError naming the argument, and leaves the file system 
 import dataclasses
 import importlib
 import json
+import os
 import shutil
 from pathlib import Path
 
@@ -52,6 +53,44 @@ def policy_file(work: Path, change) -> str:
     shutil.copy(SHELVED, work / "p.json")
     edit_json(work / "p.json", change)
     return "p.json"
+
+
+SOLVE = ["solve", "--policy", "improved-one-step-s0", "--start", "random"]
+"""`evolve solve` of a shelf policy from a random start; a row adds the goal."""
+
+
+def picture(work: Path, pixels) -> str:
+    """A grey picture of `pixels` (H, W) as work/g.png."""
+    from mjthread.files import write_image
+
+    write_image(work / "g.png", np.repeat(np.asarray(pixels, np.uint8)[..., None], 3, axis=2))
+    return "g.png"
+
+
+def one_stroke(nodes: int, x: float = 0.0) -> np.ndarray:
+    """A 480-pixel picture of a straight vertical stroke `nodes` spacings long at x."""
+    from mjthread.render import blank, draw_thread
+    from mjthread.shapes import named_shape
+
+    line = named_shape("line", nodes, 2 / 48, np.radians(30), pose=(x, 0.0, 90.0))
+    return draw_thread(blank(480, (255, 255, 255)), line, (0, 0, 0), 6.0)[..., 0]
+
+
+def two_strokes() -> np.ndarray:
+    return np.minimum(one_stroke(16, -0.5), one_stroke(16, 0.5))
+
+
+def recorded(work: Path, change, seal: bool = False) -> str:
+    """A record of a short `evolve solve` episode, changed by `change` (and sealed anew), as work/e.json."""
+    from evolve.solve import _digest
+
+    evolve_main(SOLVE + ["--goal", "shape:u@0,0,0", "--actions", "1", "--record", str(work / "e.json")])
+    data = json.loads((work / "e.json").read_text())
+    change(data)
+    if seal:
+        data["digest"] = _digest({k: v for k, v in data.items() if k != "digest"})
+    (work / "e.json").write_text(json.dumps(data))
+    return "e.json"
 
 
 def lab_main(module: str):
@@ -248,6 +287,45 @@ CLI = [
      lambda w, r: ["evaluate", "--policy", policy_file(w, lambda d: d["evaluation"].update(goals="random"))], "evolve", "p.json: evaluation.actions"),
     ("shelve under a name ending in .json", lambda w, r: ["shelve", "run", "--name", "x.json", "--out", "shelf"], "evolve", "--name"),
     ("shelve under a name too long for a file", lambda w, r: ["shelve", "run", "--name", "a" * 300, "--out", "shelf"], "evolve", "--name"),
+    # evolve solve: a user's start and goal, and its records
+    ("solve without a goal", lambda w, r: ["solve", "--policy", "improved-one-step-s0", "--start", "random"], "evolve", "--goal"),
+    ("solve an unknown shape", lambda w, r: SOLVE + ["--goal", "shape:heart"], "evolve", "unknown shape 'heart'"),
+    ("solve a shape at a bad pose", lambda w, r: SOLVE + ["--goal", "shape:u@0,0"], "evolve", "x,y,degrees"),
+    ("solve a shape off the field", lambda w, r: SOLVE + ["--goal", "shape:line@0.95,0,0"], "evolve", "leaves the field"),
+    ("solve a goal that is no spec", lambda w, r: SOLVE + ["--goal", "circle"], "evolve", "--goal 'circle': not a spec"),
+    ("solve a state of the wrong size", lambda w, r: (w.joinpath("s.json").write_text("[[0, 0], [0, 0.04]]"), SOLVE + ["--goal", "s.json"])[1],
+     "evolve", "must be (32, 2)"),
+    ("solve a state off the field", lambda w, r: (w.joinpath("s.json").write_text(json.dumps([[1.5, 0.04 * k] for k in range(32)])),
+                                                  SOLVE + ["--goal", "s.json"])[1], "evolve", "outside the field"),
+    ("solve a state nested too deeply", lambda w, r: (w.joinpath("s.json").write_text("[" * 100000 + "]" * 100000), SOLVE + ["--goal", "s.json"])[1],
+     "evolve", "not a state file"),
+    ("solve a goal image that is text", lambda w, r: (w.joinpath("g.png").write_text("hello"), SOLVE + ["--goal", "g.png"])[1],
+     "evolve", "not a PNG or JPEG"),
+    ("solve a blank goal image", lambda w, r: SOLVE + ["--goal", picture(w, np.full((64, 64), 255))], "evolve", "no thread"),
+    ("solve an all-black goal image, dark thread", lambda w, r: SOLVE + ["--goal", picture(w, np.zeros((64, 64)))], "evolve", "no thread"),
+    ("solve a goal image too large", lambda w, r: SOLVE + ["--goal", picture(w, np.full((4, 5000), 255))], "evolve", "at most 4096"),
+    ("solve a goal drawn in two pieces", lambda w, r: SOLVE + ["--goal", picture(w, two_strokes())], "evolve", "2 separate pieces"),
+    ("solve a goal drawn too short", lambda w, r: SOLVE + ["--goal", picture(w, one_stroke(8))], "evolve", "shorter"),
+    ("solve a goal image that is a folder", lambda w, r: (w.joinpath("d.png").mkdir(), SOLVE + ["--goal", "d.png"])[1], "evolve", "not a regular file"),
+    ("solve a goal image that is a FIFO", lambda w, r: (os.mkfifo(w / "f.png"), SOLVE + ["--goal", "f.png"])[1], "evolve", "not a regular file"),
+    ("solve a start that is its goal", lambda w, r: SOLVE + ["--goal", "shape:u@0,0,0", "--start", "shape:u@0,0,0"], "evolve", "same thread"),
+    ("solve zero actions", lambda w, r: SOLVE + ["--goal", "random", "--actions", "0"], "evolve", "--actions"),
+    ("solve an unknown policy", lambda w, r: ["solve", "--policy", "nope", "--start", "random", "--goal", "random"], "evolve", "no such policy"),
+    ("solve into a video of another format", lambda w, r: SOLVE + ["--goal", "random", "--out", "e.avi"], "evolve", "--out"),
+    ("solve a record not .json", lambda w, r: SOLVE + ["--goal", "random", "--record", "e.txt"], "evolve", "--record"),
+    ("replay beside a --start", lambda w, r: ["solve", "--replay", "e.json", "--start", "random"], "evolve", "--replay"),
+    ("replay a missing record", lambda w, r: ["solve", "--replay", "e.json"], "evolve", "e.json"),
+    ("replay a FIFO", lambda w, r: (os.mkfifo(w / "e.json"), ["solve", "--replay", "e.json"])[1], "evolve", "not a regular file"),
+    ("replay a file that is not a record", lambda w, r: (w.joinpath("e.json").write_text("[]"), ["solve", "--replay", "e.json"])[1],
+     "evolve", "not an episode record"),
+    ("replay a record nested too deeply", lambda w, r: (w.joinpath("e.json").write_text("[" * 100000 + "]" * 100000),
+                                                       ["solve", "--replay", "e.json"])[1], "evolve", "e.json"),
+    ("replay a record edited by hand", lambda w, r: ["solve", "--replay", recorded(w, lambda d: d["steps"][0].update(node=3))],
+     "evolve", "edited by hand"),
+    ("replay a record of another commit", lambda w, r: ["solve", "--replay", recorded(w, lambda d: d.update(commit="abc"), seal=True)],
+     "evolve", "recorded at commit abc"),
+    ("replay a record of another policy", lambda w, r: ["solve", "--replay", recorded(w, lambda d: d.update(policy="improved-one-step-s1"), seal=True)],
+     "evolve", "is not the one that played it"),
 ]
 
 
@@ -481,6 +559,24 @@ API = [
     ("policy evaluated on empty goals", lambda: shelved(lambda d: None).evaluate(goals=""), "goals must be one of"),
     ("policy file of random goals and no actions", lambda: shelved(lambda d: d["evaluation"].update(goals="random")), "evaluation.actions"),
     ("shelve a name too long", lambda: evolve.shelf.write(dataclasses.replace(shelved(lambda d: None), name="a" * 101), "shelf"), "--name"),
+    ("act on an empty raster", lambda: shelved(lambda d: None).act(np.zeros((48, 48)), np.eye(48)), "current shows no thread"),
+    ("act on rasters of 255", lambda: shelved(lambda d: None).act((np.eye(48) * 255).astype(np.uint8), np.eye(48)), "0 and 1"),
+    ("act on a non-square raster", lambda: shelved(lambda d: None).act(np.ones((48, 47)), np.eye(48)), "square"),
+    ("act on a batch of another size", lambda: shelved(lambda d: None).act(np.ones((2, 48, 48)), np.ones((3, 48, 48))), "shaped like the goal"),
+    ("act on a backend that is not one", lambda: shelved(lambda d: None).act(np.eye(48), np.eye(48), backend=3), "backend"),
+    ("episode of a goal of strings", lambda: shelved(lambda d: None).episode(np.full((48, 48), "x")), "goal"),
+    ("thread from a number", lambda: mjthread.thread_from(3, backend), "spec"),
+    ("thread from an unknown shape", lambda: mjthread.thread_from("shape:heart", backend), "unknown shape"),
+    ("thread from a backend name", lambda: mjthread.thread_from("random", "kinematic"), "backend"),
+    ("thread from an int rng", lambda: mjthread.thread_from("random", backend, rng=3), "rng"),
+    ("read a missing image", lambda: mjthread.read_image("gone.png"), "gone.png"),
+    ("read an image at resolution 0", lambda: mjthread.read_image("gone.png", resolution=0), "resolution"),
+    ("read an image of an unknown side", lambda: mjthread.read_image("gone.png", thread="grey"), "thread"),
+    ("write a raster of 2s", lambda: mjthread.write_image("x.png", np.full((4, 4), 2)), "raster"),
+    ("env of tasks that are not Tasks", lambda: mjthread.ThreadEnv(backend, tasks=3), "tasks"),
+    ("env of tasks of another thread", lambda: mjthread.ThreadEnv(mjthread.make_backend("kinematic", n_nodes=12), tasks=tasks), "nodes"),
+    ("env of zero actions", lambda: mjthread.ThreadEnv(backend, actions=0), "actions"),
+    ("env of unknown goals", lambda: mjthread.ThreadEnv(backend, goals="lines"), "goals"),
 ]
 
 
