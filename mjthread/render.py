@@ -46,6 +46,12 @@ def draw_thread(image: np.ndarray, state: np.ndarray, color, width: float = 2.0)
     return image
 
 
+def line_drawing(points: np.ndarray, size: int, width: float, *, ink=(0, 0, 0), paper=(255, 255, 255)) -> np.ndarray:
+    """A picture of a line drawn on the table, as a user would draw a goal: the polyline `points` (m, 2),
+    `width` pixels wide, on a square picture `size` pixels a side: (size, size, 3) uint8."""
+    return draw_thread(blank(size, paper), points, ink, width)
+
+
 def draw_marker(image: np.ndarray, point, color, radius: float = 4.0) -> np.ndarray:
     """Draw a ring (a marked position, e.g. a pick or place) at a field point, in place."""
     size = image.shape[0]

@@ -69,11 +69,10 @@ def picture(work: Path, pixels) -> str:
 
 def one_stroke(nodes: int, x: float = 0.0) -> np.ndarray:
     """A 480-pixel picture of a straight vertical stroke `nodes` spacings long at x."""
-    from mjthread.render import blank, draw_thread
+    from mjthread.render import line_drawing
     from mjthread.shapes import named_shape
 
-    line = named_shape("line", nodes, 2 / 48, np.radians(30), pose=(x, 0.0, 90.0))
-    return draw_thread(blank(480, (255, 255, 255)), line, (0, 0, 0), 6.0)[..., 0]
+    return line_drawing(named_shape("line", nodes, 2 / 48, np.radians(30), pose=(x, 0.0, 90.0)), 480, 6.0)[..., 0]
 
 
 def two_strokes() -> np.ndarray:

@@ -11,7 +11,8 @@ from mjthread.files import write_image as write_rgb
 from mjthread.geometry import order_free_distance, segment_lengths
 from mjthread.images import MAX_SIDE, image_line
 from mjthread.shapes import SHAPES, named_shape
-from tests.drawing import drawing, write_drawing
+from mjthread.render import line_drawing as drawing
+from tests.test_specs import write_drawing
 
 BACKEND = make_backend("kinematic")
 

@@ -11,7 +11,7 @@ from evolve.solve import _digest, solve
 from mjthread import make_backend, thread_from
 from mjthread.shapes import named_shape
 from mjthread.video import video_info
-from tests.drawing import write_drawing
+from tests.test_specs import write_drawing
 
 ACCEPTANCE = ["solve", "--policy", "closed-loop-traced-shift-k16-s0", "--start", "random", "--goal", "shape:u",
               "--actions", "10", "--seed", "3"]

@@ -7,11 +7,18 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 from mjthread import make_backend, thread_from
+from mjthread.files import write_image
 from mjthread.geometry import order_free_distance, segment_lengths, turning_angles
+from mjthread.render import line_drawing
 from mjthread.shapes import SHAPES, named_shape
-from tests.drawing import write_drawing
 
 BACKEND = make_backend("kinematic")
+
+
+def write_drawing(path, points: np.ndarray, size: int = 480, width: float = 6.0, **colours) -> str:
+    """A one-stroke drawing of `points` (m, 2) written as a picture to `path`."""
+    write_image(path, line_drawing(points, size, width, **colours))
+    return str(path)
 
 
 def test_random_is_seeded():
