@@ -11,7 +11,7 @@ STAMP := $(VENV)/.installed
 SEEDS ?= 0 1 2
 STAMP_TIME := $(shell date +%Y%m%d-%H%M%S)
 
-.PHONY: run test shelf docs bench paper improved closed-loop closed-loop-traced closed-loop-shift physics physics-start paper-setting supervised studies direct clean
+.PHONY: solve-example run test shelf docs bench paper improved closed-loop closed-loop-traced closed-loop-shift physics physics-start paper-setting supervised studies direct clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -171,3 +171,12 @@ clean:
 direct: $(STAMP)
 	for s in $(SEEDS); do out=results/direct-paper-one-step-s$$s.json; [ -f $$out ] || \
 	  $(PY) -m lab.direct --preset paper-one-step --seed $$s --out $$out || exit 1; done
+
+# The README's own-goal example: a drawn S (lab.drawn's), reached by a shelf policy from a random start,
+# then the study of drawn goals on both backends (results/drawn-goals*.json).
+solve-example: $(STAMP)
+	$(PY) -m lab.drawn --example docs/drawn-goal.png
+	$(VENV)/bin/evolve solve --policy closed-loop-traced-shift-k16-s0 --start random --goal docs/drawn-goal.png --seed 2 --out docs/solve.gif
+	$(PY) -m lab.drawn --drawings 64 --policies closed-loop-traced-shift-k16-s0 closed-loop-traced-shift-k16-s1 \
+	  closed-loop-traced-shift-k16-s2 closed-loop-traced-shift-s0 closed-loop-one-step-warm-s0
+	$(PY) -m lab.drawn --drawings 16 --backend mujoco --policies closed-loop-traced-shift-world-s0 closed-loop-traced-shift-k16-s0

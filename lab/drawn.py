@@ -1,6 +1,7 @@
 """Goals drawn as pictures: shelf policies reaching one-stroke line drawings from random starts.
 
     python -m lab.drawn [--drawings 64] [--policies NAME ...] [--backend kinematic|mujoco] [--out FILE]
+    python -m lab.drawn --example docs/drawn-goal.png   # one drawing of an S, as the README's example
 
 Each drawing is a goal as a user would hand it over: a picture of one stroke, in an image whose
 side is drawn log-uniformly from 64 to 4096 pixels, the stroke 0.4-2% of the side wide, its line a
@@ -64,7 +65,12 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--actions", type=bounded_int(1, 100), default=10, help="actions per episode (default 10)")
     p.add_argument("--seed", type=seed_type, default=20261224, help="seed of the drawings and the starts (default 20261224)")
     p.add_argument("--out", type=out_file, help="JSON output (default results/drawn-goals[-on-mujoco].json)")
+    p.add_argument("--example", type=out_file, help="only write the study's first drawing of an S to this PNG")
     args = p.parse_args(argv)
+    if args.example is not None:
+        write_image(args.example, next(d for d in drawings(make_backend("kinematic"), 6, args.seed) if d["shape"] == "s")["picture"])
+        print(f"wrote {args.example}")
+        return 0
     policies = [shelf.load(name) for name in args.policies]
     out = args.out or HERE / f"drawn-goals{'-on-mujoco' if args.backend == 'mujoco' else ''}.json"
     backend = make_backend(args.backend)

@@ -325,11 +325,26 @@ def inverse() -> str:
                       + " | ".join(cells) + f" | {np.mean([r['differing'] for r in d['rows']]):.1f} | {mean(lambda r: r['twins'])} |"])
 
 
+def drawn() -> str:
+    """Goals drawn as pictures (results/drawn-goals*.json): each policy's final order-free scores."""
+    rows = []
+    for name in ("drawn-goals.json", "drawn-goals-on-mujoco.json"):
+        if not (HERE / name).is_file():
+            continue
+        d = load(name)
+        refused = f"{len(d['refused'])} of {d['drawings']}"
+        for policy, e in d["summary"].items():
+            rows.append(f"| {d['backend']} | {policy} | {e['episodes']} | {e['mean']:.3f} | {e['median']:.3f} | {e['reached']:.0%} | {refused} |")
+    return "\n".join([f"| backend | policy, {d['actions']} actions | drawn goals | mean | median | within {d['target']} | drawings refused |",
+                      "|---|---|---|---|---|---|---|", *rows])
+
+
 TABLES = {"supervised": supervised, "sweep": sweep, "main": main_table, "transfer": transfer, "resolution": resolution,
           "transfer-full-budget": lambda: transfer("transfer-full-budget"), "direct": direct, "scale": scale,
           "setting": lambda: main_table("setting-", "16 extensible nodes, 60 degrees"), "headline": headline, "shelf": shelf, "summary": summary,
           "closed-loop": closed_loop, "traced-planner": traced_planner,
-          "closed-loop-headline": closed_loop_headline, "orientation": orientation, "inverse": inverse}
+          "closed-loop-headline": closed_loop_headline, "orientation": orientation, "inverse": inverse,
+          "drawn": drawn}
 """Table name -> its printer; any other name is a study's (results/NAME.json)."""
 
 

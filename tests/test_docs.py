@@ -23,3 +23,11 @@ def test_every_shelf_policy_behind_a_number_scores_what_its_results_file_records
             policy = shelf.read(on_shelf[name])
             assert policy.provenance["results"] == results
             assert policy.evaluation["policy"]["mean"] == recorded_mean(ROOT / results, variant, policy.config.seed), name
+
+
+def test_the_python_example_of_a_users_own_goal_runs_and_gets_near_the_goal(tmp_path, monkeypatch, capsys):
+    text = (ROOT / "docs" / "policy.md").read_text()
+    block = text.split("<!-- example: own-goal -->\n```python\n", 1)[1].split("```", 1)[0]
+    monkeypatch.chdir(tmp_path)
+    exec(compile(block, "docs/policy.md", "exec"), {})
+    assert float(capsys.readouterr().out) < 0.35

@@ -83,7 +83,8 @@ class Policy:
 
     def agent(self, *, backend: Backend | str | None = None):
         """`agent(timestep) -> action` for `mjthread.ThreadEnv`: a new episode at each first timestep, then
-        one action per step, [pick_x, pick_y, place_x, place_y, stop] (float64 (5,))."""
+        one action per step, [pick_x, pick_y, place_x, place_y, stop] (float64 (5,)). Pass the env's
+        backend (`env.backend`) for a traced policy that checks on the world itself (model "world")."""
         episode = None
 
         def agent(timestep) -> np.ndarray:
