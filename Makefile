@@ -43,6 +43,7 @@ bench: $(STAMP)
 	$(PY) bench/bench_generation.py
 	$(PY) bench/bench_mujoco.py
 	$(PY) bench/bench_placement.py
+	$(PY) bench/bench_act.py
 
 # $(call train-or-resume,FOLDER,TRAIN OPTIONS): keep a finished run, resume an interrupted one, else start it.
 # EXECUTOR picks where generations are evaluated; executors change no number,
