@@ -11,7 +11,7 @@ STAMP := $(VENV)/.installed
 SEEDS ?= 0 1 2
 STAMP_TIME := $(shell date +%Y%m%d-%H%M%S)
 
-.PHONY: solve-example run test shelf docs bench paper improved closed-loop closed-loop-traced closed-loop-shift physics physics-start paper-setting supervised studies direct clean
+.PHONY: solve-example cable-goals cable-model run test shelf docs bench paper improved closed-loop closed-loop-traced closed-loop-shift physics physics-start paper-setting supervised studies direct clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -181,3 +181,24 @@ solve-example: $(STAMP)
 	$(PY) -m lab.drawn --drawings 64 --policies closed-loop-traced-shift-k16-s0 closed-loop-traced-shift-k16-s1 \
 	  closed-loop-traced-shift-k16-s2 closed-loop-traced-shift-s0 closed-loop-one-step-warm-s0
 	$(PY) -m lab.drawn --drawings 16 --backend mujoco --policies closed-loop-traced-shift-world-s0 closed-loop-traced-shift-k16-s0
+
+# A model of the cable fitted to its manipulations (mjthread/models/cable.json, results/cable-model.json), then
+# the traced policies on the cable's goals with no simulator in the loop (checks on the fitted model) and with
+# checks on the cable itself, 256 tasks of the unseen seed; -fitted trains on the fitted model as its world.
+cable-model: $(STAMP)
+	[ -f runs/cable-data.npz ] || $(PY) -m lab.cable_data --count 4096
+	$(PY) -m lab.cable_model
+FITTED := $(SHIFT) --set policy.checks=16 --generations 50 --set backend_options.max_angle=179.0 --set backend_options.substep=100.0
+CABLE := --backend mujoco --tasks 256 --seed 20261218 --json
+cable-goals: $(STAMP)
+	for s in $(SEEDS); do \
+	  $(call train-or-resume,runs/closed-loop-traced-shift-k16-fitted-s$$s,$(FITTED) --seed $$s) || exit 1; \
+	done
+	for s in $(SEEDS); do for p in closed-loop-traced-shift-k16 closed-loop-traced-shift-k16-fitted; do \
+	  $(VENV)/bin/evolve evaluate --policy $$p-s$$s --model cable $(CABLE) > results/$$p-s$$s-cable-fitted.json && \
+	  $(VENV)/bin/evolve evaluate --policy $$p-s$$s --model cable --goals random --actions 10 $(CABLE) > results/$$p-s$$s-cable-fitted-random.json && \
+	  $(VENV)/bin/evolve evaluate --policy $$p-s$$s --model cable --goals shapes --actions 10 $(CABLE) > results/$$p-s$$s-cable-fitted-shapes.json || exit 1; \
+	done; \
+	  $(VENV)/bin/evolve evaluate --policy closed-loop-traced-shift-world-s$$s --goals random --actions 10 $(CABLE) > results/closed-loop-traced-shift-world-s$$s-cable-random.json && \
+	  $(VENV)/bin/evolve evaluate --policy closed-loop-traced-shift-world-s$$s --goals shapes --actions 10 $(CABLE) > results/closed-loop-traced-shift-world-s$$s-cable-shapes.json || exit 1; \
+	done

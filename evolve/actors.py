@@ -31,6 +31,7 @@ from mjthread.backends import make_backend
 from mjthread.backends.base import apply_unique
 from mjthread.backends.kinematic import KinematicBackend
 from mjthread.geometry import SNAP_RADIUS, cell_to_point, distance, point_to_cell, snap_pick
+from mjthread.models import MODELS, fitted_model
 from mjthread.raster import raster_mismatch
 from mjthread.trace import trace
 
@@ -120,7 +121,7 @@ class CNNActor(Actor):
             pick, place = argmax_cells(flat, *masks)
             if keep_maps:  # maps as without the pick map: softmaxed
                 flat = torch.softmax(torch.as_tensor(flat).reshape(P * T, 2, R * R), dim=-1).reshape(P * T, 2, R, R)
-        kept = np.asarray(flat.cpu().numpy() if isinstance(flat, torch.Tensor) else flat, np.float32) if keep_maps else None
+        kept = flat.cpu().numpy() if keep_maps else None  # softmaxed maps, (P*T, 2, R, R) float32
         return Decision(pick, cell_to_point(place // R, place % R, R), np.ones(P * T, bool), node, kept)
 
 
@@ -137,7 +138,7 @@ class TracedActor(Actor):
     def act(self, views, goal, *, states=None, keep_maps=False):
         P, R, policy = self.players, views.shape[-1], self.policy
         pick_scores = lambda shift: self._forward(input_maps(views, goal.view, policy.inputs, shift=shift))[:, :, 0].cpu().numpy()
-        pick, place = checked_move(pick_scores, views, goal.lines, self.model, policy.checks, P)
+        pick, place = checked_move(pick_scores, views, goal.lines, self.model, policy.checks, P, policy.margin, policy.refine)
         acts = pick >= 0
         node = None
         if states is not None:
@@ -194,14 +195,16 @@ def nearness(lines: np.ndarray, goal_lines: np.ndarray) -> np.ndarray:
 
 
 def checked_move(pick_scores, views: np.ndarray, goal_lines: np.ndarray, model, checks: int,
-                 players: int) -> tuple[np.ndarray, np.ndarray]:
+                 players: int, margin: float = 0.0, refine: int = 0) -> tuple[np.ndarray, np.ndarray]:
     """A move chosen by a pick map over the traced thread and checked on a model (the traced policy's).
 
     views (P, T, R, R), or (T, R, R) shared by P = `players`; goal_lines (T, n, 2) traced;
     pick_scores(shift) maps one way round's shift maps (shaped like views, see `counterparts`)
     to pick scores (P, T, R, R). Each way round, the `checks` best thread cells each propose a
     move of that cell's point onto its counterpart; `model` predicts every one from the traced
-    line, and the move predicted nearest the goal line is taken, none if no move beats staying.
+    line, and the move predicted nearest the goal line is taken, none if no move beats staying by more
+    than `margin` (field units of mean point distance). `refine` rounds of a pattern search then move the
+    chosen place target to the best of its 8 neighbours on the model, half a spacing away and halving.
     Returns the picked cell (P*T,) (row * R + col; -1: none) and the place target (P*T, 2).
     """
     P, T, n = players, goal_lines.shape[0], goal_lines.shape[1]
@@ -222,16 +225,43 @@ def checked_move(pick_scores, views: np.ndarray, goal_lines: np.ndarray, model, 
     predicted = apply_unique(model, np.broadcast_to(lines, (C, B, n, 2)).reshape(C * B, n, 2),
                              point[rows, cells].reshape(-1), places.reshape(C * B, 2))[0]
     costs = nearness(predicted.reshape(C, B, n, 2), goal)
-    best, target, picked = nearness(lines, goal), np.zeros((B, 2)), np.full(B, -1)
+    best, target, picked = nearness(lines, goal) - margin, np.zeros((B, 2)), np.full(B, -1)
     for cell, place, cost in zip(cells, places, costs):
         better = mask[rows, cell] & (cost < best)
         best[better], target[better], picked[better] = cost[better], place[better], cell[better]
+    if refine:
+        acting = np.flatnonzero(picked >= 0)
+        _refine(model, lines[acting], goal[acting], point[acting, picked[acting]], target, best, acting, refine)
     return picked, target
 
 
+COMPASS = np.array([[np.cos(a), np.sin(a)] for a in np.arange(8) * np.pi / 4])
+"""The 8 directions of the place target's pattern search."""
+
+
+def _refine(model, lines: np.ndarray, goal: np.ndarray, node: np.ndarray, target: np.ndarray, best: np.ndarray,
+            rows: np.ndarray, rounds: int) -> None:
+    """Move target[rows] (in place) to the best of its 8 neighbours predicted by `model`, `rounds` times with
+    steps from half a spacing, halving; lines, goal (A, n, 2), node (A,) the grasped points; best[rows] the costs."""
+    A, n = lines.shape[:2]
+    if A == 0:
+        return
+    many = np.broadcast_to(lines, (8, A, n, 2)).reshape(8 * A, n, 2)
+    for r in range(rounds):
+        trial = np.clip(target[rows][None] + COMPASS[:, None] * (model.spacing * 0.5 ** (r + 1)), -1.0, 1.0)  # (8, A, 2)
+        cost = nearness(apply_unique(model, many, np.tile(node, 8), trial.reshape(8 * A, 2))[0].reshape(8, A, n, 2), goal)
+        k = cost.argmin(axis=0)
+        better = cost[k, np.arange(A)] < best[rows]
+        target[rows[better]] = trial[k[better], np.flatnonzero(better)]
+        best[rows[better]] = cost[k[better], np.flatnonzero(better)]
+
+
 def thread_model(backend, kind: str = "kinematic"):
-    """What the checks predict `backend`'s moves with: the backend itself for `kind` "world" or when it
-    is kinematic; else ("kinematic") the kinematic thread of as many nodes at the same spacing."""
+    """What the checks predict `backend`'s moves with: a fitted model by name (`mjthread.models`) of as many
+    nodes at the same spacing; the backend itself for `kind` "world" or when it is kinematic; else
+    ("kinematic") the kinematic thread of as many nodes at the same spacing."""
+    if kind in MODELS:
+        return fitted_model(kind, backend.n_nodes, backend.spacing)
     if kind == "world" or isinstance(backend, KinematicBackend):
         return backend
     return make_backend("kinematic", n_nodes=backend.n_nodes, spacing=backend.config.spacing)

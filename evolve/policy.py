@@ -21,6 +21,7 @@ import torch.nn.functional as F
 
 from mjthread import validate
 from mjthread.geometry import SNAP_RADIUS, cell_to_point, snap_pick
+from mjthread.models import MODELS
 from mjthread.raster import distance_map
 
 INPUT_MAPS = ("current", "goal", "current_only", "goal_only", "x", "y", "current_distance", "goal_distance",
@@ -50,6 +51,8 @@ GPU_CHUNK_BYTES = 2**30
 
 STOP_RULES = ("never", "observed")
 """`PolicyConfig.stop` values."""
+CHECK_MODELS = ("kinematic", "world", *MODELS)
+"""`PolicyConfig.model` values."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -74,7 +77,16 @@ class PolicyConfig:
     """0: the maps' argmaxes act. k > 0: the traced policy (`evolve.actors.TracedActor`): the pick map's k best
     thread cells each way round, placed on their counterparts and checked on a model of the thread."""
     model: str = "kinematic"
-    """What the checks predict with (`evolve.actors.thread_model`): "kinematic" (the kinematic thread) or "world" (the backend)."""
+    """What the checks predict with (`evolve.actors.thread_model`): "kinematic" (the kinematic thread), "world" (the
+    backend itself) or a fitted model's name (`mjthread.models.MODELS`: "cable", fitted to the MuJoCo cable)."""
+
+    margin: float = 0.0
+    """The traced policy acts only where a checked move is predicted to bring the thread nearer its goal by
+    more than this (mean point distance, field units): a model's error makes smaller gains noise."""
+
+    refine: int = 0
+    """Rounds of a pattern search on the model that move the traced policy's chosen place target to a better
+    neighbour, from half a spacing away, halving (0: the counterpart itself)."""
 
     def __post_init__(self):
         inputs = tuple(self.inputs) if isinstance(self.inputs, (list, tuple)) else self.inputs
@@ -89,7 +101,9 @@ class PolicyConfig:
         validate.choice(self.stop, "stop", STOP_RULES)
         validate.number(self.stop_below, "stop_below", 0.0, 1.0)
         validate.integer(self.checks, "checks", 0, 64)
-        validate.choice(self.model, "model", ("kinematic", "world"))
+        validate.choice(self.model, "model", CHECK_MODELS)
+        validate.number(self.margin, "margin", 0.0, 1.0)
+        validate.integer(self.refine, "refine", 0, 16)
         if ("shift" in inputs) != (self.checks > 0) or (self.checks and "pick" in inputs):
             raise ValueError(f"the shift input map and checks > 0 go together (and without the pick map), "
                              f"got inputs {list(inputs)} and checks {self.checks}")

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from lab.cli import out_file, parser, run, seed_type
+from lab.cli import parser, run, seed_type, writable
 from mjthread import make_backend
 from mjthread.cli import bounded_int
 from mjthread.files import write_json, write_npz
@@ -50,8 +50,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--count", type=bounded_int(8, 10**6), default=4096, help="manipulations (default 4096)")
     p.add_argument("--seed", type=seed_type, default=20261224, help="seed of the starts and moves (default 20261224)")
     p.add_argument("--batch", type=bounded_int(1, 10**5), default=512, help="manipulations simulated together (default 512)")
-    p.add_argument("--out", type=out_file, default=Path("runs/cable-data.npz"), help="the .npz (default runs/cable-data.npz)")
+    p.add_argument("--out", type=Path, default=Path("runs/cable-data.npz"), help="the .npz (default runs/cable-data.npz)")
     args = p.parse_args(argv)
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    writable(args.out)  # before the work
     backend = make_backend("mujoco", observation="raster")
     rng = np.random.default_rng([args.seed, 35])
     began, parts = time.perf_counter(), []

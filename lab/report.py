@@ -339,12 +339,57 @@ def drawn() -> str:
                       "|---|---|---|---|---|---|---|", *rows])
 
 
+def cable_model() -> str:
+    """The kinematic thread as a model of the cable, default and fitted (results/cable-model.json): held-out D."""
+    d = load("cable-model.json")
+    kinds = list(d["fitted"]["per_kind"])
+    row = lambda name, mean, per: f"| {name} | {mean:.3f} | " + " | ".join(f"{per[k]:.3f}" for k in kinds) + " |"
+    chosen = f"fitted: angle limit {d['chosen']['max_angle']:g} degrees, sub-step {d['chosen']['substep']:g} spacings"
+    return "\n".join([f"| model ({d['held_out']} held-out manipulations) | mean D | " + " | ".join(kinds) + " |",
+                      "|---|---|" + "---|" * len(kinds),
+                      row("kinematic thread, default (30 degrees, sub-step 0.5)", d["default_kinematic"]["mean"], d["default_kinematic"]["per_kind"]),
+                      *[row(f"{name} ({d['chosen']['max_angle' if name.startswith('angle') else 'substep']:g})", e["mean"], e["per_kind"])
+                        for name, e in d["alone"].items()],
+                      row(f"**{chosen}**", d["fitted"]["held_out"], d["fitted"]["per_kind"])])
+
+
+def cable_goals() -> str:
+    """The traced policies on the cable's goals (results/closed-loop-*-cable-*.json, 256 tasks of the unseen
+    seed each): per policy group and kind of check, the mean over its seeds beside the iterated heuristic."""
+    kinds = (("", "one-step, 4"), ("-random", "random (order-free), 10"), ("-shapes", "named shapes (order-free), 10"))
+    checks = (("closed-loop-traced-shift-k16", "-cable-kinematic", "16 checks on the kinematic thread"),
+              ("closed-loop-traced-shift-k16", "-cable-fitted", "16 checks on the fitted model (no simulator)"),
+              ("closed-loop-traced-shift-k16-fitted", "-cable-fitted", "16 checks on the fitted model, trained on it"),
+              ("closed-loop-traced-shift-world", "-cable", "4 checks on the cable itself"))
+    rows = ["| policy `-s*`, checks | " + " | ".join(what for _, what in kinds) + " |", "|---|" + "---|" * len(kinds)]
+    for group, tag, what in checks:
+        cells = []
+        for suffix, _ in kinds:
+            runs = [load(f.name) for f in sorted(HERE.glob(f"{group}-s*{tag}{suffix}.json"))
+                    if re.fullmatch(rf"{group}-s\d{tag}{suffix}", f.stem)]
+            mean = lambda key: np.mean([r[key]["mean"] for r in runs])
+            cells.append(f"{mean('policy'):.3f} ({len(runs)} seeds; heuristic {mean('heuristic'):.3f})" if runs else "")
+        if any(cells):
+            rows.append(f"| `{group}`, {what} | " + " | ".join(cells) + " |")
+    return "\n".join(rows)
+
+
+def cable_levers() -> str:
+    """The traced policy's levers on the cable's one-step goals (results/cable-levers.json)."""
+    d = load("cable-levers.json")
+    rows = [f"| lever (`{d['policy']}`, {d['tasks']} one-step cable tasks of seed {d['seed']}) | score after each of "
+            f"{d['actions']} actions | final | actions taken |", "|---|---|---|---|"]
+    rows += [f"| {r['lever']} | {' / '.join(f'{v:.3f}' for v in r['per_action'])} | {r['mean']:.3f} | {r['actions']:.2f} |" for r in d["rows"]]
+    return "\n".join(rows)
+
+
 TABLES = {"supervised": supervised, "sweep": sweep, "main": main_table, "transfer": transfer, "resolution": resolution,
           "transfer-full-budget": lambda: transfer("transfer-full-budget"), "direct": direct, "scale": scale,
           "setting": lambda: main_table("setting-", "16 extensible nodes, 60 degrees"), "headline": headline, "shelf": shelf, "summary": summary,
           "closed-loop": closed_loop, "traced-planner": traced_planner,
           "closed-loop-headline": closed_loop_headline, "orientation": orientation, "inverse": inverse,
-          "drawn": drawn}
+          "drawn": drawn, "cable-model": cable_model, "cable-goals": cable_goals,
+          "cable-levers": cable_levers}
 """Table name -> its printer; any other name is a study's (results/NAME.json)."""
 
 

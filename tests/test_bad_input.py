@@ -323,6 +323,10 @@ CLI = [
      "evolve", "edited by hand"),
     ("replay a record of another commit", lambda w, r: ["solve", "--replay", recorded(w, lambda d: d.update(commit="abc"), seal=True)],
      "evolve", "recorded at commit abc"),
+    ("evaluate a CNN policy on a model", lambda w, r: ["evaluate", "--policy", "improved-one-step-s0", "--model", "cable"], "evolve",
+     "not a traced policy"),
+    ("evaluate on an unknown model", lambda w, r: ["evaluate", "--policy", "closed-loop-traced-s0", "--model", "rope"], "evolve", "--model"),
+    ("replay on another model", lambda w, r: ["solve", "--replay", "e.json", "--model", "cable"], "evolve", "--replay"),
     ("replay a record of another policy", lambda w, r: ["solve", "--replay", recorded(w, lambda d: d.update(policy="improved-one-step-s1"), seal=True)],
      "evolve", "is not the one that played it"),
 ]

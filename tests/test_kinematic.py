@@ -11,7 +11,8 @@ TOL = 1e-6
 border = st.sampled_from([-1.0, 1.0, -1.3, 1.3])
 coordinate = st.one_of(st.floats(-1.2, 1.2, allow_nan=False), border)
 configs = st.sampled_from([{}, {"n_nodes": 8}, {"n_nodes": 12, "max_angle": 45.0}, {"n_nodes": 20, "spacing": 0.06, "substep": 1.0},
-                           {"n_nodes": 16, "extensible": True}, {"n_nodes": 12, "max_angle": 60.0, "extensible": True}])
+                           {"n_nodes": 16, "extensible": True}, {"n_nodes": 12, "max_angle": 60.0, "extensible": True},
+                           {"n_nodes": 32, "max_angle": 179.0, "substep": 100.0}])  # the fitted model of the cable
 
 
 @st.composite
@@ -103,7 +104,7 @@ def test_unknown_backend_lists_the_valid_ones():
         make_backend("rope")
 
 
-@pytest.mark.parametrize("options", [{"n_nodes": 1}, {"max_angle": 0.0}, {"spacing": -1.0}, {"substep": 2.0}, {"colour": 1}])
+@pytest.mark.parametrize("options", [{"n_nodes": 1}, {"max_angle": 0.0}, {"spacing": -1.0}, {"substep": 101.0}, {"colour": 1}])
 def test_bad_options_are_rejected(options):
     with pytest.raises(ValueError):
         make_backend("kinematic", **options)

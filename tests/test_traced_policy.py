@@ -11,8 +11,8 @@ from evolve import Architecture, Ensemble
 from evolve.evaluate import Evaluator
 from evolve.policy import PolicyConfig
 from mjthread import make_backend, make_tasks, task_score
-from mjthread.geometry import cell_to_point, snap_pick
 from evolve.actors import checked_move, counterparts, nearness, thread_model
+from mjthread.geometry import cell_to_point, snap_pick
 from mjthread.trace import Trace, trace
 
 BACKEND = make_backend("kinematic", n_nodes=12)
@@ -57,7 +57,7 @@ def test_counterparts_agree_with_a_cell_by_cell_reference(seed):
 
 def test_shift_and_checks_go_together():
     for bad in (dict(inputs=("current", "shift")), dict(checks=2), dict(inputs=("shift",), checks=-1),
-                dict(inputs=("shift", "pick"), checks=1), dict(inputs=("shift",), checks=1, model="cable")):
+                dict(inputs=("shift", "pick"), checks=1), dict(inputs=("shift",), checks=1, model="rope")):
         with pytest.raises(ValueError, match="shift|checks|model"):
             PolicyConfig(**bad)
 
@@ -122,3 +122,26 @@ def test_the_model_of_the_cable_is_the_kinematic_thread_of_its_nodes_and_spacing
     model = thread_model(cable)
     assert (model.n_nodes, model.config.spacing) == (10, 0.05)
     cable.close()
+
+
+def test_a_margin_holds_back_small_gains_and_the_place_search_never_predicts_worse():
+    tasks = make_tasks(BACKEND, 24, moves=1, rng=np.random.default_rng(11))
+    views, goal_view = BACKEND.observe(tasks.start, R), BACKEND.observe(tasks.goal, R)
+    lines, goal = trace(views, 12)[0], trace(goal_view, 12)[0]
+    scores = lambda shift: np.random.default_rng(3).normal(size=(1, *shift.shape))
+    predicted = lambda cell, target: nearness(BACKEND.apply(lines, np.where(cell >= 0, _points(views, cell), 0), target), goal)
+    plain, held = checked_move(scores, views, goal, BACKEND, 3, 1), checked_move(scores, views, goal, BACKEND, 3, 1, margin=0.05)
+    gain = nearness(lines, goal) - predicted(*plain)
+    assert (held[0][gain <= 0.05] == -1).all() and (held[0][gain > 0.05] == plain[0][gain > 0.05]).all()
+    searched = checked_move(scores, views, goal, BACKEND, 3, 1, refine=3)
+    np.testing.assert_array_equal(searched[0], plain[0])
+    acted = plain[0] >= 0
+    assert (predicted(*searched)[acted] <= predicted(*plain)[acted] + 1e-12).all()
+    assert (predicted(*searched)[acted] < predicted(*plain)[acted]).any()
+
+
+def _points(views, cell):
+    """The traced line's point of each picked cell (row * R + col), as checked_move grasps it."""
+    lines, fractions = trace(views, 12)
+    point, _ = counterparts(fractions, lines)
+    return point.reshape(len(cell), -1)[np.arange(len(cell)), np.maximum(cell, 0)]

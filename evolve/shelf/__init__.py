@@ -110,6 +110,11 @@ class Policy:
             self._actors[key] = make_actor(kernels, self.config.policy_config, backend, device=self.config.device)
         return self._actors[key]
 
+    def checked_on(self, model: str) -> "Policy":
+        """This traced policy with its checks predicting on `model` (`PolicyConfig.model`)."""
+        policy = {**self.config.policy, "model": model}
+        return dataclasses.replace(self, config=dataclasses.replace(self.config, policy=policy))
+
     def backend(self, name: str | None = None) -> Backend:
         """The backend of the recorded evaluation (else the training one), or another one by name."""
         return config_backend(self.config, name or self.evaluation.get("backend"))

@@ -36,6 +36,8 @@ from mjthread.shapes import drawn
 
 DEGENERATE = 1e-9
 """Segments shorter than this (field units) are snapped to zero length."""
+MAX_SUBSTEP = 100.0
+"""The longest sub-step, in spacings."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -50,13 +52,14 @@ class KinematicConfig:
     max_angle: float = 30.0
     """Maximum turning angle between adjacent segments, degrees."""
     substep: float = 0.5
-    """Longest sub-step of the dragged node, as a fraction of the spacing."""
+    """Longest sub-step of the dragged node, in spacings (up to MAX_SUBSTEP: from 68, any move in the field is
+    one step, the thread lifted and laid down rather than dragged)."""
     extensible: bool = False
     """The paper's literal model: neighbour distance at most `spacing` (False: exactly `spacing`)."""
 
     def __post_init__(self):
         object.__setattr__(self, "n_nodes", validate.integer(self.n_nodes, "n_nodes", 2, validate.MAX_BATCH))
-        for name, high in (("spacing", 0.5), ("max_angle", 180.0), ("substep", 1.0)):
+        for name, high in (("spacing", 0.5), ("max_angle", 180.0), ("substep", MAX_SUBSTEP)):
             value = validate.number(getattr(self, name), name, 0.0, high)
             if value == 0.0 or (name == "max_angle" and value == high):
                 raise ValueError(f"{name} must be in (0, {high:g}{')' if name == 'max_angle' else ']'}, got {value!r}")

@@ -1,0 +1,69 @@
+"""Levers of the traced policy on the cable's one-step goals, tried on tasks of their own.
+
+    python -m lab.cable_levers [--tasks 48] [--seed 777] [--out results/cable-levers.json]
+
+The shelf's traced policy with 16 checks (`closed-loop-traced-shift-k16-s0`) on one-step cable tasks
+(4 actions) of a seed apart from the evaluations' (so that no lever is tuned on the tasks it is
+reported on), each row one change: what its checks predict with (the kinematic thread, the fitted
+model, the cable itself), more checks, a margin the predicted gain must exceed, a pattern search of
+the place target on the model, the direct raster instead of the camera. The score after each action
+is kept: whether a lever helps the first action or only stops the later ones from undoing it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import sys
+import time
+
+from evolve import shelf
+from evolve.run import config_evaluator, stream
+from lab.cli import out_file, parser, run, seed_type
+from mjthread import make_backend, make_tasks
+from mjthread.cli import bounded_int
+from mjthread.files import write_json
+
+ROWS = (
+    ("checks on the kinematic thread", {"model": "kinematic"}, "render"),
+    ("checks on the fitted model", {"model": "cable"}, "render"),
+    ("fitted model, 32 checks", {"model": "cable", "checks": 32}, "render"),
+    ("fitted model, 64 checks", {"model": "cable", "checks": 64}, "render"),
+    ("fitted model, margin 0.01", {"model": "cable", "margin": 0.01}, "render"),
+    ("fitted model, margin 0.02", {"model": "cable", "margin": 0.02}, "render"),
+    ("fitted model, 2 rounds of place search", {"model": "cable", "refine": 2}, "render"),
+    ("fitted model, 4 rounds of place search, margin 0.02", {"model": "cable", "refine": 4, "margin": 0.02}, "render"),
+    ("fitted model, the direct raster", {"model": "cable"}, "raster"),
+    ("checks on the cable itself (privileged: a simulator in the loop)", {"model": "world"}, "render"),
+)
+"""Each lever: its name, the policy options it changes, the cable's observation."""
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = parser("python -m lab.cable_levers", __doc__.splitlines()[0])
+    p.add_argument("--tasks", type=bounded_int(1, 4096), default=48, help="one-step cable tasks (default 48)")
+    p.add_argument("--seed", type=seed_type, default=777, help="seed of the tasks (default 777, apart from the evaluations')")
+    p.add_argument("--policy", default="closed-loop-traced-shift-k16-s0", help="the shelf's traced policy")
+    p.add_argument("--out", type=out_file, help="JSON output (default results/cable-levers.json)")
+    args = p.parse_args(argv)
+    policy = shelf.load(args.policy)
+    backends = {view: make_backend("mujoco", observation=view) for view in ("render", "raster")}
+    tasks = make_tasks(backends["render"], args.tasks, moves=1, rng=stream(args.seed, "final"))
+    rows = []
+    for name, options, view in ROWS:
+        config = dataclasses.replace(policy.config, policy={**policy.config.policy, **options})
+        began = time.perf_counter()
+        rollout = config_evaluator(config, backends[view], 4).rollout([policy.ensemble], tasks)
+        rows.append({"lever": name, "options": options, "observation": view, "mean": float(rollout.scores[0].mean()),
+                     "per_action": [float(v) for v in rollout.per_action[0].mean(axis=0)],
+                     "actions": float(rollout.taken[0].mean()), "failed": int(rollout.failed),
+                     "seconds": round(time.perf_counter() - began, 1)})
+        print(f"{name}: {rows[-1]['mean']:.3f} (after each action {' '.join(f'{v:.3f}' for v in rows[-1]['per_action'])})", flush=True)
+    out = args.out or shelf.HERE.parent.parent / "results" / "cable-levers.json"
+    write_json(out, {"command": "python -m lab.cable_levers " + " ".join(argv if argv is not None else sys.argv[1:]),
+                     "policy": args.policy, "tasks": args.tasks, "seed": args.seed, "actions": 4, "score": "paper", "rows": rows})
+    print(f"wrote {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    run(main, "python -m lab.cable_levers")
