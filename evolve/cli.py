@@ -17,7 +17,7 @@ import numpy as np
 
 from evolve.policy import CHECK_MODELS
 from evolve.presets import EXECUTORS, PRESETS, ConfigError
-from mjthread import BACKENDS
+from mjthread import BACKENDS, validate
 from mjthread.cli import OneLineParser, bounded_float, bounded_int, output_path, positive_float, ray_address, text
 from mjthread.files import read_json
 from mjthread.provenance import version
@@ -351,7 +351,8 @@ def shelve(args: argparse.Namespace) -> None:
         raise ConfigError("--out: name the shelf folder to write into (or set EVOLVE_SHELF)")
     if args.results is not None and not isinstance(read_json(args.results, "--results "), dict):
         raise ConfigError(f"--results {args.results}: not a results file (a JSON object in results/)")
-    policy = shelf.from_run(args.run, name=Path(args.run).resolve().name if args.name is None else args.name, results=args.results)
+    name = Path(args.run).resolve().name if args.name is None else validate.file_name(args.name, "--name", ConfigError)
+    policy = shelf.from_run(args.run, name=name, results=args.results)
     if not policy.evaluation:
         raise ConfigError(f"{args.run} has not finished training (no final.json): only evaluated policies go on a shelf")
     print(f"wrote {shelf.write(policy, out)}")  # the name is checked before the folder is made

@@ -57,8 +57,7 @@ class Policy:
         object.__setattr__(self, "_actors", {})
         for name, kind in (("name", str), ("config", TrainConfig), ("ensemble", Ensemble), ("evaluation", dict), ("provenance", dict), ("scores", dict)):
             validate.instance(getattr(self, name), name, kind)
-        if not self.name:
-            raise PolicyError("name must be a non-empty string")
+        validate.file_name(self.name, "name", PolicyError)  # commands turn it into file names (compare, figures)
         records.evaluation(self.evaluation, self.scores, SUMMARY_KEYS, prefix="evaluation.")
         records.check(self.provenance, "provenance")
         if self.evaluation.get("goals", "moves") != "moves" and not self.evaluation.get("actions"):  # replayed as recorded
@@ -252,8 +251,12 @@ def from_run(folder: str | Path, name: str | None = None, results: str | None = 
 
 
 def write(policy: Policy, folder: str | Path) -> Path:
-    """Write `policy` to FOLDER/NAME.json atomically (compact JSON, one line); returns the path."""
+    """Write `policy` to FOLDER/NAME.json atomically (compact JSON, one line); returns the path. A name
+    of the shipped shelf is refused outside it: the shipped policy would always be found first."""
     path = Path(folder) / f"{validate.file_name(policy.name, '--name', PolicyError)}.json"
+    if (HERE / path.name).is_file() and Path(folder).resolve() != HERE:
+        raise PolicyError(f"--name {policy.name!r} is a shipped policy's name, which `--policy {policy.name}` would always "
+                          f"find first; choose another name")
     path.parent.mkdir(parents=True, exist_ok=True)
     write_text(path, json.dumps(policy.to_dict(), separators=(",", ":")) + "\n")
     return path
