@@ -40,6 +40,7 @@ def train(args: argparse.Namespace) -> None:
         if given:
             raise ConfigError(f"--resume continues a run with its own config (only --generations may change); drop {', '.join(given)}")
         run = Run.open(args.out)
+        run.lock()  # held through training: a second process on the folder stops here, before it reads anything
         state = run.checkpoint()  # a corrupt or foreign checkpoint, log or kernels file stops here, before anything is rewritten
         done = 0 if state is None else state["generation"]
         if state is None and (run.folder / "final.json").is_file():

@@ -17,6 +17,7 @@ that was never interrupted (same seed, backend and device).
 
 from __future__ import annotations
 
+import fcntl
 import functools
 import json
 import os
@@ -58,6 +59,12 @@ class RunError(ValueError):
 _read_json = functools.partial(read_json, error=RunError)
 
 
+LOCK = ".lock"
+"""The run folder's lock file (it holds the pid of the process writing there)."""
+_LOCKS: dict[Path, int] = {}
+"""The run folders this process holds the lock of: folder -> the lock file's descriptor."""
+
+
 def stream(seed: int, name: str) -> np.random.Generator:
     """The generator of one named stream of a run with this seed."""
     return np.random.default_rng(np.random.SeedSequence([seed, STREAMS[name]]))
@@ -86,11 +93,18 @@ class Run:
             folder.mkdir(parents=True, exist_ok=True)
         except OSError as exc:
             raise RunError(f"cannot create run folder {folder}: {exc.strerror or exc}") from None
-        write_json(folder / "config.json", config.to_dict())
-        write_json(folder / "environment.json", environment_record)
-        if config.init_from:
-            write_json(folder / "start.json", start_record(config.init_from))
-        return cls(folder, config)
+        run = cls(folder, config)
+        run.lock()  # before the second look: two processes creating one run race to here
+        try:
+            if (folder / "config.json").exists():
+                raise RunError(f"{folder} already holds a run: pass --resume to continue it, or choose another --out")
+            write_json(folder / "config.json", config.to_dict())
+            write_json(folder / "environment.json", environment_record)
+            if config.init_from:
+                write_json(folder / "start.json", start_record(config.init_from))
+        finally:
+            run.unlock()
+        return run
 
     @classmethod
     def open(cls, folder: str | Path) -> "Run":
@@ -223,10 +237,38 @@ class Run:
         record.setdefault("resumed", []).append({"generation": generation, **environment()})
         write_json(self.folder / "environment.json", record)
 
+    def lock(self) -> None:
+        """Hold the folder's lock (RUN/.lock, an advisory lock the kernel drops when this process dies) until
+        `unlock` or the end of `train`: one process writes to a run folder at a time. RunError naming the
+        folder and the holder's pid when another process holds it."""
+        key = self.folder.resolve()
+        if key in _LOCKS:
+            return
+        try:
+            fd = os.open(self.folder / LOCK, os.O_RDWR | os.O_CREAT, 0o644)
+        except OSError as exc:
+            raise RunError(f"cannot lock run folder {self.folder}: {exc.strerror or exc}") from None
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            holder = os.pread(fd, 32, 0).decode(errors="replace").strip() or "unknown"
+            os.close(fd)
+            raise RunError(f"{self.folder} is in use by another process (pid {holder}): one run writes to a folder at a time") from None
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
+        _LOCKS[key] = fd
+
+    def unlock(self) -> None:
+        """Let go of the folder's lock (see `lock`)."""
+        fd = _LOCKS.pop(self.folder.resolve(), None)
+        if fd is not None:
+            os.close(fd)
+
     # ---- training ----------------------------------------------------------------------
 
     def train(self, *, out=sys.stderr, executor=None, threads: int | None = None) -> dict:
-        """Evolve until config.generations, checkpointing every generation, then evaluate.
+        """Evolve until config.generations, checkpointing every generation, then evaluate, holding the
+        folder's lock throughout (`lock`).
 
         executor: where each generation is evaluated (`evolve.executors`; default here).
         threads: torch threads in this process; None follows the load (`evolve.threads`) unless
@@ -234,6 +276,17 @@ class Run:
         """
         validate.has(out, "out", ("write",), "a text stream such as sys.stderr")
         validate.has(executor, "executor", ("rollout",), "an executor of evolve.executors")
+        if not (self.folder / "config.json").is_file():
+            raise RunError(f"{self.folder} is not a run folder (no config.json): Run.create makes one")
+        held = self.folder.resolve() in _LOCKS  # by a resume that checked the folder first
+        self.lock()
+        try:
+            return self._train(out=out, executor=executor, threads=threads)
+        finally:
+            if not held:
+                self.unlock()
+
+    def _train(self, *, out, executor, threads) -> dict:
         cfg = self.config
         backend = self.backend()
         evaluator = self.evaluator(backend)

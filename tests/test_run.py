@@ -76,9 +76,12 @@ def test_run_folder_holds_no_pickles(tmp_path):
     run = Run.create(tmp_path / "run", tiny())
     run.train(out=None)
     names = sorted(p.name for p in run.folder.iterdir())
-    assert names == ["best.json", "best_kernels.npz", "checkpoint.json", "config.json", "environment.json", "final.json", "log.jsonl"]
+    assert names == [".lock", "best.json", "best_kernels.npz", "checkpoint.json", "config.json", "environment.json", "final.json",
+                     "log.jsonl"]
     for path in run.folder.iterdir():
-        if path.suffix == ".npz":
+        if path.name == ".lock":  # the pid of the process that last wrote there
+            assert path.read_text().strip().isdigit()
+        elif path.suffix == ".npz":
             with np.load(path, allow_pickle=False) as data:
                 assert data.files == ["layer0", "layer1"] and all(data[k].dtype == np.float32 for k in data.files)
         elif path.suffix == ".json":
