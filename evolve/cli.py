@@ -15,11 +15,11 @@ from pathlib import Path
 
 import numpy as np
 
-from evolve.policy import CHECK_MODELS
 from evolve.presets import EXECUTORS, PRESETS, ConfigError
 from mjthread import BACKENDS, validate
 from mjthread.cli import OneLineParser, bounded_float, bounded_int, output_path, positive_float, ray_address, text
 from mjthread.files import read_json
+from mjthread.models import PREDICTORS
 from mjthread.provenance import version
 from mjthread.tasks import GOALS
 from mjthread.video import FPS
@@ -130,19 +130,21 @@ def _policy(args: argparse.Namespace):
 def evaluate(args: argparse.Namespace) -> None:
     from evolve.run import format_evaluation
 
-    policy = _checked_on(_policy(args), args.model)
+    policy = _checked_on(_policy(args), args)
     result = policy.evaluate(policy.backend(args.backend), tasks=args.tasks, seed=args.seed, moves=args.moves,
                              actions=args.actions, goals=args.goals)
     _print(json.dumps(result, indent=2) if args.json else format_evaluation(result))
 
 
-def _checked_on(policy, model: str | None):
-    """`policy`, its checks predicting with `model` when given (a traced policy only)."""
-    if model is None:
+def _checked_on(policy, args: argparse.Namespace):
+    """`policy`, its checks predicting with --model and held back below --margin when given (a traced policy only)."""
+    given = {k: getattr(args, k) for k in ("model", "margin") if getattr(args, k) is not None}
+    if not given:
         return policy
     if not policy.config.policy_config.checks:
-        raise ConfigError(f"--model {model}: {policy.name} is not a traced policy; only the traced policy checks its moves on a model")
-    return policy.checked_on(model)
+        flags = " ".join(f"--{k} {v}" for k, v in given.items())
+        raise ConfigError(f"{flags}: {policy.name} is not a traced policy; only the traced policy checks its moves on a model")
+    return policy.checked_on(**given)
 
 
 def video(args: argparse.Namespace) -> None:
@@ -182,7 +184,7 @@ def solve(args: argparse.Namespace) -> None:
     if args.record is not None and args.record.suffix.lower() != ".json":
         raise ConfigError(f"--record {args.record}: the episode record must be a .json file")
     if args.replay is not None:
-        given = [f"--{k}" for k in ("policy", "start", "goal", "backend", "actions", "seed", "model") if getattr(args, k) is not None]
+        given = [f"--{k}" for k in ("policy", "start", "goal", "backend", "actions", "seed", "model", "margin") if getattr(args, k) is not None]
         if given:
             raise ConfigError(f"--replay plays the recorded policy, backend, start and goal; drop {', '.join(given)}")
         record = play.read_record(args.replay)
@@ -196,7 +198,7 @@ def solve(args: argparse.Namespace) -> None:
         missing = [f"--{k}" for k in ("policy", "start", "goal") if getattr(args, k) is None]
         if missing:
             raise ConfigError(f"solve needs {', '.join(missing)} (or --replay FILE)")
-        policy, named = _checked_on(shelf.load(args.policy), args.model), args.policy
+        policy, named = _checked_on(shelf.load(args.policy), args), args.policy
         backend = policy.backend(args.backend)
         actions, seed = 10 if args.actions is None else args.actions, 0 if args.seed is None else args.seed
         rng = np.random.default_rng(seed)
@@ -474,8 +476,10 @@ def parser() -> argparse.ArgumentParser:
     e.add_argument("--moves", type=bounded_int(1, 100), help="moves per task, at most 100 (default: the run's; e.g. a one-step policy on two-step tasks)")
     e.add_argument("--actions", type=bounded_int(0, 1000), help="actions per episode, closed loop (default: the policy's)")
     e.add_argument("--goals", choices=GOALS, help="goals of the tasks: moves, random or shapes (default: the policy's)")
-    e.add_argument("--model", choices=CHECK_MODELS, help="a traced policy's checks predict with this model "
+    e.add_argument("--model", choices=PREDICTORS, help="a traced policy's checks predict with this model "
                    "(kinematic, world: the backend itself, or a fitted model; default the policy's)")
+    e.add_argument("--margin", type=bounded_float(0.0, 1.0), help="a traced policy acts only where a checked move is predicted "
+                   "to gain more than this (mean point distance; default the policy's, 0)")
     e.add_argument("--json", action="store_true", help="print JSON instead of a table")
     e.set_defaults(handler=evaluate)
     v = sub.add_parser("video", help="MP4 or GIF of a run's best policy solving tasks")
@@ -500,7 +504,8 @@ def parser() -> argparse.ArgumentParser:
     o.add_argument("--backend", choices=sorted(BACKENDS), help="simulate on this backend (default: the policy's recorded one)")
     o.add_argument("--actions", type=bounded_int(1, 1000), help="most actions, at most 1000 (default 10)")
     o.add_argument("--seed", type=non_negative, help="seed of random starts and goals and random shape poses (default 0)")
-    o.add_argument("--model", choices=CHECK_MODELS, help="a traced policy's checks predict with this model (as for evaluate)")
+    o.add_argument("--model", choices=PREDICTORS, help="a traced policy's checks predict with this model (as for evaluate)")
+    o.add_argument("--margin", type=bounded_float(0.0, 1.0), help="the least predicted gain a traced policy acts on (as for evaluate)")
     o.add_argument("--out", type=output_path, help="a video of the episode, .mp4 or .gif")
     o.add_argument("--json", action="store_true", help="print JSON instead of text")
     o.add_argument("--record", type=output_path, help="write the episode (specs, states, actions, scores, policy, commit) to this .json")

@@ -21,7 +21,7 @@ import torch.nn.functional as F
 
 from mjthread import validate
 from mjthread.geometry import SNAP_RADIUS, cell_to_point, snap_pick
-from mjthread.models import MODELS
+from mjthread.models import PREDICTORS
 from mjthread.raster import distance_map
 
 INPUT_MAPS = ("current", "goal", "current_only", "goal_only", "x", "y", "current_distance", "goal_distance",
@@ -51,8 +51,6 @@ GPU_CHUNK_BYTES = 2**30
 
 STOP_RULES = ("never", "observed")
 """`PolicyConfig.stop` values."""
-CHECK_MODELS = ("kinematic", "world", *MODELS)
-"""`PolicyConfig.model` values."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -101,7 +99,7 @@ class PolicyConfig:
         validate.choice(self.stop, "stop", STOP_RULES)
         validate.number(self.stop_below, "stop_below", 0.0, 1.0)
         validate.integer(self.checks, "checks", 0, 64)
-        validate.choice(self.model, "model", CHECK_MODELS)
+        validate.choice(self.model, "model", PREDICTORS)
         validate.number(self.margin, "margin", 0.0, 1.0)
         validate.integer(self.refine, "refine", 0, 16)
         if ("shift" in inputs) != (self.checks > 0) or (self.checks and "pick" in inputs):

@@ -490,10 +490,11 @@ def evaluate(config: TrainConfig, ensemble: Ensemble, backend: Backend, *, tasks
     return {
         "backend": backend.name, "moves": moves, "tasks": tasks, "seed": seed,
         **({"actions": actions, "goals": goals, "score": "order-free" if batch.order_free else "paper"} if closed else {}),
-        **({"model": config.policy_config.model} if config.policy_config.checks else {}),
+        **({"model": config.policy_config.model, "margin": config.policy_config.margin} if config.policy_config.checks else {}),
         **{name: entry(name, s) for name, s in steps.items()},
         **({} if closed else {"no_manipulation": float((rollout.nodes[0] < 0).mean())}),
         "seconds": round(time.perf_counter() - began, 2),
+        "failed": int(rollout.failed),
         "baselines": CLOSED_LOOP if closed else DESCRIPTIONS,
         "scores": {name: [float(v) for v in s[:, -1]] for name, s in steps.items()},
         **extra,

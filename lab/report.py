@@ -359,6 +359,7 @@ def cable_goals() -> str:
     kinds = (("", "one-step, 4"), ("-random", "random (order-free), 10"), ("-shapes", "named shapes (order-free), 10"))
     checks = (("closed-loop-traced-shift-k16", "-cable-kinematic", "16 checks on the kinematic thread"),
               ("closed-loop-traced-shift-k16", "-cable-fitted", "16 checks on the fitted model (no simulator)"),
+              ("closed-loop-traced-shift-k16", "-cable-fitted-margin", "the same, margin 0.02 (chosen on the lever tasks)"),
               ("closed-loop-traced-shift-k16-fitted", "-cable-fitted", "16 checks on the fitted model, trained on it"),
               ("closed-loop-traced-shift-world", "-cable", "4 checks on the cable itself"))
     rows = ["| policy `-s*`, checks | " + " | ".join(what for _, what in kinds) + " |", "|---|" + "---|" * len(kinds)]

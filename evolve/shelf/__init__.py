@@ -22,6 +22,7 @@ from evolve.actors import Action, Actor, Episode, make_actor, rasters
 from evolve.config import TrainConfig
 from evolve.ensemble import Ensemble, population_kernels
 from evolve.paint import PaintCache
+from evolve.policy import PolicyConfig
 from evolve.run import SUMMARY_KEYS, Run, config_backend, evaluate, machines, recorded_environment
 from mjthread import Backend, provenance as records, validate
 from mjthread.files import read_json, write_text
@@ -109,9 +110,12 @@ class Policy:
             self._actors[key] = make_actor(kernels, self.config.policy_config, backend, device=self.config.device)
         return self._actors[key]
 
-    def checked_on(self, model: str) -> "Policy":
-        """This traced policy with its checks predicting on `model` (`PolicyConfig.model`)."""
-        policy = {**self.config.policy, "model": model}
+    def checked_on(self, model: str | None = None, margin: float | None = None) -> "Policy":
+        """This traced policy with its checks predicting on `model` and acting above `margin` (`PolicyConfig`),
+        where given; ValueError naming a bad one."""
+        changes = {k: v for k, v in (("model", model), ("margin", margin)) if v is not None}
+        policy = {**self.config.policy, **changes}
+        PolicyConfig(**policy)  # one error naming the option
         return dataclasses.replace(self, config=dataclasses.replace(self.config, policy=policy))
 
     def backend(self, name: str | None = None) -> Backend:

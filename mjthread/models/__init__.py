@@ -20,6 +20,8 @@ HERE = Path(__file__).resolve().parent
 """The shipped models."""
 MODELS = tuple(sorted(p.stem for p in HERE.glob("*.json")))
 """Names of the shipped fitted models."""
+PREDICTORS = ("kinematic", "world", *MODELS)
+"""What a move can be predicted with: the kinematic thread of the backend's nodes, the backend itself, a fitted model."""
 
 
 def model_record(name: str) -> dict:
