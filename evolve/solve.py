@@ -16,7 +16,6 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
-import stat
 from pathlib import Path
 
 import numpy as np
@@ -118,18 +117,9 @@ def policy_digest(policy) -> str:
 def read_record(path: str | Path) -> dict:
     """An episode record, checked to be whole and unedited (ReplayError naming the file otherwise)."""
     path = Path(path)
-    try:
-        info = path.stat()
-    except OSError as exc:
-        raise ReplayError(f"--replay {path}: cannot read it: {exc.strerror or exc}") from None
-    if not stat.S_ISREG(info.st_mode):
-        raise ReplayError(f"--replay {path}: not a regular file")
-    if info.st_size > MAX_RECORD_BYTES:
+    if path.is_file() and path.stat().st_size > MAX_RECORD_BYTES:
         raise ReplayError(f"--replay {path}: larger than {MAX_RECORD_BYTES // 2**20} MiB, not an episode record")
-    try:
-        record = read_json(path, "--replay ", ReplayError)
-    except RecursionError:
-        raise ReplayError(f"--replay {path}: nested too deeply to be an episode record") from None
+    record = read_json(path, "--replay ", ReplayError)
     if not isinstance(record, dict) or record.get("format") != FORMAT:
         raise ReplayError(f"--replay {path}: not an episode record (expected an object with format {FORMAT!r})")
     sealed = {k: v for k, v in record.items() if k != "digest"}

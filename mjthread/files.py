@@ -10,6 +10,7 @@ import contextlib
 import io
 import json
 import os
+import stat
 import tempfile
 from pathlib import Path
 
@@ -49,13 +50,18 @@ def atomic_path(path: str | os.PathLike, suffix: str | None = None):
 
 def read_json(path: str | os.PathLike, what: str = "", error: type = ValueError):
     """The JSON document in `path`; `error` (a ValueError) in one line naming the file, after
-    `what` (e.g. "policy file "), when it cannot be read or is not JSON."""
+    `what` (e.g. "policy file "), when it cannot be read, is not a regular file (a FIFO would
+    hang the read), is not JSON or is nested too deeply to parse."""
     try:
+        if not stat.S_ISREG(Path(path).stat().st_mode):
+            raise error(f"cannot read {what}{path}: not a regular file")
         return json.loads(Path(path).read_text())
     except OSError as exc:
         raise error(f"cannot read {what}{path}: {exc.strerror or exc}") from None
     except (json.JSONDecodeError, UnicodeDecodeError) as exc:
         raise error(f"{what}{path} is corrupt (not JSON): {exc}") from None
+    except RecursionError:
+        raise error(f"{what}{path} is corrupt: nested too deeply to be read") from None
 
 
 def write_bytes(path: str | os.PathLike, data: bytes) -> None:

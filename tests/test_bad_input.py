@@ -338,6 +338,13 @@ CLI = [
      "evolve", "plain file name"),
     ("shelve under a shipped policy's name", lambda w, r: ["shelve", "run", "--name", "improved-one-step-s0", "--out", "shelf"], "evolve",
      "shipped policy's name"),
+    ("evaluate a policy file that is a FIFO", lambda w, r: (os.mkfifo(w / "p.json"), ["evaluate", "--policy", "p.json"])[1], "evolve",
+     "not a regular file"),
+    ("evaluate a policy file nested too deeply", lambda w, r: (w.joinpath("p.json").write_text("[" * 100000 + "]" * 100000),
+                                                              ["evaluate", "--policy", "p.json"])[1], "evolve", "nested too deeply"),
+    ("resume a run whose checkpoint is a FIFO", lambda w, r: ((r / "checkpoint.json").unlink(), os.mkfifo(r / "checkpoint.json"),
+                                                             ["train", "--resume", "--out", "run", "--generations", "3"])[2],
+     "evolve", "not a regular file"),
     ("replay a record of another policy", lambda w, r: ["solve", "--replay", recorded(w, lambda d: d.update(policy="improved-one-step-s1"), seal=True)],
      "evolve", "is not the one that played it"),
 ]
