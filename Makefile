@@ -190,15 +190,20 @@ cable-model: $(STAMP)
 	$(PY) -m lab.cable_model
 FITTED := $(SHIFT) --set policy.checks=16 --generations 50 --set backend_options.max_angle=179.0 --set backend_options.substep=100.0
 CABLE := --backend mujoco --tasks 256 --seed 20261218 --json
+K16 := closed-loop-traced-shift-k16
 cable-goals: $(STAMP)
 	for s in $(SEEDS); do \
-	  $(call train-or-resume,runs/closed-loop-traced-shift-k16-fitted-s$$s,$(FITTED) --seed $$s) || exit 1; \
+	  $(VENV)/bin/evolve evaluate --policy $(K16)-s$$s $(CABLE) > results/$(K16)-s$$s-cable-kinematic.json && \
+	  for m in "" "--margin 0.02"; do tag=$$( [ -n "$$m" ] && echo -margin ); \
+	    $(VENV)/bin/evolve evaluate --policy $(K16)-s$$s --model cable $$m $(CABLE) > results/$(K16)-s$$s-cable-fitted$$tag.json && \
+	    $(VENV)/bin/evolve evaluate --policy $(K16)-s$$s --model cable $$m --goals random --actions 10 $(CABLE) > results/$(K16)-s$$s-cable-fitted$$tag-random.json && \
+	    $(VENV)/bin/evolve evaluate --policy $(K16)-s$$s --model cable $$m --goals shapes --actions 10 $(CABLE) > results/$(K16)-s$$s-cable-fitted$$tag-shapes.json || exit 1; \
+	  done; \
 	done
-	for s in $(SEEDS); do for p in closed-loop-traced-shift-k16 closed-loop-traced-shift-k16-fitted; do \
-	  $(VENV)/bin/evolve evaluate --policy $$p-s$$s --model cable $(CABLE) > results/$$p-s$$s-cable-fitted.json && \
-	  $(VENV)/bin/evolve evaluate --policy $$p-s$$s --model cable --goals random --actions 10 $(CABLE) > results/$$p-s$$s-cable-fitted-random.json && \
-	  $(VENV)/bin/evolve evaluate --policy $$p-s$$s --model cable --goals shapes --actions 10 $(CABLE) > results/$$p-s$$s-cable-fitted-shapes.json || exit 1; \
-	done; \
-	  $(VENV)/bin/evolve evaluate --policy closed-loop-traced-shift-world-s$$s --goals random --actions 10 $(CABLE) > results/closed-loop-traced-shift-world-s$$s-cable-random.json && \
-	  $(VENV)/bin/evolve evaluate --policy closed-loop-traced-shift-world-s$$s --goals shapes --actions 10 $(CABLE) > results/closed-loop-traced-shift-world-s$$s-cable-shapes.json || exit 1; \
+	for g in random shapes; do \
+	  $(VENV)/bin/evolve evaluate --policy closed-loop-traced-shift-world-s0 --goals $$g --actions 10 $(CABLE) > results/closed-loop-traced-shift-world-s0-cable-$$g.json || exit 1; \
 	done
+	$(call train-or-resume,runs/$(K16)-fitted-s0,$(FITTED) --seed 0)
+	$(VENV)/bin/evolve evaluate runs/$(K16)-fitted-s0 --model cable $(CABLE) > results/$(K16)-fitted-s0-cable-fitted.json
+	$(VENV)/bin/evolve evaluate runs/$(K16)-fitted-s0 --model cable --goals random --actions 10 $(CABLE) > results/$(K16)-fitted-s0-cable-fitted-random.json
+	$(PY) -m lab.cable_levers

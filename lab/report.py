@@ -354,20 +354,21 @@ def cable_model() -> str:
 
 
 def cable_goals() -> str:
-    """The traced policies on the cable's goals (results/closed-loop-*-cable-*.json, 256 tasks of the unseen
-    seed each): per policy group and kind of check, the mean over its seeds beside the iterated heuristic."""
-    kinds = (("", "one-step, 4"), ("-random", "random (order-free), 10"), ("-shapes", "named shapes (order-free), 10"))
-    checks = (("closed-loop-traced-shift-k16", "-cable-kinematic", "16 checks on the kinematic thread"),
-              ("closed-loop-traced-shift-k16", "-cable-fitted", "16 checks on the fitted model (no simulator)"),
-              ("closed-loop-traced-shift-k16", "-cable-fitted-margin", "the same, margin 0.02 (chosen on the lever tasks)"),
-              ("closed-loop-traced-shift-k16-fitted", "-cable-fitted", "16 checks on the fitted model, trained on it"),
-              ("closed-loop-traced-shift-world", "-cable", "4 checks on the cable itself"))
-    rows = ["| policy `-s*`, checks | " + " | ".join(what for _, what in kinds) + " |", "|---|" + "---|" * len(kinds)]
-    for group, tag, what in checks:
+    """The traced policies on the cable's goals (results/closed-loop-*, 256 tasks of the unseen seed each, the
+    one-step runs checked on the cable 512): per policy group and kind of check, the mean over its seeds."""
+    kinds = ("one-step, 4", "random (order-free), 10", "named shapes (order-free), 10")
+    k16, fitted = "closed-loop-traced-shift-k16", "closed-loop-traced-shift-k16-fitted"
+    checks = ((k16, ("-cable-kinematic", None, None), "16 checks on the kinematic thread"),
+              (k16, ("-cable-fitted", "-cable-fitted-random", "-cable-fitted-shapes"), "16 checks on the fitted model (no simulator)"),
+              (k16, ("-cable-fitted-margin", "-cable-fitted-margin-random", "-cable-fitted-margin-shapes"),
+               "the same, margin 0.02 (chosen on the lever tasks)"),
+              (fitted, ("-cable-fitted", "-cable-fitted-random", None), "16 checks on the fitted model, trained on it as its world"),
+              ("closed-loop-traced-shift-world", ("-on-mujoco-unseen", "-cable-random", "-cable-shapes"), "4 checks on the cable itself"))
+    rows = ["| policy `-s*`, checks | " + " | ".join(kinds) + " |", "|---|" + "---|" * len(kinds)]
+    for group, tags, what in checks:
         cells = []
-        for suffix, _ in kinds:
-            runs = [load(f.name) for f in sorted(HERE.glob(f"{group}-s*{tag}{suffix}.json"))
-                    if re.fullmatch(rf"{group}-s\d{tag}{suffix}", f.stem)]
+        for tag in tags:
+            runs = [load(f.name) for f in sorted(HERE.glob(f"{group}-s*{tag}.json")) if tag and re.fullmatch(rf"{group}-s\d{tag}", f.stem)]
             mean = lambda key: np.mean([r[key]["mean"] for r in runs])
             cells.append(f"{mean('policy'):.3f} ({len(runs)} seeds; heuristic {mean('heuristic'):.3f})" if runs else "")
         if any(cells):
