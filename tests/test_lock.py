@@ -24,11 +24,13 @@ def race(first, second, delay, cwd):
 
 
 def one_refused(results, folder):
+    """One command ran; the other refused in one line naming the folder: in use, or (had the first already
+    finished) holding a run, or finished."""
     codes = sorted(code for code, _ in results)
     assert codes == [0, 2], results
     refused = next(err for code, err in results if code == 2).strip().splitlines()
     assert len(refused) == 1 and str(folder) in refused[0] and "Traceback" not in refused[0], refused
-    assert "in use by another process (pid" in refused[0] or "already holds a run" in refused[0], refused
+    assert any(why in refused[0] for why in ("in use by another process (pid", "already holds a run", "has finished")), refused
 
 
 @pytest.mark.parametrize("delay", [0.0, 0.4, 1.5])
@@ -47,7 +49,7 @@ def test_two_trainings_of_one_folder_leave_one_whole_run(tmp_path, delay, seeds)
 @pytest.mark.parametrize("delay", [0.0, 0.8])
 def test_two_resumes_of_one_folder_extend_it_once(tmp_path, delay):
     assert start(TINY + ["--generations", "1", "--out", "run"], tmp_path).wait(timeout=300) == 0
-    resume = ["train", "--resume", "--out", "run", "--generations", "3", "--quiet"]
+    resume = ["train", "--resume", "--out", "run", "--generations", "12", "--quiet"]
     one_refused(race(resume, resume, delay, tmp_path), "run")
     log = [json.loads(line)["generation"] for line in (tmp_path / "run" / "log.jsonl").read_text().splitlines()]
-    assert log == [0, 1, 2]
+    assert log == list(range(12))
