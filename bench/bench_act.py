@@ -12,7 +12,6 @@ action on 256 tasks (what `act` costs against evaluating in bulk).
 from __future__ import annotations
 
 import argparse
-import json
 import time
 
 import numpy as np
