@@ -204,11 +204,14 @@ def closed_loop_headline() -> str:
     rows = ["| closed loop: tasks, actions | CNN `closed-loop-one-step-warm-s*` | traced `closed-loop-traced-shift[-world]-s*` | "
             "16 checks `-shift-k16-s*` | heuristic, iterated |", "|---|---|---|---|---|"]
     for kind, suffix, what in (("", "", "one-step, 4"), ("", "-two-step", "two-step, 6"), ("", "-random", "random goals (order-free), 10"),
-                               ("-world", "-on-mujoco", "the cable, one-step, 4 (traced: checked on the cable)")):
+                               ("-world", "-on-mujoco", "the cable, one-step, 4 (traced: checked on the cable)"),
+                               ("", "-cable-fitted-margin-random", "the cable, random goals, 10 (fitted model, margin 0.02)"),
+                               ("", "-cable-fitted-margin-shapes", "the cable, named shapes, 10 (the same)")):
         cnn, _ = pooled_mean(rf"closed-loop-one-step-warm-s\d{suffix}") if suffix in ("", "-on-mujoco") else ("", None)
         traced = [pooled_mean(rf"{group}{kind}-s\d{suffix}") for group in groups]
-        if traced[0][1] is not None:
-            rows.append(f"| {what} | {cnn} | " + " | ".join(f"**{mean}**" if mean else "" for mean, _ in traced) + f" | {traced[0][1]:.3f} |")
+        heuristic = next((h for _, h in traced if h is not None), None)
+        if heuristic is not None:
+            rows.append(f"| {what} | {cnn} | " + " | ".join(f"**{mean}**" if mean else "" for mean, _ in traced) + f" | {heuristic:.3f} |")
     return "\n".join(rows)
 
 
