@@ -21,6 +21,7 @@ them (the evaluator does; `Policy.act` does not). The evaluator's episode loop a
 
 from __future__ import annotations
 
+import abc
 import dataclasses
 
 import numpy as np
@@ -81,7 +82,7 @@ class StopRule:
         return self.active
 
 
-class Actor:
+class Actor(abc.ABC):
     """Base: kernels per layer (P, out, in, k, k), the policy's options, the backend it acts on."""
 
     def __init__(self, kernels: list, policy: PolicyConfig, backend, *, device: str = "cpu"):
@@ -92,9 +93,9 @@ class Actor:
         """What the actor keeps of the goal rasters (T, R, R) for an episode."""
         return Goal(goal_view)
 
+    @abc.abstractmethod
     def act(self, views: np.ndarray, goal: Goal, *, states: np.ndarray | None = None, keep_maps: bool = False) -> Decision:
         """Actions for views (P, T, R, R) or (T, R, R) shared by the P players; states (P*T, n, 2) when known."""
-        raise NotImplementedError
 
     def _forward(self, maps: np.ndarray, logits: bool = False) -> torch.Tensor:
         return cnn_forward(self.kernels, maps, device=self.device, activation=self.policy.activation, logits=logits)
@@ -113,16 +114,16 @@ class CNNActor(Actor):
         masks = (seen if policy.pick_on_thread else None,
                  np.broadcast_to(goal.view, (P, T, R, R)).reshape(P * T, R, R) if policy.place_on_goal else None)
         pick, place = argmax_cells(flat, *masks)
-        node = None if states is None else snap_pick(states, cell_to_point(pick // R, pick % R, R), SNAP_RADIUS)
+        node = None if states is None else snap_pick(states, centres(pick, R), SNAP_RADIUS)
         if pick_input is not None:  # the place map again, now seeing the grasped point's cell
             held = np.ones(P * T, bool) if node is None else node >= 0
-            grasped = cell_to_point(pick // R, pick % R, R) if node is None else states[np.arange(P * T), np.maximum(node, 0)]
+            grasped = centres(pick, R) if node is None else states[np.arange(P * T), np.maximum(node, 0)]
             flat = _place_after_pick(flat.cpu().numpy(), self.kernels[0][:, 1, pick_input], grasped, held)
             pick, place = argmax_cells(flat, *masks)
             if keep_maps:  # maps as without the pick map: softmaxed
                 flat = torch.softmax(torch.as_tensor(flat).reshape(P * T, 2, R * R), dim=-1).reshape(P * T, 2, R, R)
         kept = flat.cpu().numpy() if keep_maps else None  # softmaxed maps, (P*T, 2, R, R) float32
-        return Decision(pick, cell_to_point(place // R, place % R, R), np.ones(P * T, bool), node, kept)
+        return Decision(pick, centres(place, R), np.ones(P * T, bool), node, kept)
 
 
 class TracedActor(Actor):
@@ -143,7 +144,7 @@ class TracedActor(Actor):
         node = None
         if states is not None:
             node = np.full(len(pick), -1)
-            node[acts] = snap_pick(states[acts], cell_to_point(pick[acts] // R, pick[acts] % R, R), SNAP_RADIUS)
+            node[acts] = snap_pick(states[acts], centres(pick[acts], R), SNAP_RADIUS)
         maps = _action_maps(pick, place, acts if node is None else node >= 0, R) if keep_maps else None
         return Decision(np.maximum(pick, 0), place, acts, node, maps)
 
@@ -154,6 +155,11 @@ def make_actor(kernels: list, policy: PolicyConfig, backend, *, device: str = "c
     if pick_input and len(kernels) != 1:
         raise ValueError(f"the pick input map needs a one-layer CNN, got {len(kernels)} layers")
     return (TracedActor if policy.checks else CNNActor)(kernels, policy, backend, device=device)
+
+
+def centres(cells: np.ndarray, R: int) -> np.ndarray:
+    """The centres of flat cells (row * R + col): (B,) -> (B, 2)."""
+    return cell_to_point(cells // R, cells % R, R)
 
 
 def _place_after_pick(logits: np.ndarray, kernels: np.ndarray, grasped: np.ndarray, held: np.ndarray) -> np.ndarray:
@@ -183,9 +189,9 @@ def counterparts(fractions: np.ndarray, goal_lines: np.ndarray) -> tuple[np.ndar
     R, n, on = fractions.shape[-1], goal_lines.shape[-2], fractions >= 0
     point = np.where(on, np.rint(fractions * (n - 1)), 0).astype(np.int64)
     cells, goal = np.nonzero(on), np.broadcast_to(goal_lines, (*point.shape[:-2], n, 2))
-    centres, shifts = cell_to_point(cells[-2], cells[-1], R), np.zeros((2, *point.shape))
+    at, shifts = cell_to_point(cells[-2], cells[-1], R), np.zeros((2, *point.shape))
     for way, index in enumerate((point[cells], n - 1 - point[cells])):
-        shifts[way][cells] = np.linalg.norm(centres - goal[(*cells[:-2], index)], axis=-1) / 2.0
+        shifts[way][cells] = np.linalg.norm(at - goal[(*cells[:-2], index)], axis=-1) / 2.0
     return point, shifts
 
 
@@ -290,11 +296,10 @@ class Action:
 class Episode:
     """A policy acting towards fixed goals, one action per `act`, keeping its stop rule's memory.
 
-    goal: binary rasters (R, R) for one episode or (B, R, R) for a batch (uint8, bool or floats in
-    [0, 1]). Once an episode's `stop` is set it stays set."""
+    view: the goal, binary rasters (R, R) for one episode or (B, R, R) for a batch as `rasters` gives them
+    (`Policy.episode` makes one). Once an episode's `stop` is set it stays set."""
 
-    def __init__(self, actor: Actor, goal):
-        view = rasters(goal, "goal")
+    def __init__(self, actor: Actor, view: np.ndarray):
         self.single = view.ndim == 2
         self.actor, self.view = actor, view.reshape(-1, *view.shape[-2:])
         self._goal = actor.goal(self.view)
@@ -313,8 +318,7 @@ class Episode:
         decision = self.actor.act(view, self._goal, keep_maps=maps)
         self.stopped |= ~active | ~decision.acts
         R = view.shape[-1]
-        pick_cell = np.stack([decision.pick // R, decision.pick % R], axis=-1)
-        pick = cell_to_point(pick_cell[:, 0], pick_cell[:, 1], R)
+        pick_cell, pick = np.stack([decision.pick // R, decision.pick % R], axis=-1), centres(decision.pick, R)
         place_cell = np.stack(point_to_cell(decision.place, R), axis=-1)
         one = (lambda a: a[0]) if self.single else (lambda a: a)
         return Action(one(pick), one(decision.place.copy()), one(pick_cell), one(place_cell),

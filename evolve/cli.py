@@ -227,10 +227,7 @@ def solve(args: argparse.Namespace) -> None:
 
 def _solve_json(solution, specs: dict, seed: int) -> dict:
     return {"policy": solution.policy, "backend": solution.backend, **specs, "seed": seed, "score": "order-free",
-            "actions": [{"pick": a.pick.tolist(), "place": a.place.tolist(), "pick_cell": a.pick_cell.tolist(),
-                         "place_cell": a.place_cell.tolist(), "node": int(node), "score": float(score)}
-                        for a, node, score in zip(solution.actions, solution.nodes, solution.scores)],
-            "final": solution.final, "stopped": solution.stopped, "heuristic": solution.heuristic}
+            "actions": solution.steps(), "final": solution.final, "stopped": solution.stopped, "heuristic": solution.heuristic}
 
 
 def _solve_text(solution, described: dict, actions: int, args) -> str:

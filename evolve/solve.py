@@ -68,15 +68,19 @@ class Solution:
         """The episode's score: 1.0 (unchanged) when no action was taken."""
         return float(self.scores[-1]) if len(self.scores) else 1.0
 
+    def steps(self, *, states: bool = False) -> list[dict]:
+        """Each action as JSON: pick, place, their cells, the grasped node, the score after it (and the state)."""
+        return [{"pick": a.pick.tolist(), "place": a.place.tolist(), "pick_cell": a.pick_cell.tolist(),
+                 "place_cell": a.place_cell.tolist(), "node": int(node), "score": float(score),
+                 **({"state": state.tolist()} if states else {})}
+                for a, node, score, state in zip(self.actions, self.nodes, self.scores, self.states[1:])]
+
     def to_record(self, *, specs: dict, seed: int, limit: int, digest: str, options: dict) -> dict:
         """The episode as a JSON-ready record, sealed by the digest of its content."""
-        steps = [{"pick": a.pick.tolist(), "place": a.place.tolist(), "pick_cell": a.pick_cell.tolist(),
-                  "place_cell": a.place_cell.tolist(), "node": int(node), "score": float(score), "state": state.tolist()}
-                 for a, node, score, state in zip(self.actions, self.nodes, self.scores, self.states[1:])]
         record = {"format": FORMAT, "policy": self.policy, "policy_digest": digest, "backend": self.backend,
                   "backend_options": options, "start_spec": specs["start"], "goal_spec": specs["goal"], "seed": seed,
                   "actions": limit, "score": "order-free", "start": self.start.tolist(), "goal": self.goal.tolist(),
-                  "steps": steps, "stopped": self.stopped, "final": self.final, "heuristic": self.heuristic,
+                  "steps": self.steps(states=True), "stopped": self.stopped, "final": self.final, "heuristic": self.heuristic,
                   "commit": commit()}
         return {**record, "digest": _digest(record)}
 
@@ -96,7 +100,9 @@ def solve(policy, backend: Backend, start: np.ndarray, goal: np.ndarray, *, acti
             break
         node = int(snap_pick(state, action.pick))
         state = backend.apply(state[None], np.array([node]), action.place[None])[0]
-        taken.append(action), nodes.append(node), states.append(state)
+        taken.append(action)
+        nodes.append(node)
+        states.append(state)
         scores.append(float(task_score(state, start, goal, order_free=True)))
     beside = None
     if heuristic:
@@ -140,15 +146,12 @@ def check_replayable(record: dict, path, policy) -> None:
 
 def compare(record: dict, solution: Solution, path) -> None:
     """ReplayError at the first number of `solution` that differs from the record's."""
-    steps = record["steps"]
-    if len(steps) != len(solution.actions) or record["stopped"] != solution.stopped:
-        raise ReplayError(f"--replay {path}: replayed {len(solution.actions)} actions, the record holds {len(steps)}")
-    for k, (step, action, node, score, state) in enumerate(zip(steps, solution.actions, solution.nodes, solution.scores,
-                                                                 solution.states[1:])):
-        same = (step["pick"] == action.pick.tolist() and step["place"] == action.place.tolist() and step["node"] == node
-                and step["score"] == float(score) and step["state"] == state.tolist())
-        if not same:
-            raise ReplayError(f"--replay {path}: action {k + 1} differs from the record")
+    steps, replayed = record["steps"], solution.steps(states=True)
+    if len(steps) != len(replayed) or record["stopped"] != solution.stopped:
+        raise ReplayError(f"--replay {path}: replayed {len(replayed)} actions, the record holds {len(steps)}")
+    differs = next((k for k, (a, b) in enumerate(zip(steps, replayed)) if a != b), None)
+    if differs is not None:
+        raise ReplayError(f"--replay {path}: action {differs + 1} differs from the record")
     if record["heuristic"] != solution.heuristic:
         raise ReplayError(f"--replay {path}: the heuristic's score differs from the record")
 

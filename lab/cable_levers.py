@@ -15,6 +15,7 @@ from __future__ import annotations
 import dataclasses
 import sys
 import time
+from pathlib import Path
 
 from evolve import shelf
 from evolve.run import config_evaluator, stream
@@ -58,7 +59,7 @@ def main(argv: list[str] | None = None) -> int:
                      "actions": float(rollout.taken[0].mean()), "failed": int(rollout.failed),
                      "seconds": round(time.perf_counter() - began, 1)})
         print(f"{name}: {rows[-1]['mean']:.3f} (after each action {' '.join(f'{v:.3f}' for v in rows[-1]['per_action'])})", flush=True)
-    out = args.out or shelf.HERE.parent.parent / "results" / "cable-levers.json"
+    out = args.out or Path(__file__).resolve().parent.parent / "results" / "cable-levers.json"
     write_json(out, {"command": "python -m lab.cable_levers " + " ".join(argv if argv is not None else sys.argv[1:]),
                      "policy": args.policy, "tasks": args.tasks, "seed": args.seed, "actions": 4, "score": "paper", "rows": rows})
     print(f"wrote {out}")

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from mjthread import validate
-from mjthread.geometry import RESOLUTION, cell_to_point
+from mjthread.geometry import RESOLUTION, cell_to_point, point_to_cell
 from mjthread.trace import Trace
 
 MAX_SIDE = 4096
@@ -48,7 +48,7 @@ def read_image(path: str | os.PathLike, *, resolution: int = RESOLUTION, thresho
     resolution = validate.integer(resolution, "resolution", 8, 1024)
     threshold = validate.number(threshold, "threshold", 0.0, 1.0)
     validate.choice(thread, "thread", THREAD_SIDES)
-    ink = _ink(_grey(path), threshold, thread, path)
+    ink = _ink(_grey(path), threshold, thread)
     cover = _pool(ink, resolution)
     raster = (cover > 0) & (cover >= COVER * cover.max())
     if not raster.any():
@@ -142,7 +142,7 @@ def _grey(path) -> np.ndarray:
     return colour @ np.array([0.299, 0.587, 0.114]) if colour.shape[-1] == 3 else colour[..., 0]
 
 
-def _ink(grey: np.ndarray, threshold: float, thread: str, path) -> np.ndarray:
+def _ink(grey: np.ndarray, threshold: float, thread: str) -> np.ndarray:
     """Thread pixels, (H, W) bool."""
     dark = grey < threshold
     if thread == "auto":
@@ -156,9 +156,10 @@ def _pool(ink: np.ndarray, resolution: int) -> np.ndarray:
     H, W = ink.shape
     total = np.zeros((H + 1, W + 1))
     total[1:, 1:] = ink.cumsum(0).cumsum(1)
-    edges = lambda size: (np.floor(np.arange(resolution) * size / resolution).astype(int),
-                          np.maximum(np.floor(np.arange(resolution) * size / resolution).astype(int) + 1,
-                                     np.ceil(np.arange(1, resolution + 1) * size / resolution).astype(int)))
+    def edges(size):
+        low = np.floor(np.arange(resolution) * size / resolution).astype(int)
+        return low, np.maximum(low + 1, np.ceil(np.arange(1, resolution + 1) * size / resolution).astype(int))
+
     (r0, r1), (c0, c1) = edges(H), edges(W)
     area = (r1 - r0)[:, None] * (c1 - c0)[None]
     return (total[r1][:, c1] - total[r0][:, c1] - total[r1][:, c0] + total[r0][:, c0]) / area
@@ -217,9 +218,7 @@ def _reach(line: np.ndarray, ink: np.ndarray, half_width: float) -> np.ndarray:
     for end, inner in ((line[0], line[min(4, len(line) - 1)]), (line[-1], line[max(-5, -len(line))])):
         way = (end - inner) / max(np.linalg.norm(end - inner), 1e-12)
         steps = end + way * (cell / 4) * np.arange(1, 4 * R)[:, None]
-        cols, rows = np.floor((steps[:, 0] + 1) / cell).astype(int), np.floor((1 - steps[:, 1]) / cell).astype(int)
-        inside = (rows >= 0) & (rows < R) & (cols >= 0) & (cols < R)
-        inside[inside] &= ink[rows[inside], cols[inside]] != 0
+        inside = (np.abs(steps) < 1.0).all(axis=1) & (ink[point_to_cell(steps, R)] != 0)
         out = int(np.argmin(inside)) if not inside.all() else len(inside)  # the first step off the stroke
         ends.append(end + way * max(0.0, out * cell / 4 - half_width * cell))
     return np.concatenate([ends[:1], line, ends[1:]])

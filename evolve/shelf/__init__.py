@@ -22,7 +22,6 @@ from evolve.actors import Action, Actor, Episode, make_actor, rasters
 from evolve.config import TrainConfig
 from evolve.ensemble import Ensemble, population_kernels
 from evolve.paint import PaintCache
-from evolve.policy import PolicyConfig
 from evolve.run import SUMMARY_KEYS, Run, config_backend, evaluate, machines, recorded_environment
 from mjthread import Backend, provenance as records, validate
 from mjthread.files import read_json, write_text
@@ -114,9 +113,8 @@ class Policy:
         """This traced policy with its checks predicting on `model` and acting above `margin` (`PolicyConfig`),
         where given; ValueError naming a bad one."""
         changes = {k: v for k, v in (("model", model), ("margin", margin)) if v is not None}
-        policy = {**self.config.policy, **changes}
-        PolicyConfig(**policy)  # one error naming the option
-        return dataclasses.replace(self, config=dataclasses.replace(self.config, policy=policy))
+        config = dataclasses.replace(self.config, policy={**self.config.policy, **changes})  # checked there
+        return dataclasses.replace(self, config=config)
 
     def backend(self, name: str | None = None) -> Backend:
         """The backend of the recorded evaluation (else the training one), or another one by name."""
