@@ -177,7 +177,7 @@ direct: $(STAMP)
 # then the study of drawn goals on both backends (results/drawn-goals*.json).
 solve-example: $(STAMP)
 	$(PY) -m lab.drawn --example docs/drawn-goal.png
-	$(VENV)/bin/evolve solve --policy closed-loop-traced-shift-k16-s0 --start random --goal docs/drawn-goal.png --seed 2 --out docs/solve.gif
+	$(VENV)/bin/evolve solve --policy closed-loop-traced-shift-k16-s0 --start random --goal docs/drawn-goal.png --seed 2 --out docs/solve.gif --record results/solve-example.json
 	$(PY) -m lab.drawn --drawings 64 --policies closed-loop-traced-shift-k16-s0 closed-loop-traced-shift-k16-s1 \
 	  closed-loop-traced-shift-k16-s2 closed-loop-traced-shift-s0 closed-loop-one-step-warm-s0
 	$(PY) -m lab.drawn --drawings 16 --backend mujoco --policies closed-loop-traced-shift-world-s0 closed-loop-traced-shift-k16-s0
