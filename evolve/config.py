@@ -12,6 +12,7 @@ from evolve.ensemble import Architecture
 from evolve.ga import GAConfig
 from evolve.lamarck import LamarckConfig
 from evolve.policy import PolicyConfig
+from mjthread.files import regular_file
 from evolve.presets import CLOSED_LOOP, HEURISTIC_RANKS, IMPROVED, IMPROVED_ONE_STEP, PRESETS, ConfigError, preset  # noqa: F401
 from mjthread import validate
 from mjthread.backends import BACKENDS, check_options
@@ -217,7 +218,7 @@ def load_toml(path: str | Path) -> dict:
     if path.suffix.lower() not in (".toml", ".json"):
         raise ConfigError(f"config file {path}: expected a .toml file (or a run's config.json)")
     try:
-        with open(path, "rb") as f:
+        with open(regular_file(path, "config file ", ConfigError), "rb") as f:
             if path.suffix.lower() == ".json":
                 data = json.load(f)
             else:
@@ -228,6 +229,8 @@ def load_toml(path: str | Path) -> dict:
         raise ConfigError(f"config file {path}: not valid TOML: {exc}") from None
     except (json.JSONDecodeError, UnicodeDecodeError) as exc:
         raise ConfigError(f"config file {path}: not valid JSON: {exc}") from None
+    except RecursionError:
+        raise ConfigError(f"config file {path}: nested too deeply to be read") from None
     if not isinstance(data, dict):
         raise ConfigError(f"config file {path}: expected a table of settings")
     return data

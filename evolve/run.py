@@ -23,6 +23,7 @@ import json
 import os
 import sys
 import time
+import uuid
 from pathlib import Path
 
 import numpy as np
@@ -38,7 +39,7 @@ from evolve.ga import next_generation, rank
 from evolve.lamarck import tune_population
 from evolve.threads import ThreadGovernor
 from mjthread import Backend, make_backend, make_tasks, provenance, validate
-from mjthread.files import read_json, write_json, write_npz, write_text
+from mjthread.files import read_json, regular_file, write_json, write_npz, write_text
 
 LOG_KEYS = ("generation", "best", "mean", "median", "worst", "seconds")
 """Numeric fields every log.jsonl line holds."""
@@ -73,8 +74,10 @@ def stream(seed: int, name: str) -> np.random.Generator:
 class Run:
     """One run folder. `Run.create` starts a new one, `Run.open` an existing one."""
 
-    def __init__(self, folder: Path, config: TrainConfig):
-        self.folder = Path(folder)
+    def __init__(self, folder: str | Path, config: TrainConfig):
+        if not isinstance(config, TrainConfig):
+            raise RunError(f"config must be a TrainConfig (TrainConfig.from_dict makes one), got {type(config).__name__}")
+        self.folder = _folder(folder)
         self.config = config
 
     @classmethod
@@ -88,7 +91,7 @@ class Run:
         if folder.exists() and not folder.is_dir():
             raise RunError(f"--out {folder} is a file, not a folder")
         check_runnable(config)
-        environment_record = environment()
+        environment_record = {"run_id": uuid.uuid4().hex, **environment()}
         try:
             folder.mkdir(parents=True, exist_ok=True)
         except OSError as exc:
@@ -116,6 +119,23 @@ class Run:
 
     # ---- files -------------------------------------------------------------------------
 
+    @functools.cached_property
+    def identity(self) -> str | None:
+        """The run's identity (environment.json's run_id, made with the folder), which its checkpoint, log
+        lines and final.json carry; None for a folder made before runs had one."""
+        return recorded_environment(self.folder).get("run_id")
+
+    def _same_run(self, record: dict, path: Path) -> None:
+        """RunError unless `record` (of `path`) carries this run's identity (or either has none)."""
+        theirs = record.get("run_id") if isinstance(record, dict) else None
+        if theirs is not None and self.identity is not None and theirs != self.identity:
+            raise RunError(f"{path} belongs to another run (run_id {str(theirs)[:80]!r}, "
+                           f"this folder's is {self.identity!r} in {self.folder / 'environment.json'})")
+
+    def _stamp(self) -> dict:
+        """The identity field every file of this run carries ({} for a folder without one)."""
+        return {"run_id": self.identity} if self.identity else {}
+
     def checkpoint(self) -> dict | None:
         """The parsed checkpoint (population, rng states, generation), or None before the first."""
         path = self.folder / "checkpoint.json"
@@ -124,6 +144,7 @@ class Run:
         data = _read_json(path)
         if not isinstance(data, dict) or data.get("format") != CHECKPOINT_FORMAT:
             raise RunError(f"{path} is not an evolve checkpoint")
+        self._same_run(data, path)
         try:  # through TrainConfig, so that fields added since the checkpoint was written take their defaults
             theirs = TrainConfig.from_dict(data["config"]).to_dict() if isinstance(data.get("config"), dict) else None
         except ValueError:
@@ -157,12 +178,12 @@ class Run:
     def best(self) -> Ensemble:
         """The best ensemble saved so far (best.json, else the checkpoint's elite)."""
         path = self.folder / "best.json"
-        if path.exists() and not path.is_file():
-            raise RunError(f"{path} is not a regular file")
-        if path.is_file():
+        if path.exists() or path.is_symlink():
             try:
-                return Ensemble.from_json(path.read_text())
-            except ValueError as exc:
+                return Ensemble.from_json(regular_file(path, error=RunError).read_text())
+            except RunError:
+                raise
+            except (ValueError, OSError) as exc:
                 raise RunError(f"{path}: {exc}") from None
         state = self.checkpoint()
         if state is None:
@@ -177,7 +198,7 @@ class Run:
             return []
         entries = []
         try:
-            lines = path.read_text().splitlines()
+            lines = regular_file(path, error=RunError).read_text().splitlines()
         except (OSError, UnicodeDecodeError) as exc:
             raise RunError(f"cannot read {path}: {exc}") from None
         for number, line in enumerate(lines, 1):
@@ -187,6 +208,7 @@ class Run:
                 entry = json.loads(line)
             except json.JSONDecodeError as exc:
                 raise RunError(f"{path} line {number} is corrupt: {exc}") from None
+            self._same_run(entry, path)
             if not isinstance(entry, dict) or not all(isinstance(entry.get(k), (int, float)) and not isinstance(entry.get(k), bool)
                                                        and np.isfinite(entry[k]) for k in LOG_KEYS) or entry["generation"] != len(entries):
                 raise RunError(f"{path} line {number} is not generation {len(entries)}'s entry (finite {', '.join(LOG_KEYS)})")
@@ -202,7 +224,7 @@ class Run:
             return
         k = arch.kernel_size_at(self.config.resolution)
         try:
-            with np.load(path, allow_pickle=False) as data:
+            with np.load(regular_file(path, error=RunError), allow_pickle=False) as data:
                 shapes = {name: (data[name].shape, data[name].dtype.kind == "f" and bool(np.isfinite(data[name]).all())) for name in data.files}
         except (OSError, ValueError, EOFError, TypeError) as exc:
             raise RunError(f"{path} is corrupt (not an .npz of arrays): {exc}") from None
@@ -215,6 +237,7 @@ class Run:
         if not path.exists():
             return None
         data, cfg = _read_json(path), self.config
+        self._same_run(data, path)
         try:
             provenance.evaluation(data, data["scores"], SUMMARY_KEYS, required=("tasks", "policy", "backend", "moves"), scored=True)
             validate.agrees({"goals": "moves", "actions": 0, **data}, {k: getattr(cfg, k) for k in ("backend", "moves", "goals", "actions")}, "config.json")
@@ -352,7 +375,7 @@ class Run:
             seconds = time.perf_counter() - began
             serial = {"tasks": drawn - began, "breed": seconds - (played - began)}  # in this process, whatever the executor
             entry = {
-                "generation": generation, "best": float(fitness.min()), "mean": float(fitness.mean()),
+                **self._stamp(), "generation": generation, "best": float(fitness.min()), "mean": float(fitness.mean()),
                 "median": float(np.median(fitness)), "worst": float(fitness.max()), "seconds": round(seconds, 3),
                 "timings": {**{k: round(v, 3) for k, v in rollout.timings.items()}, **{k: round(v, 3) for k, v in serial.items()},
                             "serial_share": round(sum(serial.values()) / seconds, 3) if seconds > 0 else 0.0},
@@ -370,14 +393,14 @@ class Run:
         chosen, selection = population[0], None
         if cfg.select_tasks:
             chosen, selection = self._select(champions, backend, executor)
-            self._write_best(chosen)
             _progress(out, f"chose the champion of generation {selection['chosen_generation']} of "
                            f"{len(selection['candidates'])} on {cfg.select_tasks} held-out tasks")
+        self._write_best(chosen)  # again: a resume after a kill here finds best.json whole, whatever became of it
         final = evaluate(cfg, chosen, backend, tasks=cfg.eval_tasks, seed=cfg.seed, compare=population[0] if selection else None)
         if selection:
             final["selection"] = {**selection, "last_best": final.pop("compare")}
         final["training_seconds"] = round(sum(e["seconds"] for e in log), 1)
-        write_json(self.folder / "final.json", final)
+        write_json(self.folder / "final.json", {**self._stamp(), **final})
         _progress(out, format_evaluation(final))
         return final
 
@@ -427,7 +450,7 @@ class Run:
         write_text(self.folder / "log.jsonl", "".join(json.dumps(entry) + "\n" for entry in log))
         self._write_best(population[0])
         write_json(self.folder / "checkpoint.json", {
-            "format": CHECKPOINT_FORMAT, "generation": generation, "config": self.config.to_dict(),
+            "format": CHECKPOINT_FORMAT, **self._stamp(), "generation": generation, "config": self.config.to_dict(),
             "rng": {name: g.bit_generator.state for name, g in generators.items()},
             "cppns": cppns, "population": slots, "memory": memory.tolist(),
             **({"champions": hall} if champions else {}),
@@ -595,11 +618,27 @@ def _summary(scores: np.ndarray) -> dict:
 
 
 def _generator(state: dict) -> np.random.Generator:
-    if state.get("bit_generator") not in ("PCG64", "PCG64DXSM", "Philox", "SFC64", "MT19937"):
-        raise ValueError(f"unknown bit generator {state.get('bit_generator')!r}")
+    if state.get("bit_generator") != "PCG64":  # what `stream` makes
+        raise ValueError(f"unknown bit generator {state.get('bit_generator')!r} (a run's streams are PCG64)")
+    if not _integers({k: v for k, v in state.items() if k != "bit_generator"}) or state.get("has_uint32", 0) not in (0, 1):
+        raise ValueError("a random generator's state must hold integers only (has_uint32 0 or 1)")
     bit_generator = getattr(np.random, state["bit_generator"])()
-    bit_generator.state = state
+    try:
+        bit_generator.state = state
+    except (OverflowError, TypeError, ValueError, KeyError) as exc:
+        raise ValueError(f"a random generator's state is not one numpy can hold: {exc}") from None
+    if bit_generator.state != state:  # numpy wraps out-of-range and truncates fractional numbers silently
+        raise ValueError("a random generator's state is out of range or not made of integers")
     return np.random.Generator(bit_generator)
+
+
+def _integers(value) -> bool:
+    """Whether every leaf of a generator state (dicts and lists) is an int, not a bool."""
+    if isinstance(value, dict):
+        return all(_integers(v) for v in value.values())
+    if isinstance(value, list):
+        return all(_integers(v) for v in value)
+    return isinstance(value, int) and not isinstance(value, bool)
 
 
 def _folder(folder) -> Path:

@@ -1,7 +1,8 @@
 """Atomic file output: write to a temporary file beside the target, then rename over it.
 
 A crash or a full disk leaves either the old file or the new one, never half of either.
-JSON input: `read_json`, whose errors are one line naming the file.
+Input: `regular_file` checks that a path is a regular file before it is opened (a FIFO or a device would
+hang the read); `read_json`, whose errors are one line naming the file.
 """
 
 from __future__ import annotations
@@ -48,14 +49,24 @@ def atomic_path(path: str | os.PathLike, suffix: str | None = None):
         raise
 
 
+def regular_file(path: str | os.PathLike, what: str = "", error: type = ValueError) -> Path:
+    """`path` as a Path once it is known to be a regular file; else `error` in one line naming it after
+    `what` (e.g. "policy file "): missing, unreadable, or a folder, FIFO or device."""
+    try:
+        mode = Path(path).stat().st_mode
+    except OSError as exc:
+        raise error(f"cannot read {what}{path}: {exc.strerror or exc}") from None
+    if not stat.S_ISREG(mode):
+        raise error(f"cannot read {what}{path}: not a regular file")
+    return Path(path)
+
+
 def read_json(path: str | os.PathLike, what: str = "", error: type = ValueError):
     """The JSON document in `path`; `error` (a ValueError) in one line naming the file, after
-    `what` (e.g. "policy file "), when it cannot be read, is not a regular file (a FIFO would
-    hang the read), is not JSON or is nested too deeply to parse."""
+    `what` (e.g. "policy file "), when it cannot be read, is not a regular file (`regular_file`),
+    is not JSON or is nested too deeply to parse."""
     try:
-        if not stat.S_ISREG(Path(path).stat().st_mode):
-            raise error(f"cannot read {what}{path}: not a regular file")
-        return json.loads(Path(path).read_text())
+        return json.loads(regular_file(path, what, error).read_text())
     except OSError as exc:
         raise error(f"cannot read {what}{path}: {exc.strerror or exc}") from None
     except (json.JSONDecodeError, UnicodeDecodeError) as exc:

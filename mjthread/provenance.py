@@ -77,7 +77,7 @@ def _count(value) -> bool:
 
 FIELDS = {
     **dict.fromkeys(("started", "mjthread", "git_commit", "commit", "python", "platform", "cpu", "numpy", "mujoco",
-                     "dm_control", "torch", "run", "results"), ("text or null", lambda v: v is None or isinstance(v, str))),
+                     "dm_control", "torch", "run", "run_id", "results"), ("text or null", lambda v: v is None or isinstance(v, str))),
     **dict.fromkeys(("command", "machines"), ("a list of text or null", _texts)),
     **dict.fromkeys(("cpus", "torch_threads", "generation"), ("an integer >= 0 or null", _count)),
     "threads_follow_load": ("true, false or null", lambda v: v is None or isinstance(v, bool)),

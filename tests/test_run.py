@@ -25,7 +25,7 @@ def assert_same_run(a, b):
     fa, fb = read(a.folder), read(b.folder)
     assert json.loads(fa["checkpoint.json"])["population"] == json.loads(fb["checkpoint.json"])["population"]
     assert fa["best.json"] == fb["best.json"] and fa["best_kernels.npz"] == fb["best_kernels.npz"]
-    strip = lambda log: [{k: v for k, v in json.loads(line).items() if k not in ("seconds", "timings")} for line in log.splitlines()]
+    strip = lambda log: [{k: v for k, v in json.loads(line).items() if k not in ("seconds", "timings", "run_id")} for line in log.splitlines()]
     assert strip(fa["log.jsonl"]) == strip(fb["log.jsonl"])
     final = [json.loads((r.folder / "final.json").read_text()) for r in (a, b)]
     assert final[0]["policy"] == final[1]["policy"] and final[0]["random"] == final[1]["random"]
@@ -181,6 +181,56 @@ def test_corrupt_or_foreign_checkpoint_is_refused_without_overwriting(tmp_path, 
     (run.folder / "checkpoint.json").write_text("{not json")
     assert main(["train", "--out", str(run.folder), "--resume", "--quiet"]) == 2
     assert "corrupt" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("name", ["checkpoint.json", "final.json", "log.jsonl"])
+def test_a_file_of_another_run_with_the_same_config_is_refused(tmp_path, capsys, name):
+    """Same config, same seed: only the run identity tells the two apart."""
+    run, twin = (Run.create(tmp_path / f, tiny()) for f in ("a", "b"))
+    run.train(out=None)
+    twin.train(out=None)
+    identities = {json.loads((r.folder / "checkpoint.json").read_text())["run_id"] for r in (run, twin)}
+    assert len(identities) == 2 and Run.open(run.folder).identity in identities
+    shutil.copy(twin.folder / name, run.folder / name)
+    reader = {"checkpoint.json": Run.checkpoint, "final.json": Run.final, "log.jsonl": Run.log}[name]
+    with pytest.raises(RunError, match=f"{name} belongs to another run"):
+        reader(Run.open(run.folder))
+    assert main(["shelve", str(run.folder), "--out", str(tmp_path / "shelf")]) == 2
+    assert "belongs to another run" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("change", [lambda s: s["state"].update(state=2**200), lambda s: s["state"].update(inc=-3),
+                                    lambda s: s["state"].update(state=1.5), lambda s: s["state"].update(state=True),
+                                    lambda s: s.update(has_uint32=7), lambda s: s.update(uinteger=2**40),
+                                    lambda s: s.update(bit_generator="MT19937"), lambda s: s.pop("state")])
+def test_a_generator_state_out_of_range_is_refused_not_truncated(tmp_path, capsys, change):
+    run = Run.create(tmp_path / "r", tiny(generations=1))
+    run.train(out=None)
+    path = run.folder / "checkpoint.json"
+    data = json.loads(path.read_text())
+    change(data["rng"]["ga"])
+    path.write_text(json.dumps(data))
+    with pytest.raises(RunError, match="checkpoint.json is corrupt"):
+        Run.open(run.folder).checkpoint()
+    assert main(["train", "--out", str(run.folder), "--resume", "--generations", "2", "--quiet"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "checkpoint.json is corrupt" in err[0]
+    assert json.loads(path.read_text()) == data
+
+
+def test_a_damaged_best_json_is_whole_again_after_the_final_evaluation_resumes(tmp_path, monkeypatch):
+    """Killed during the final evaluation (the last generation checkpointed) with best.json damaged since."""
+    straight = Run.create(tmp_path / "a", tiny())
+    straight.train(out=None)
+    run = Run.create(tmp_path / "b", tiny())
+    monkeypatch.setattr("evolve.run.evaluate", lambda *a, **k: (_ for _ in ()).throw(KeyboardInterrupt))
+    with pytest.raises(KeyboardInterrupt):
+        run.train(out=None)
+    monkeypatch.undo()
+    assert not (run.folder / "final.json").exists()
+    (run.folder / "best.json").write_text('{"cppns": [')
+    assert main(["train", "--out", str(run.folder), "--resume", "--quiet"]) == 0
+    assert_same_run(straight, run)
 
 
 def test_existing_run_is_not_overwritten(tmp_path):
