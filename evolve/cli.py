@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from evolve.presets import EXECUTORS, PRESETS, ConfigError
+from evolve.presets import EXECUTORS, MIN_TIMEOUT, PRESETS, ConfigError
 from mjthread import BACKENDS, validate
 from mjthread.cli import OneLineParser, bounded_float, bounded_int, output_path, positive_float, ray_address, text
 from mjthread.files import read_json
@@ -55,18 +55,15 @@ def train(args: argparse.Namespace) -> None:
                               f"pass --generations N > {done} to extend it")
         check_runnable(run.config, starting=state is None)  # a started run holds its population
         recorded_environment(run.folder)
-        if generations != run.config.generations:
-            run = Run(run.folder, dataclasses.replace(run.config, generations=generations))
-            write_json(run.folder / "config.json", run.config.to_dict())
+        extended = generations != run.config.generations
+        run = Run(run.folder, dataclasses.replace(run.config, generations=generations))
     else:
         settings = preset(args.preset) if args.preset is not None else {}
         if args.config:
             settings.update(load_toml(args.config))
         settings.update({name: getattr(args, name) for name in TRAIN_FLAGS if getattr(args, name) is not None})
         where = str(args.config) if args.config else "options"
-        if args.set:
-            TrainConfig.from_dict(settings, where=where)  # the preset, file and flags alone are sound
-        for assignment in args.set or ():
+        for assignment in args.set or ():  # the merged settings are validated once, --set last
             assign(settings, assignment)
         try:
             config = TrainConfig.from_dict(settings, where=where)
@@ -75,12 +72,14 @@ def train(args: argparse.Namespace) -> None:
         try:
             check_runnable(config)
         except ValueError as exc:
-            raise _blame(exc, args.set or [], where, strict=True) from None
+            raise _blame(exc, args.set or [], where) from None
         out = args.out or Path("runs") / f"{args.preset or 'train'}-{config.backend}-{config.moves}move-seed{config.seed}"
     executor = _executor(args, run.config if args.resume else config)  # Ray's absence stops here, before any write
     try:
         if not args.resume:
             run = Run.create(out, config)
+        elif extended:
+            write_json(run.folder / "config.json", run.config.to_dict())
         run.train(out=None if args.quiet else sys.stderr, executor=executor)
     finally:
         if executor is not None:
@@ -88,12 +87,11 @@ def train(args: argparse.Namespace) -> None:
     print(run.folder / "final.json")
 
 
-def _blame(error: Exception, assignments: list[str], where: str, strict: bool = False) -> ConfigError:
-    """The config error `error`, named by the --set KEY=VALUE that caused it (the one whose key
-    the message names, else all of them; `strict`: else none)."""
+def _blame(error: Exception, assignments: list[str], where: str) -> ConfigError:
+    """The config error `error`, named by the --set KEY=VALUE that caused it (the last one whose key
+    the message names; else the error as it is)."""
     message = str(error).removeprefix(f"{where}: ")
-    keys = [a for a in assignments if a.partition("=")[0].strip().split(".")[-1] in message]
-    culprits = keys[-1:] or ([] if strict else assignments)
+    culprits = [a for a in assignments if a.partition("=")[0].strip().split(".")[-1] in message][-1:]
     if not culprits:
         return ConfigError(str(error))
     return ConfigError(f"--set {' '.join(culprits)}: {message}")
@@ -159,13 +157,17 @@ def video(args: argparse.Namespace) -> None:
     backend = policy.backend(args.backend)
     moves = args.moves or policy.config.moves
     goals = args.goals or policy.config.goals
-    tasks = make_tasks(backend, args.tasks, moves=moves, rng=np.random.default_rng(args.seed), threshold=policy.config.threshold,
-                       goals=goals)
-    layout = VideoLayout(panel=args.panel, fps=args.fps, frames_per_move=args.frames_per_move, hold=args.hold)
-    _writable(args.out.parent)
     actions = args.actions if args.actions is not None else policy.config.actions
     if goals != "moves" and not actions:
         raise ConfigError(f"--goals {goals}: these goals are not made by moves; give --actions K")
+    layout = VideoLayout(panel=args.panel, fps=args.fps, frames_per_move=args.frames_per_move, hold=args.hold)
+    try:
+        layout.check(args.tasks, actions or moves, "--tasks, --actions or --moves, --panel, --frames-per-move, --hold")
+    except ValueError as exc:
+        raise ConfigError(str(exc)) from None
+    tasks = make_tasks(backend, args.tasks, moves=moves, rng=np.random.default_rng(args.seed), threshold=policy.config.threshold,
+                       goals=goals)
+    _writable(args.out.parent)
     count = policy_video(args.out, policy.ensemble, config_evaluator(policy.config, backend, actions), tasks, layout)
     width, height = layout.size
     print(f"wrote {args.out}: {count} frames of {width}x{height} at {args.fps:g} fps, {args.tasks} {moves}-move tasks "
@@ -208,6 +210,13 @@ def solve(args: argparse.Namespace) -> None:
         described = {k: play.describe(threads[k], specs[k]) for k in specs}
         if order_free_distance(start, goal) == 0:
             raise ConfigError("--start and --goal are the same thread: nothing to solve")
+    if args.out is not None:
+        from evolve.video import SOLVE_VIDEO
+
+        try:
+            SOLVE_VIDEO.check(1, actions, "--actions with --out")
+        except ValueError as exc:
+            raise ConfigError(str(exc)) from None
     for path in (args.out, args.record):
         if path is not None:
             _writable(path.parent)
@@ -246,10 +255,10 @@ def _solve_text(solution, described: dict, actions: int, args) -> str:
 
 
 def _solve_video(path: Path, backend, solution, name: str) -> None:
-    from evolve.video import VideoLayout, episode_frames
+    from evolve.video import SOLVE_VIDEO, episode_frames
     from mjthread.video import write_video
 
-    layout = VideoLayout(frames_per_move=20, hold=10)
+    layout = SOLVE_VIDEO
     maps = [a.maps for a in solution.actions]
     targets = np.array([a.place for a in solution.actions]).reshape(-1, 2)
     frames = episode_frames(backend, solution.goal, solution.states, solution.nodes, targets, maps, layout,
@@ -261,7 +270,7 @@ def figures(args: argparse.Namespace) -> None:
     from evolve import figures as fig
     from evolve.run import config_evaluator
     from mjthread import make_tasks
-    from mjthread.files import write_image
+    from mjthread.files import write_bytes, write_image
 
     policy = _policy(args)
     out = args.out or (Path(args.run) / "figures" if args.run is not None else Path(f"figures-{policy.name}"))
@@ -271,27 +280,24 @@ def figures(args: argparse.Namespace) -> None:
     backend = policy.backend(args.backend)
     rng = np.random.default_rng(args.seed)
     tasks = make_tasks(backend, 8, moves=config.moves, rng=rng, threshold=config.threshold)
-    _writable(out)
-    written = []
-
-    def save(name, image):
-        write_image(out / name, image)
-        written.append(name)
-
-    save("tasks.png", fig.tasks_figure(tasks))
-    save("outcomes.png", fig.outcomes_figure(ensemble, config_evaluator(config, backend), tasks.subset(slice(0, 6))))
-    save("kernels.png", fig.kernels_figure(ensemble, ensemble.architecture.kernel_size_at(config.resolution)))
+    images = {"tasks.png": fig.tasks_figure(tasks),
+              "outcomes.png": fig.outcomes_figure(ensemble, config_evaluator(config, backend), tasks.subset(slice(0, 6))),
+              "kernels.png": fig.kernels_figure(ensemble, ensemble.architecture.kernel_size_at(config.resolution))}
+    plots = {}
     if log:
-        fig.learning_curve(log, out / "learning.png")
-        written.append("learning.png")
+        plots["learning.png"] = fig.learning_curve(log)
     if policy.scores.get("policy"):
-        fig.score_distribution({**policy.evaluation, "scores": policy.scores}, out / "scores.png")
-        written.append("scores.png")
+        plots["scores.png"] = fig.score_distribution({**policy.evaluation, "scores": policy.scores})
     else:
         print(f"note: {policy.name} has no final evaluation yet (finish training first); skipped scores.png", file=sys.stderr)
     if policy.evaluation.get("policy", {}).get("per_action"):
-        fig.actions_curve(policy.evaluation, out / "actions.png")
-        written.append("actions.png")
+        plots["actions.png"] = fig.actions_curve(policy.evaluation)
+    _writable(out)  # every figure is made before the first is written
+    for name, image in images.items():
+        write_image(out / name, image)
+    for name, png in plots.items():
+        write_bytes(out / name, png)
+    written = [*images, *plots]
     print(f"wrote {', '.join(written)} to {out}")
 
 
@@ -462,7 +468,8 @@ def parser() -> argparse.ArgumentParser:
     t.add_argument("--workers", type=positive, help="worker processes or Ray workers (default: one per CPU)")
     t.add_argument("--threads", type=positive, default=1, help="torch threads per worker (default 1)")
     t.add_argument("--ray-address", type=ray_address, help="a running Ray cluster: auto or HOST:PORT (default: start a local Ray)")
-    t.add_argument("--chunk-timeout", type=positive_float, default=600.0, help="seconds before a worker's chunk is retried (default 600)")
+    t.add_argument("--chunk-timeout", type=bounded_float(MIN_TIMEOUT, 1e7), default=600.0,
+                   help=f"seconds before a worker's chunk is retried, at least {MIN_TIMEOUT:g} (default 600)")
     t.set_defaults(handler=train)
 
     e = sub.add_parser("evaluate", help="score a run's best policy on fresh tasks, with baselines")

@@ -133,6 +133,9 @@ class TrainConfig:
         if self.layers[0][0] != len(self.policy_config.inputs):
             raise ConfigError(f"layers: the first layer takes {self.layers[0][0]} maps but the policy has "
                               f"{len(self.policy_config.inputs)} inputs ({', '.join(self.policy_config.inputs)})")
+        if self.policy_config.checks and self.lamarck_config.steps:
+            raise ConfigError("lamarck.steps: Lamarckian tuning learns the CNN's pick and place cells, which the traced "
+                              "policy (policy.checks) does not play; drop one of them")
         if "pick" in self.policy_config.inputs:
             if len(self.layers) != 1:
                 raise ConfigError(f"policy.inputs: the pick map needs a one-layer CNN, but layers has {len(self.layers)}")

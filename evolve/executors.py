@@ -26,7 +26,7 @@ import numpy as np
 from evolve.ensemble import Ensemble
 from evolve.evaluate import Evaluator, Rollout
 from evolve.policy import PolicyConfig
-from evolve.presets import EXECUTORS
+from evolve.presets import EXECUTORS, MIN_TIMEOUT
 from mjthread import Tasks, make_backend, validate
 
 
@@ -175,7 +175,7 @@ class ProcessExecutor:
                     errors[k] = f"{type(exc).__name__}: {exc}" if str(exc) else type(exc).__name__
                     broken = True
             for future in late:
-                errors[pending[future]] = f"no result within {self.timeout:g} s"
+                errors[pending[future]] = f"no result within {self.timeout:g} s (--chunk-timeout)"
             for k in set(pending.values()) - set(results):
                 tries[k] += 1
                 if tries[k] > self.retries:
@@ -234,7 +234,7 @@ class RayExecutor:
                     last = f"{type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}"
             for ref in late:
                 ray.cancel(ref, force=True)
-                last = f"no result within {self.timeout:g} s"
+                last = f"no result within {self.timeout:g} s (--chunk-timeout)"
             if len(results) == len(jobs):
                 return [results[k] for k in range(len(jobs))]
         missing = [labels[k] for k in range(len(jobs)) if k not in results]
@@ -247,7 +247,8 @@ class RayExecutor:
 
 def make_executor(name: str, spec: EvaluatorSpec, *, workers: int = 1, address: str | None = None,
                   timeout: float = 600.0, retries: int = 2):
-    """The executor called `name` (one of EXECUTORS)."""
+    """The executor called `name` (one of EXECUTORS); `timeout` (>= MIN_TIMEOUT) seconds per chunk."""
+    validate.number(timeout, "--chunk-timeout", MIN_TIMEOUT, 10.0**7)
     if name == "local":
         return LocalExecutor(spec.build())
     if name == "processes":

@@ -6,14 +6,13 @@ Panels are drawn with numpy (`mjthread.render`); the two plots with matplotlib (
 
 from __future__ import annotations
 
-from pathlib import Path
+import io
 
 import numpy as np
 
 from evolve.ensemble import Ensemble
 from evolve.evaluate import Evaluator
 from mjthread import Backend, Tasks
-from mjthread.files import atomic_path
 from mjthread.render import ECHO, GOAL, START, blank, caption, draw_thread, grid, heatmap, kernel_image, task_panel
 
 PANEL = 160
@@ -72,8 +71,8 @@ def kernels_figure(ensemble: Ensemble, size: int | None = None) -> np.ndarray:
     return np.concatenate(padded, axis=1)
 
 
-def learning_curve(log: list[dict], path: Path) -> None:
-    """Best and median fitness per generation (lower is better), as a PNG."""
+def learning_curve(log: list[dict]) -> bytes:
+    """Best and median fitness per generation (lower is better): the bytes of a PNG."""
     fig, ax = _figure()
     generations = [e["generation"] + 1 for e in log]
     ax.plot(generations, [e["best"] for e in log], label="best")
@@ -82,11 +81,11 @@ def learning_curve(log: list[dict], path: Path) -> None:
     ax.set_ylabel("fitness (mean task score, lower is better)")
     ax.grid(alpha=0.3)
     ax.legend()
-    _save(fig, path)
+    return _png(fig)
 
 
-def score_distribution(final: dict, path: Path) -> None:
-    """Histogram of the final per-task scores of the policy beside the baselines it was evaluated with."""
+def score_distribution(final: dict) -> bytes:
+    """Histogram of the final per-task scores of the policy beside the baselines it was evaluated with (PNG bytes)."""
     fig, ax = _figure()
     scores = final["scores"]
     bins = np.linspace(0.0, 2.0, 41)
@@ -101,11 +100,11 @@ def score_distribution(final: dict, path: Path) -> None:
     ax.set_ylabel("tasks")
     ax.set_title(f"{final['tasks']} fresh {final['moves']}-move tasks, {final['backend']} backend")
     ax.legend()
-    _save(fig, path)
+    return _png(fig)
 
 
-def actions_curve(evaluation: dict, path: Path) -> None:
-    """A closed-loop evaluation's mean score after each action, the policy beside the baselines, as a PNG."""
+def actions_curve(evaluation: dict) -> bytes:
+    """A closed-loop evaluation's mean score after each action, the policy beside the baselines (PNG bytes)."""
     fig, ax = _figure()
     for name in ("policy", "heuristic", "random", "greedy_oracle", "envelope"):
         if isinstance(evaluation.get(name), dict) and evaluation[name].get("per_action"):
@@ -117,7 +116,7 @@ def actions_curve(evaluation: dict, path: Path) -> None:
     ax.set_title(f"{evaluation['tasks']} {evaluation.get('goals', 'moves')}-goal tasks, {evaluation['backend']} backend")
     ax.grid(alpha=0.3)
     ax.legend()
-    _save(fig, path)
+    return _png(fig)
 
 
 def _figure():
@@ -129,9 +128,10 @@ def _figure():
     return plt.subplots(figsize=PLOT_SIZE, dpi=PLOT_DPI)
 
 
-def _save(fig, path: Path) -> None:
+def _png(fig) -> bytes:
     import matplotlib.pyplot as plt
 
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, format="png", dpi=PLOT_DPI)
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png", dpi=PLOT_DPI)
     plt.close(fig)
+    return buffer.getvalue()

@@ -10,6 +10,9 @@ class ConfigError(ValueError):
 
 EXECUTORS = ("local", "processes", "ray")
 """Where generations are evaluated (`evolve.executors.make_executor`)."""
+MIN_TIMEOUT = 10.0
+"""The shortest chunk timeout of an executor, seconds: a worker's first chunk starts it (imports, the backend),
+which no shorter wait would ever see through."""
 
 IMPROVED = dict(layers=[[4, 2]],
                 policy={"inputs": ["current", "goal", "current_only", "goal_only"], "pick_on_thread": True, "place_on_goal": True})

@@ -39,9 +39,27 @@ class VideoLayout:
         """(width, height) of a frame."""
         return 3 * self.panel, self.panel + CAPTION
 
+    def frames(self, tasks: int, steps: int) -> int:
+        """The most frames a video of `tasks` episodes of `steps` moves or actions each holds."""
+        return tasks * (2 * self.hold + steps * self.frames_per_move)
+
+    def check(self, tasks: int, steps: int, options: str) -> None:
+        """ValueError naming `options` (the flags that set its size) when such a video would pass MAX_VIDEO_BYTES
+        (its frames are held in memory while it is encoded): checked before anything is simulated."""
+        width, height = self.size
+        frames = self.frames(tasks, steps)
+        if frames * width * height * 3 > MAX_VIDEO_BYTES:
+            raise ValueError(f"{options}: a video of up to {frames:,} frames of {width}x{height} would hold "
+                             f"{frames * width * height * 3 / 2**30:.1f} GiB of frames, past the limit of "
+                             f"{MAX_VIDEO_BYTES // 2**30} GiB; show fewer tasks or actions, or smaller or fewer frames")
+
 
 CAPTION = 24
 """Height of the caption bar, pixels."""
+SOLVE_VIDEO = VideoLayout(frames_per_move=20, hold=10)
+"""The layout of `evolve solve --out`'s video."""
+MAX_VIDEO_BYTES = 2 * 2**30
+"""The most RGB frame bytes one video may hold (about 5,600 frames of the default 720x264)."""
 
 
 def policy_video(path, ensemble: Ensemble, evaluator: Evaluator | Backend, tasks: Tasks, layout: VideoLayout = VideoLayout()) -> int:

@@ -12,7 +12,6 @@ the model file (package data, with the commands, commit and errors), every row t
 
 from __future__ import annotations
 
-import json
 import sys
 import time
 from pathlib import Path
@@ -22,7 +21,7 @@ import numpy as np
 from lab.cable_data import KINDS
 from lab.cli import parser, run, writable
 from mjthread import make_backend
-from mjthread.files import write_json
+from mjthread.files import read_json, regular_file, write_json
 from mjthread.geometry import distance
 from mjthread.models import FORMAT
 from mjthread.provenance import commit
@@ -45,6 +44,26 @@ def per_kind(d: np.ndarray, kinds: np.ndarray) -> dict:
     return {name: float(d[kinds == k].mean()) if (kinds == k).any() else None for k, name in enumerate(KINDS)}
 
 
+FIELDS = ("starts", "nodes", "targets", "ends", "kinds", "split", "failed")
+"""The arrays of lab.cable_data's .npz."""
+
+
+def read_data(path: Path) -> tuple[dict, dict]:
+    """lab.cable_data's record (the .json beside the data) and arrays; ValueError naming the file when either is
+    not what lab.cable_data writes."""
+    if path.suffix != ".npz":
+        raise ValueError(f"--data {path}: expected lab.cable_data's .npz")
+    made = read_json(path.with_suffix(".json"), "--data's record ")
+    try:
+        with np.load(regular_file(path, "--data "), allow_pickle=False) as npz:
+            data = {name: npz[name] for name in npz.files}
+    except (OSError, EOFError, ValueError) as exc:
+        raise ValueError(f"--data {path}: not an .npz of arrays ({exc})") from None
+    if not isinstance(made, dict) or set(data) != set(FIELDS):
+        raise ValueError(f"--data {path}: not lab.cable_data's output (arrays {', '.join(FIELDS)} and a record beside them)")
+    return made, data
+
+
 def main(argv: list[str] | None = None) -> int:
     p = parser("python -m lab.cable_model", __doc__.splitlines()[0])
     p.add_argument("--data", type=Path, default=Path("runs/cable-data.npz"), help="lab.cable_data's .npz (default runs/cable-data.npz)")
@@ -53,8 +72,7 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
     for path in (args.model, args.out):
         writable(path)
-    made = json.loads(args.data.with_suffix(".json").read_text())
-    data = dict(np.load(args.data, allow_pickle=False))
+    made, data = read_data(args.data)
     train, held = np.flatnonzero(data["split"] == 0), np.flatnonzero(data["split"] == 1)
     grid = [{"max_angle": a, "substep": s, "train": float(errors({"max_angle": a, "substep": s}, data, train).mean())}
             for a in ANGLES for s in SUBSTEPS]

@@ -54,9 +54,9 @@ def local_place(current: np.ndarray, goal: np.ndarray, pick: np.ndarray, weight:
     return np.where(uncovered.any(axis=1), place, pick)
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     p = parser("python -m lab.closed_loop_rules", __doc__.splitlines()[0])
-    p.parse_args()
+    p.parse_args(argv)
     backend = make_backend("kinematic")
     tasks = make_tasks(backend, 256, moves=1, rng=stream(777, "final"))
     T, goal = len(tasks), backend.observe(tasks.goal, R) > 0

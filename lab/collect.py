@@ -21,8 +21,9 @@ from pathlib import Path
 
 import numpy as np
 
-from lab.cli import run
-from mjthread.files import read_json
+from evolve.run import Run, machines
+from lab.cli import parser, run
+from mjthread.files import read_json, write_text
 
 PAPER = {1: (0.330, 0.16), 2: (0.387, 0.13)}
 """Table II of the paper: (score average, standard deviation) per number of moves."""
@@ -35,11 +36,8 @@ HERE = Path(__file__).resolve().parent.parent / "results"
 
 
 def summarise(folder: Path) -> dict:
-    from evolve.run import machines
-
-    config = json.loads((folder / "config.json").read_text())
-    final = json.loads((folder / "final.json").read_text())
-    log = [json.loads(line) for line in (folder / "log.jsonl").read_text().splitlines() if line.strip()]
+    finished = Run.open(folder)
+    config, final, log = finished.config.to_dict(), finished.final(), finished.log()
     return {
         "run": folder.name,
         "backend": config["backend"], "moves": config["moves"], "seed": config["seed"],
@@ -92,32 +90,42 @@ def table(results: list[dict]) -> str:
     return "\n".join(rows)
 
 
-def main(folders: list[str]) -> None:
+def main(argv: list[str] | None = None) -> int:
+    p = parser("python -m lab.collect", __doc__.splitlines()[0])
+    p.add_argument("runs", nargs="*", type=Path, help="finished run folders (each writes results/FOLDER.json)")
+    p.add_argument("--results", nargs="+", type=Path, metavar="JSON", help="read these results of lab.collect instead of run folders")
+    args = p.parse_args(argv)
+    if bool(args.runs) == bool(args.results):
+        p.error("give run folders or --results JSON ...: one of the two")
+    if args.results:
+        print(table(from_results(args.results)))
+        return 0
+    for folder in args.runs:  # every folder is checked before the first result is written
+        Run.open(folder)
     results = []
-    if folders[:1] == ["--results"]:
-        summaries = [(path, read_json(path, "--results ")) for path in map(Path, folders[1:])]  # all read before any is rewritten
-        for path, summary in summaries:
-            if not isinstance(summary, dict) or not set(RESULT_KEYS) <= set(summary):
-                raise ValueError(f"--results {path}: not a result of lab.collect (a JSON object with {', '.join(RESULT_KEYS)})")
-        for path, summary in summaries:
-            if "heuristic_scores" not in summary:
-                summary = add_heuristic(summary)
-                path.write_text(json.dumps(summary) + "\n")
-            results.append(summary)
-        print(table(results))
-        return
-    for folder in map(Path, folders):  # every folder is checked before the first result is written
-        if not str(folder).strip() or not (folder / "config.json").is_file():
-            raise ValueError(f"{folder} is not a run folder (no config.json)")
-    for folder in map(Path, folders):
+    for folder in args.runs:
         if not (folder / "final.json").is_file():
             print(f"skipping {folder}: no final.json (unfinished run)", file=sys.stderr)
             continue
         summary = summarise(folder)
-        (HERE / f"{folder.name}.json").write_text(json.dumps(summary) + "\n")
+        write_text(HERE / f"{folder.resolve().name}.json", json.dumps(summary) + "\n")
         results.append(summary)
     print(table(results))
+    return 0
+
+
+def from_results(paths: list[Path]) -> list[dict]:
+    """The results files of lab.collect, each with the heuristic's scores (added, and the file rewritten, where it
+    lacked them); all are read and checked before any is rewritten."""
+    summaries = [(path, read_json(path, "--results ")) for path in paths]
+    for path, summary in summaries:
+        if not isinstance(summary, dict) or not set(RESULT_KEYS) <= set(summary):
+            raise ValueError(f"--results {path}: not a result of lab.collect (a JSON object with {', '.join(RESULT_KEYS)})")
+    for path, summary in summaries:
+        if "heuristic_scores" not in summary:
+            write_text(path, json.dumps(add_heuristic(summary)) + "\n")
+    return [summary for _, summary in summaries]
 
 
 if __name__ == "__main__":
-    run(lambda: main(sys.argv[1:]), "python -m lab.collect")
+    run(main, "python -m lab.collect")

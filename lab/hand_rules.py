@@ -44,10 +44,10 @@ def gaussian_density(masks: np.ndarray, sources: np.ndarray, sigma: float, reach
     return out
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     p = parser("python -m lab.hand_rules", "hand-written pick and place rules on seed 0's 512 final tasks")
     p.add_argument("--backend", choices=("kinematic", "mujoco"), default="kinematic", help="the thread (default kinematic)")
-    args = p.parse_args()
+    args = p.parse_args(argv)
     out = HERE / ("hand-rules.json" if args.backend == "kinematic" else f"hand-rules-{args.backend}.json")
     backend = make_backend(args.backend)
     tasks = make_tasks(backend, 512, moves=1, rng=stream(0, "final"))
@@ -86,4 +86,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run(main, "python -m lab.hand_rules")

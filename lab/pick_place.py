@@ -31,7 +31,13 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--tasks", type=tasks_type, default=512, help="final tasks (default 512, as final.json)")
     args = p.parse_args(argv)
     run = Run.open(args.run)
-    cfg, backend = run.config, run.backend()
+    cfg = run.config
+    if cfg.moves != 1 or cfg.actions or cfg.goals != "moves":
+        raise ValueError(f"{args.run} trained on {cfg.moves}-move tasks with {cfg.actions} actions and {cfg.goals} goals: "
+                         f"this analysis compares one move with the one that made the goal, so it takes one-step runs only")
+    if run.final() is None:
+        raise ValueError(f"{args.run} has not finished training (no final.json)")
+    backend = run.backend()
     tasks = make_tasks(backend, args.tasks, moves=1, rng=stream(cfg.seed, "final"), threshold=cfg.threshold)
     rollout = run.evaluator(backend).rollout([run.best()], tasks)
     R, T = cfg.resolution, len(tasks)

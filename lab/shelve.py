@@ -11,11 +11,10 @@ the run (lab/collect.py, or the study's --collect) so that every quoted number i
 
 from __future__ import annotations
 
-import json
-import sys
 from pathlib import Path
 
 from lab.cli import folder, parser, run
+from mjthread.files import read_json
 
 HERE = Path(__file__).resolve().parent.parent / "results"
 """The results folder."""
@@ -44,7 +43,7 @@ def recorded_mean(results: Path, variant: str | None, seed: int) -> float | None
     """The policy mean the results file records for this run (None: it records none)."""
     if not results.is_file():
         return None
-    data = json.loads(results.read_text())
+    data = read_json(results)
     if variant is None:
         return data["final"]["policy"]["mean"]
     entry = next((e for e in data["variants"].get(variant, {}).get("per_seed", []) if e.get("seed") == seed), None)
@@ -58,10 +57,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--runs", type=folder, default="runs", help="parent of the run folders (default runs)")
     args = p.parse_args(argv)
     differ = 0
-    for folder, name, results, variant in runs_behind_numbers(args.runs):
-        if not (folder / "final.json").is_file():
+    for path, name, results, variant in runs_behind_numbers(args.runs):
+        if not (path / "final.json").is_file():
             continue
-        policy = shelf.from_run(folder, name=name, results=results)
+        policy = shelf.from_run(path, name=name, results=results)
         shelf.write(policy, SHELF)
         mean = policy.evaluation["policy"]["mean"]
         before = recorded_mean(HERE.parent / results, variant, policy.config.seed)

@@ -231,7 +231,7 @@ def collect(name: str, study: dict, runs: Path, previous: dict | None = None) ->
     folders are not committed, results are), and a variant none of whose folders exist keeps
     its whole entry. With `select_tasks`, `last_best` is the last generation's best on the same
     final tasks."""
-    from evolve.run import machines
+    from evolve.run import Run, machines
 
     variants = {}
     for variant in study["variants"]:
@@ -254,8 +254,8 @@ def collect(name: str, study: dict, runs: Path, previous: dict | None = None) ->
             if not (folder / "final.json").is_file():
                 per_seed.append({"seed": seed, "folder": str(folder), "unfinished": True})
                 continue
-            final = json.loads((folder / "final.json").read_text())
-            log = [json.loads(line) for line in (folder / "log.jsonl").read_text().splitlines() if line.strip()]
+            finished = Run.open(folder)
+            final, log = finished.final(), finished.log()
             scores = {k: np.asarray(v, dtype=np.float64) for k, v in final["scores"].items()}
             selection = final.get("selection")
             if selection:
@@ -321,7 +321,10 @@ def main(argv: list[str] | None = None) -> int:
     for _, data, _ in jobs:  # every config is checked before the first run starts
         TrainConfig.from_dict(data)
     out = writable(args.out or Path("results") / f"{args.name}.json")
-    previous = read_json(out, "--out ") if out.is_file() else None
+    previous = read_json(out, "--out ") if out.exists() else None
+    if previous is not None and not (isinstance(previous, dict) and previous.get("study") == args.name
+                                     and isinstance(previous.get("variants"), dict)):
+        raise ValueError(f"--out {out} holds no results of study {args.name}, which would overwrite it; choose another --out")
     check_continues(study)
     began, failed = time.time(), 0
     later = [job for job in jobs if job[1].get("init_from")]  # runs that start from another run's population wait for it

@@ -84,9 +84,9 @@ def act(rule: str, current: Trace, goal: Trace, state: np.ndarray, goal_state: n
 RULES = ("ends", "largest shift", "drag check", "true ends")
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     p = parser("python -m lab.traced_rules", __doc__.splitlines()[0])
-    p.parse_args()
+    p.parse_args(argv)
     backend = make_backend("kinematic")
     tasks = make_tasks(backend, TASKS, moves=1, rng=stream(SEED, "final"))
     T = len(tasks)

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from mjthread import make_backend, make_tasks
+from mjthread import make_backend, make_tasks, validate
 from mjthread.tasks import GOALS
 from mjthread.files import write_image
 from mjthread.render import grid, task_panel
@@ -20,6 +20,10 @@ from mjthread.render import grid, task_panel
 def tasks_command(args: argparse.Namespace) -> None:
     if args.out.suffix.lower() not in (".png", ".jpg", ".jpeg"):
         raise ValueError(f"--out {args.out}: the picture must end in .png or .jpg")
+    if args.count * args.size**2 * 3 > validate.MAX_PICTURE_BYTES:
+        raise ValueError(f"--count {args.count} panels of --size {args.size} would make a picture of "
+                         f"{args.count * args.size**2 * 3 / 2**30:.1f} GiB, past the limit of "
+                         f"{validate.MAX_PICTURE_BYTES // 2**30} GiB; ask for fewer or smaller panels")
     backend = make_backend(args.backend)
     tasks = make_tasks(backend, args.count, moves=args.moves, rng=np.random.default_rng(args.seed), threshold=args.threshold,
                        goals=args.goals)

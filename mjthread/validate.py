@@ -14,6 +14,11 @@ MAX_PICTURE = 4096
 """The largest picture side, pixels."""
 MAX_FRAMES = 10_000
 """The most pictures of one manipulation."""
+MAX_STEPS = 10**6
+"""The most steps one manipulation may take (kinematic drag sub-steps, MuJoCo physics steps): a backend whose
+options would pass it is refused when it is made, not hours into a run."""
+MAX_PICTURE_BYTES = 2**30
+"""The most RGB bytes one picture may hold (a tasks picture: count x size x size x 3)."""
 MAX_SEED = 2**63 - 1
 """The largest seed (what JSON readers and int64 keep exactly)."""
 

@@ -1,4 +1,4 @@
-"""Fault injection for the executor tests: an evaluator spec whose worker dies once.
+"""Fault injection for the executor tests: an evaluator spec whose worker dies once, or fails every time.
 
 Workers build their evaluator from the spec they are sent, so a spec subclass carries the fault
 into them; the library itself has no hook for it.
@@ -37,3 +37,25 @@ class CrashOnceSpec(EvaluatorSpec):
 
     def build(self):
         return DyingOnce(super().build(), self.marker)
+
+
+class Failing:
+    """An evaluator's stand-in whose every rollout raises."""
+
+    def __init__(self, evaluator):
+        self.backend = evaluator.backend
+
+    def rollout(self, *args, **kwargs):
+        raise RuntimeError("this worker always fails")
+
+
+@dataclasses.dataclass(frozen=True)
+class FailingSpec(EvaluatorSpec):
+    """The spec of `base`, whose workers fail every chunk."""
+
+    @classmethod
+    def of(cls, base: EvaluatorSpec) -> "FailingSpec":
+        return cls(**{f.name: getattr(base, f.name) for f in dataclasses.fields(base)})
+
+    def build(self):
+        return Failing(super().build())

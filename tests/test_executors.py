@@ -1,5 +1,6 @@
 """Executors: the same fitness and checkpoints everywhere, and faults that change nothing."""
 
+import dataclasses
 import json
 import os
 import signal
@@ -16,8 +17,8 @@ from hypothesis import strategies as st
 from evolve.cli import main
 from evolve.ensemble import Ensemble
 from evolve.executors import EvaluatorSpec, ProcessExecutor, RayExecutor, chunks, make_executor
-from faults import CrashOnceSpec
-from evolve.run import Run
+from faults import CrashOnceSpec, FailingSpec
+from evolve.run import Run, RunError
 from mjthread import make_tasks
 from test_run import read, tiny
 
@@ -71,9 +72,10 @@ def straight(tmp_path_factory):
 
 def assert_same_files(a, b):
     fa, fb = read(a.folder), read(b.folder)
-    assert fa["checkpoint.json"] == fb["checkpoint.json"] and fa["best.json"] == fb["best.json"]
+    unstamped = lambda text: {k: v for k, v in json.loads(text).items() if k != "run_id"}  # each run has its own identity
+    assert unstamped(fa["checkpoint.json"]) == unstamped(fb["checkpoint.json"]) and fa["best.json"] == fb["best.json"]
     # the work done differs: a chunk simulates again what another chunk's individuals share
-    strip = lambda log: [{k: v for k, v in json.loads(line).items() if k not in ("seconds", "timings", "simulated")}
+    strip = lambda log: [{k: v for k, v in json.loads(line).items() if k not in ("seconds", "timings", "simulated", "run_id")}
                          for line in log.splitlines()]
     assert strip(fa["log.jsonl"]) == strip(fb["log.jsonl"])
 
@@ -137,12 +139,16 @@ def test_a_chunk_that_keeps_failing_stops_the_run_after_its_checkpoint_and_resum
     folder = tmp_path / "run"
     cfg = config("kinematic")
     Run.create(folder, tiny(**{**json.loads(json.dumps(cfg.to_dict())), "generations": 1})).train(out=None)
-    code = main(["train", "--out", str(folder), "--resume", "--generations", "2", "--executor", "processes",
-                 "--workers", "2", "--chunk-timeout", "0.001", "--quiet"])
-    lines = capsys.readouterr().err.strip().splitlines()
-    assert code == 2 and len(lines) == 1 and "failed 3 times" in lines[0] and "--resume" in lines[0], lines
+    run = Run.open(folder)
+    run = Run(folder, dataclasses.replace(run.config, generations=2))
+    executor = ProcessExecutor(FailingSpec.of(spec_of(run.config)), 2)
+    try:
+        with pytest.raises(RunError, match="failed 3 times.*always fails.*--resume"):
+            run.train(out=None, executor=executor)
+    finally:
+        executor.close()
     assert Run.open(folder).checkpoint()["generation"] == 1
-    assert main(["train", "--out", str(folder), "--resume", "--quiet"]) == 0
+    assert main(["train", "--out", str(folder), "--resume", "--generations", "2", "--quiet"]) == 0
     assert_same_files(straight["kinematic"], Run.open(folder))
 
 

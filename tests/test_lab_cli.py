@@ -25,3 +25,29 @@ def test_bad_lab_input_is_one_line(tmp_path, argv, named):
     lines = done.stderr.strip().splitlines()
     assert done.returncode == 2 and len(lines) == 1 and "error" in lines[0] and named in lines[0], done.stderr
     assert not (ROOT / "x.json").exists()
+
+
+LAB = sorted(p.stem for p in (ROOT / "lab").glob("*.py") if "def main(" in p.read_text())
+"""Every lab command."""
+
+
+@pytest.mark.parametrize("module", LAB)
+def test_every_lab_command_answers_help(module, capsys):
+    from test_bad_input import lab_main
+
+    assert lab_main(f"lab.{module}")(["--help"]) == 0
+    captured = capsys.readouterr()
+    assert captured.out.startswith(f"usage: python -m lab.{module}") and captured.err == ""
+
+
+def test_a_one_step_analysis_refuses_a_two_step_run(tmp_path, capsys):
+    from evolve.config import TrainConfig
+    from evolve.run import Run
+    from test_bad_input import TINY, lab_main
+
+    run = Run.create(tmp_path / "two", TrainConfig.from_dict({**TINY, "moves": 2, "generations": 1}))
+    run.train(out=None)
+    assert lab_main("lab.pick_place")([str(run.folder)]) == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1 and "one-step runs only" in lines[0], lines
+    assert not (ROOT / "results" / "pick-place-two.json").exists()

@@ -64,6 +64,10 @@ class KinematicConfig:
             if value == 0.0 or (name == "max_angle" and value == high):
                 raise ValueError(f"{name} must be in (0, {high:g}{')' if name == 'max_angle' else ']'}, got {value!r}")
         object.__setattr__(self, "extensible", validate.boolean(self.extensible, "extensible"))
+        longest = self.substeps(np.float64(2 * math.sqrt(2) * FIELD_HALF))
+        if longest > validate.MAX_STEPS:
+            raise ValueError(f"substep {self.substep:g} at spacing {self.spacing:g}: a drag across the field would take "
+                             f"{longest:,} sub-steps, more than {validate.MAX_STEPS:,}; use a larger substep or spacing")
         if (self.n_nodes - 1) * self.spacing >= 2.0 * FIELD_HALF:
             raise ValueError(f"n_nodes {self.n_nodes} at spacing {self.spacing:g} make a thread longer than the field is wide")
 

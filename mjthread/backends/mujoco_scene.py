@@ -30,6 +30,9 @@ CAMERA_VIEWS = ("beads", "thread")
 """Values of `MujocoConfig.camera` (see `mjthread.backends.mujoco_camera`)."""
 
 
+MAX_RENDER_SCALE = 64
+"""The most camera pixels per raster cell (64: a 3072 px square render of 48 cells)."""
+
 @dataclasses.dataclass(frozen=True)
 class MujocoConfig:
     """Options of the MuJoCo thread: the physics, the pick-and-place program, the guard, the camera."""
@@ -89,6 +92,12 @@ class MujocoConfig:
     shape_angle: float = 30.0
     """Turning-angle limit of the random initial shapes, degrees (the kinematic backend's max_angle)."""
 
+    @property
+    def longest_manipulation(self) -> float:
+        """Seconds of simulated time the longest manipulation may take: up, across the field's diagonal and
+        down at `speed`, held, then settling for at most `settle`."""
+        return (2 * self.lift + 2 * np.sqrt(2) * FIELD_HALF + self.glide) / self.speed + self.hold + self.settle
+
     def __post_init__(self):
         def positive(name, value):
             if validate.number(value, name) <= 0:
@@ -116,7 +125,11 @@ class MujocoConfig:
         integer("threads", self.threads, 0)
         validate.choice(self.observation, "observation", OBSERVATIONS)
         validate.choice(self.camera, "camera", CAMERA_VIEWS)
-        integer("render_scale", self.render_scale, 1)
+        object.__setattr__(self, "render_scale", validate.integer(self.render_scale, "render_scale", 1, MAX_RENDER_SCALE))
+        steps = self.longest_manipulation / self.timestep
+        if steps > validate.MAX_STEPS:
+            raise ValueError(f"timestep {self.timestep:g}, speed {self.speed:g}, hold {self.hold:g} and settle {self.settle:g}: "
+                             f"one manipulation could take {steps:,.0f} physics steps, more than {validate.MAX_STEPS:,}")
         if not 0.0 < validate.number(self.shape_angle, "shape_angle") < 180.0:
             raise ValueError(f"shape_angle must be in (0, 180) degrees, got {self.shape_angle!r}")
 
