@@ -28,8 +28,9 @@ import numpy as np
 import torch
 
 from evolve.policy import PolicyConfig, argmax_cells, cnn_forward, input_maps, pick_term
+from mjthread import validate
 from mjthread.backends import make_backend
-from mjthread.backends.base import apply_unique
+from mjthread.backends.base import Backend, apply_unique
 from mjthread.backends.kinematic import KinematicBackend
 from mjthread.geometry import SNAP_RADIUS, cell_to_point, distance, point_to_cell, snap_pick
 from mjthread.models import MODELS, fitted_model
@@ -186,6 +187,11 @@ def counterparts(fractions: np.ndarray, goal_lines: np.ndarray) -> tuple[np.ndar
     """Each thread cell's point on its traced line and its distance to that point's counterpart on
     the goal line, each way round: fractions (..., R, R) (-1 off the thread, as `trace` gives them),
     goal_lines (..., n, 2) -> point (..., R, R) int64 and shifts (2, ..., R, R), over 2 (0 off the thread)."""
+    fractions, goal_lines = validate.real(fractions, "fractions"), validate.real(goal_lines, "goal_lines")
+    if fractions.ndim < 2 or fractions.shape[-1] != fractions.shape[-2] or fractions.max(initial=0) > 1 \
+            or goal_lines.ndim < 2 or goal_lines.shape[-1] != 2 or goal_lines.shape[-2] < 2:
+        raise ValueError(f"counterparts: fractions must be (..., R, R) in [0, 1] (-1 off the thread) and goal_lines (..., n, 2), "
+                         f"got {fractions.shape} and {goal_lines.shape}")
     R, n, on = fractions.shape[-1], goal_lines.shape[-2], fractions >= 0
     point = np.where(on, np.rint(fractions * (n - 1)), 0).astype(np.int64)
     cells, goal = np.nonzero(on), np.broadcast_to(goal_lines, (*point.shape[:-2], n, 2))
@@ -213,6 +219,12 @@ def checked_move(pick_scores, views: np.ndarray, goal_lines: np.ndarray, model, 
     chosen place target to the best of its 8 neighbours on the model, half a spacing away and halving.
     Returns the picked cell (P*T,) (row * R + col; -1: none) and the place target (P*T, 2).
     """
+    checks, players = validate.integer(checks, "checks", 1, 4096), validate.integer(players, "players", 1, validate.MAX_BATCH)
+    margin, refine = validate.number(margin, "margin", 0.0, 2.0), validate.integer(refine, "refine", 0, 64)
+    validate.instance(model, "model", Backend)  # what `thread_model` gives
+    goal_lines = validate.real(goal_lines, "goal_lines")
+    if goal_lines.ndim != 3 or goal_lines.shape[-1] != 2:
+        raise ValueError(f"goal_lines must be (T, n, 2), got shape {goal_lines.shape}")
     P, T, n = players, goal_lines.shape[0], goal_lines.shape[1]
     R, B, rows = views.shape[-1], P * T, np.arange(P * T)
     per_task = lambda a: np.broadcast_to(a, (P, T, *a.shape[-2:])).reshape(B, *a.shape[-2:])  # (P, T) or (T) leading
@@ -266,6 +278,8 @@ def thread_model(backend, kind: str = "kinematic"):
     """What the checks predict `backend`'s moves with: a fitted model by name (`mjthread.models`) of as many
     nodes at the same spacing; the backend itself for `kind` "world" or when it is kinematic; else
     ("kinematic") the kinematic thread of as many nodes at the same spacing."""
+    validate.instance(backend, "backend", Backend)
+    validate.choice(kind, "model", ("kinematic", "world", *MODELS))
     if kind in MODELS:
         return fitted_model(kind, backend.n_nodes, backend.spacing)
     if kind == "world" or isinstance(backend, KinematicBackend):

@@ -202,6 +202,9 @@ def cnn_forward(kernels: Sequence, observations, *, device: str | torch.device =
                     h = _direct_layer(h, w[start:stop])
                 h = activate[layer](h)
             out[start:stop] = h
+    if not torch.isfinite(out).all():  # finite input, but past float32's range on the way
+        raise ValueError("cnn_forward: the maps overflowed float32 (NaN or infinite values): the kernels or "
+                         "observations are too large in magnitude")
     return out
 
 
@@ -216,7 +219,7 @@ def decode(maps, states: np.ndarray, *, snap: float = SNAP_RADIUS, pick_mask=Non
     """
     maps = maps.detach().cpu().numpy() if isinstance(maps, torch.Tensor) else np.asarray(maps)
     states = validate.states(states)
-    if maps.ndim != 4 or maps.shape[1] != 2 or maps.shape[2] != maps.shape[3]:
+    if maps.ndim != 4 or maps.shape[1] != 2 or maps.shape[2] != maps.shape[3] or maps.shape[2] == 0:
         raise ValueError(f"maps must have shape (B, 2, R, R), got {maps.shape}")
     if states.ndim != 3 or states.shape[0] != maps.shape[0] or states.shape[2] != 2:
         raise ValueError(f"states must have shape ({maps.shape[0]}, n, 2), got {states.shape}")

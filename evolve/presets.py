@@ -54,7 +54,7 @@ PRESETS = {
 
 def preset(name: str) -> dict:
     """The settings of a preset; unknown names raise ConfigError listing the valid ones."""
-    if name not in PRESETS:
+    if not isinstance(name, str) or name not in PRESETS:
         raise ConfigError(f"unknown preset {name!r}; valid presets: {', '.join(PRESETS)}")
     return dict(PRESETS[name])
 

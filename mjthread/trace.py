@@ -16,6 +16,7 @@ from collections import deque
 
 import numpy as np
 
+from mjthread import validate
 from mjthread.geometry import cell_to_point, point_to_cell
 
 NEIGHBOURS = [(dr, dc) for dr in (-1, 0, 1) for dc in (-1, 0, 1) if dr or dc]
@@ -28,6 +29,9 @@ class Trace:
     """A raster's thread cells in walking order: cells (m, 2) row, col and fraction (m,) in [0, 1] from one end."""
 
     def __init__(self, raster: np.ndarray):
+        raster = validate.rasters(raster, "raster", batched=False)
+        if not raster.any():
+            raise ValueError("raster holds no thread cells: there is nothing to trace")
         self.resolution = raster.shape[-1]
         self.cells = [tuple(c) for c in np.argwhere(raster).tolist()]
         self.index = {c: k for k, c in enumerate(self.cells)}
@@ -96,12 +100,18 @@ class Trace:
         return order
 
     def at(self, point: np.ndarray) -> float:
-        """Fraction of the cell holding `point` (x, y)."""
-        row, col = point_to_cell(point, self.resolution)
-        return float(self.fraction[self.index[(int(row), int(col))]])
+        """Fraction of the thread cell holding `point` (x, y); ValueError off the thread."""
+        point = validate.in_field(validate.real(point, "point"), "point")
+        if point.shape != (2,):
+            raise ValueError(f"point must be one (x, y), got shape {point.shape}")
+        cell = tuple(int(v) for v in point_to_cell(point, self.resolution))
+        if cell not in self.index:
+            raise ValueError(f"point {point.tolist()} is not on the traced thread (cell {cell})")
+        return float(self.fraction[self.index[cell]])
 
     def line(self, nodes: int) -> np.ndarray:
         """`nodes` points (x, y) spaced evenly along the walk, (nodes, 2)."""
+        nodes = validate.integer(nodes, "nodes", 2, validate.MAX_BATCH)
         order = np.argsort(self.fraction, kind="stable")
         points = cell_to_point(self.xy[order, 0].astype(int), self.xy[order, 1].astype(int), self.resolution)
         s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(points, axis=0), axis=1))])
@@ -113,7 +123,8 @@ def trace(rasters: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
     """Each raster traced: rasters (B, R, R) -> lines (B, n, 2) of n points evenly spaced along
     the walk and fractions (B, R, R), each thread cell's fraction of the way along, -1 off the
     thread. An empty raster gives a line of zeros and no fractions."""
-    rasters = np.asarray(rasters) != 0
+    rasters = validate.rasters(rasters)
+    n = validate.integer(n, "n", 2, validate.MAX_BATCH)
     B, R = rasters.shape[0], rasters.shape[-1]
     slot: dict = {}  # each distinct raster's number, in order of first appearance
     index = np.array([slot.setdefault(key.tobytes(), len(slot)) for key in np.packbits(rasters.reshape(B, -1), axis=1)])

@@ -152,6 +152,15 @@ def real(value, name: str, dtype=np.float64) -> np.ndarray:
     return arr
 
 
+def rasters(value, name: str = "rasters", *, batched: bool = True) -> np.ndarray:
+    """Binary rasters as bool: (B, R, R) if batched else (R, R), real and finite, R in 1..1024."""
+    arr = real(value, name, None)
+    want = 3 if batched else 2
+    if arr.ndim != want or arr.shape[-1] != arr.shape[-2] or not 1 <= arr.shape[-1] <= 1024:
+        raise ValueError(f"{name} must be {'(B, R, R)' if batched else '(R, R)'} square rasters with R in 1..1024, got shape {arr.shape}")
+    return arr != 0
+
+
 def _float_array(value, name: str, dtype=np.float64) -> np.ndarray:
     if np.iscomplexobj(value):
         raise ValueError(f"{name} must hold real numbers, got complex values")

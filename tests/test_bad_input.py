@@ -17,7 +17,10 @@ import mjthread
 from evolve.cli import main as evolve_main
 from evolve.config import TrainConfig
 from evolve.policy import PolicyConfig
+from evolve.actors import checked_move, counterparts, thread_model
+from evolve.policy import cnn_forward, decode
 from evolve.run import Run
+from mjthread.trace import Trace, trace
 from lab.cli import status as lab_status
 from mjthread.cli import main as mjthread_main
 
@@ -643,6 +646,30 @@ API = [
     ("env of tasks of another thread", lambda: mjthread.ThreadEnv(mjthread.make_backend("kinematic", n_nodes=12), tasks=tasks), "nodes"),
     ("env of zero actions", lambda: mjthread.ThreadEnv(backend, actions=0), "actions"),
     ("env of unknown goals", lambda: mjthread.ThreadEnv(backend, goals="lines"), "goals"),
+    ("trace NaN rasters", lambda: trace(np.full((2, 12, 12), np.nan), 10), "rasters"),
+    ("trace a line of 2.5 points", lambda: trace(np.eye(12)[None], 2.5), "n must be an integer"),
+    ("trace a line of -1 points", lambda: trace(np.eye(12)[None], -1), "n must be an integer"),
+    ("trace rasters that are not square", lambda: trace(np.zeros((2, 12, 10)), 10), "square"),
+    ("Trace of an empty raster", lambda: Trace(np.zeros((12, 12))), "no thread cells"),
+    ("Trace of a list of text", lambda: Trace([["a"]]), "raster"),
+    ("Trace at a NaN point", lambda: Trace(np.eye(12)).at(np.array([np.nan, 0.0])), "point"),
+    ("Trace at a point off the thread", lambda: Trace(np.eye(12)).at(mjthread.geometry.cell_to_point(0, 11, 12)), "not on the traced thread"),
+    ("Trace line of one point", lambda: Trace(np.eye(12)).line(1), "nodes"),
+    ("counterparts of NaN fractions", lambda: counterparts(np.full((2, 12, 12), np.nan), np.zeros((2, 10, 2))), "fractions"),
+    ("counterparts of goal lines that are not lines", lambda: counterparts(np.zeros((2, 12, 12)), np.zeros((2, 10))), "goal_lines"),
+    ("thread model of an unknown kind", lambda: thread_model(backend, "bogus"), "model"),
+    ("thread model of a backend name", lambda: thread_model("kinematic"), "backend"),
+    ("checked move of -1 checks", lambda: checked_move(lambda s: np.zeros((1, 1, 12, 12)), np.eye(12)[None], np.zeros((1, 10, 2)),
+                                                        backend, -1, 1), "checks"),
+    ("checked move of a NaN margin", lambda: checked_move(lambda s: np.zeros((1, 1, 12, 12)), np.eye(12)[None], np.zeros((1, 10, 2)),
+                                                           backend, 2, 1, margin=float("nan")), "margin"),
+    ("checked move on a model that is not one", lambda: checked_move(lambda s: np.zeros((1, 1, 12, 12)), np.eye(12)[None],
+                                                                      np.zeros((1, 10, 2)), "kinematic", 2, 1), "model"),
+    ("cnn_forward of huge kernels", lambda: cnn_forward([np.full((1, 2, 2, 3, 3), 1e38)] * 2, np.ones((2, 2, 12, 12))), "overflowed"),
+    ("cnn_forward of huge observations", lambda: cnn_forward(kernels, np.full((2, 2, 12, 12), 1e38)), "overflowed"),
+    ("decode maps of no cells", lambda: decode(np.zeros((1, 2, 0, 0)), np.zeros((1, 10, 2))), "maps"),
+    ("preset named by a list", lambda: evolve.preset(["paper-one-step"]), "unknown preset"),
+    ("Run of a dict", lambda: Run("x", {"backend": "kinematic"}), "TrainConfig"),
 ]
 
 
