@@ -11,7 +11,7 @@ STAMP := $(VENV)/.installed
 SEEDS ?= 0 1 2
 STAMP_TIME := $(shell date +%Y%m%d-%H%M%S)
 
-.PHONY: solve-example cable-goals cable-model run test shelf docs bench paper improved closed-loop closed-loop-traced closed-loop-shift physics physics-start paper-setting supervised studies direct clean
+.PHONY: app app-screenshot solve-example cable-goals cable-model run test shelf docs bench paper improved closed-loop closed-loop-traced closed-loop-shift physics physics-start paper-setting supervised studies direct clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -25,8 +25,21 @@ run: $(STAMP)
 	$(VENV)/bin/evolve train --preset quick --out runs/quick-$(STAMP_TIME)
 	$(VENV)/bin/evolve compare runs/quick-$(STAMP_TIME)
 
+# The suite drives the page (tests/test_app.py) in Debian's Chromium, installed here when missing (as root).
+CHROMIUM := /usr/bin/chromium
 test: $(STAMP)
+	@[ -x $(CHROMIUM) ] || apt-get install -y -q chromium >/dev/null || (apt-get update -q >/dev/null && apt-get install -y -q chromium >/dev/null) \
+	  || echo "could not install Chromium: the browser test will fail (apt-get install -y chromium)"
 	$(PY) -m pytest -q
+
+# The page (evolve app): draw a goal, watch a shelf policy reach it, on http://127.0.0.1:7860.
+app: $(STAMP)
+	$(PY) -m pip install --quiet -e ".[app]"
+	$(VENV)/bin/evolve app
+
+# The README's screenshot of the page, made by the browser test.
+app-screenshot: $(STAMP)
+	APP_SCREENSHOT=docs/app.png $(PY) -m pytest -q tests/test_app.py -k browser
 
 # Put the finished runs behind the reported numbers (runs/ of make paper, improved, paper-setting
 # and physics-start) on the shipped shelf, evolve/shelf/, and check each against its results file.
@@ -38,6 +51,7 @@ docs: $(STAMP)
 	$(PY) -m lab.docs
 
 bench: $(STAMP)
+	$(PY) bench/bench_app.py
 	$(PY) bench/bench_kinematic.py
 	$(PY) bench/bench_cnn.py
 	$(PY) bench/bench_generation.py

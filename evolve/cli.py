@@ -230,7 +230,9 @@ def solve(args: argparse.Namespace) -> None:
         write_json(args.record, solution.to_record(specs=specs, seed=seed, limit=actions, digest=play.policy_digest(policy),
                                                    options=options))
     if args.out is not None:
-        _solve_video(args.out, backend, solution, named)
+        from evolve.video import solution_video
+
+        solution_video(args.out, backend, solution, title=Path(named).stem)
     _print(json.dumps(_solve_json(solution, specs, seed), indent=2) if args.json else _solve_text(solution, described, actions, args))
 
 
@@ -252,18 +254,6 @@ def _solve_text(solution, described: dict, actions: int, args) -> str:
     if args.replay is not None:
         lines.append(f"replayed {args.replay} bit-identically")
     return "\n".join(lines)
-
-
-def _solve_video(path: Path, backend, solution, name: str) -> None:
-    from evolve.video import SOLVE_VIDEO, episode_frames
-    from mjthread.video import write_video
-
-    layout = SOLVE_VIDEO
-    maps = [a.maps for a in solution.actions]
-    targets = np.array([a.place for a in solution.actions]).reshape(-1, 2)
-    frames = episode_frames(backend, solution.goal, solution.states, solution.nodes, targets, maps, layout,
-                            title=Path(name).stem, closed=True, score=solution.final, taken=len(solution.actions))
-    write_video(path, frames, fps=layout.fps)
 
 
 def figures(args: argparse.Namespace) -> None:
@@ -400,6 +390,18 @@ def compare(args: argparse.Namespace) -> None:
     policy_video(gif, other.ensemble, config_evaluator(other.config, backend, actions), tasks,
                  VideoLayout(panel=160, frames_per_move=20, hold=6))
     print(f"wrote {gif}: {other.name} playing 3 tasks on {backend.name}")
+
+
+def app(args: argparse.Namespace) -> None:
+    """Serve the page until interrupted."""
+    import importlib.util
+
+    if importlib.util.find_spec("gradio") is None:
+        raise ConfigError("the page needs Gradio: pip install 'mjthread[app]' (or make app)")
+    from evolve.app import serve
+
+    print(f"serving the page on http://{args.host}:{args.port} (Ctrl-C stops it)", flush=True)
+    serve(args.host, args.port)
 
 
 class Mismatch(Exception):
@@ -542,6 +544,10 @@ def parser() -> argparse.ArgumentParser:
     c.add_argument("--policy", metavar="NAME_OR_FILE", help="the shelf policy to compare with (default: the best for the run's backend and moves)")
     c.add_argument("--video", type=Path, help="GIF of the shelf policy playing (default RUN/shelf-NAME.gif)")
     c.set_defaults(handler=compare)
+    a = sub.add_parser("app", help="a local page to draw a goal and watch a shelf policy reach it (needs mjthread[app])")
+    a.add_argument("--host", type=text, default="127.0.0.1", help="address to bind (default 127.0.0.1: this machine only)")
+    a.add_argument("--port", type=bounded_int(1, 65535), default=7860, help="port (default 7860)")
+    a.set_defaults(handler=app)
     return p
 
 

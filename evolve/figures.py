@@ -119,6 +119,20 @@ def actions_curve(evaluation: dict) -> bytes:
     return _png(fig)
 
 
+def episode_curve(scores: np.ndarray, heuristic: float | None = None) -> bytes:
+    """One episode's score after each action (scores (k,)), the iterated heuristic's final score beside it (PNG bytes)."""
+    fig, ax = _figure()
+    ax.plot(range(0, len(scores) + 1), [1.0, *scores], marker="o", label="policy")
+    if heuristic is not None:
+        ax.axhline(heuristic, color="k", lw=0.8, ls="--", label=f"iterated heuristic's final score ({heuristic:.3f})")
+    ax.set_xlabel("actions")
+    ax.set_ylabel("order-free score (0 = the goal, 1 = the start)")
+    ax.set_ylim(bottom=0.0)
+    ax.grid(alpha=0.3)
+    ax.legend()
+    return _png(fig)
+
+
 def _figure():
     import matplotlib
 

@@ -86,10 +86,10 @@ class Solution:
 
 
 def solve(policy, backend: Backend, start: np.ndarray, goal: np.ndarray, *, actions: int = 10, maps: bool = False,
-          heuristic: bool = True, name: str | None = None) -> Solution:
+          heuristic: bool = True, name: str | None = None, progress=None) -> Solution:
     """`policy` (an `evolve.Policy`) playing from `start` to `goal`, (n, 2) each, on `backend` for at most
     `actions` actions; `maps`: keep each action's maps (for a video); `heuristic`: also play the iterated
-    heuristic on the same start and goal."""
+    heuristic on the same start and goal; `progress(done, actions)`, if given, is called after each action."""
     R = policy.config.resolution
     see = lambda state: backend.observe(state[None], R)[0]
     episode = policy.episode(see(goal), backend=backend)
@@ -104,6 +104,8 @@ def solve(policy, backend: Backend, start: np.ndarray, goal: np.ndarray, *, acti
         nodes.append(node)
         states.append(state)
         scores.append(float(task_score(state, start, goal, order_free=True)))
+        if progress is not None:
+            progress(len(taken), actions)
     beside = None
     if heuristic:
         task = Tasks(start[None], goal[None], np.zeros((1, 0), np.int64), np.zeros((1, 0, 2)))

@@ -78,6 +78,26 @@ def policy_video(path, ensemble: Ensemble, evaluator: Evaluator | Backend, tasks
     return write_video(path, frames, fps=layout.fps)
 
 
+def solution_video(path, backend: Backend, solution, *, title: str, layout: VideoLayout = SOLVE_VIDEO) -> int:
+    """Write a video of one `evolve.solve.Solution` (its actions' maps kept) to `path`; returns the frame count."""
+    targets = np.array([a.place for a in solution.actions]).reshape(-1, 2)
+    frames = episode_frames(backend, solution.goal, solution.states, solution.nodes, targets, [a.maps for a in solution.actions],
+                            layout, title=title, closed=True, score=solution.final, taken=len(solution.actions))
+    return write_video(path, frames, fps=layout.fps)
+
+
+def action_panels(backend: Backend, solution, size: int = 240) -> list[np.ndarray]:
+    """One picture per action of a `Solution` (its maps kept): the thread before it with the start's echo (red),
+    the goal (green), the pick and the place, beside the CNN's pick and place maps; each (size + CAPTION, 3 size, 3)."""
+    panels = []
+    for k, (action, node) in enumerate(zip(solution.actions, solution.nodes)):
+        before = solution.states[k]
+        field = _overlay(backend.render(before[None], size=size)[0], solution.start, solution.goal, action.pick, action.place)
+        side = [heatmap(action.maps[0], size), heatmap(action.maps[1], size)]
+        panels.append(_frame(field, side, f"action {k + 1}: pick node {int(node)}, score after {solution.scores[k]:.3f}"))
+    return panels
+
+
 def episode_frames(backend: Backend, goal: np.ndarray, states: Sequence[np.ndarray], nodes: np.ndarray, targets: np.ndarray,
                    maps: Sequence[np.ndarray], layout: VideoLayout, *, title: str, closed: bool, score: float,
                    taken: int) -> list[np.ndarray]:

@@ -29,7 +29,7 @@ def third_party_imports(package: str) -> set[str]:
 def test_every_imported_module_is_a_declared_dependency():
     project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
     name = lambda d: d.split(">")[0].split("=")[0].split("<")[0].split("[")[0].strip().lower()
-    declared = {name(d) for d in project["dependencies"] + project["optional-dependencies"]["ray"]}
+    declared = {name(d) for d in project["dependencies"] + project["optional-dependencies"]["ray"] + project["optional-dependencies"]["app"]}
     used = third_party_imports("mjthread") | third_party_imports("evolve")
     missing = {DISTRIBUTION.get(n, n).lower() for n in used} - declared
     assert used and not missing, missing
