@@ -11,7 +11,7 @@ STAMP := $(VENV)/.installed
 SEEDS ?= 0 1 2
 STAMP_TIME := $(shell date +%Y%m%d-%H%M%S)
 
-.PHONY: app app-screenshot solve-example cable-goals cable-model run test shelf docs bench paper improved closed-loop closed-loop-traced closed-loop-shift physics physics-start paper-setting supervised studies direct clean
+.PHONY: lint app app-screenshot solve-example cable-goals cable-model run test shelf docs bench paper improved closed-loop closed-loop-traced closed-loop-shift physics physics-start paper-setting supervised studies direct clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -27,10 +27,14 @@ run: $(STAMP)
 
 # The suite drives the page (tests/test_app.py) in Debian's Chromium, installed here when missing (as root).
 CHROMIUM := /usr/bin/chromium
-test: $(STAMP)
+test: lint
 	@[ -x $(CHROMIUM) ] || apt-get install -y -q chromium >/dev/null || (apt-get update -q >/dev/null && apt-get install -y -q chromium >/dev/null) \
 	  || echo "could not install Chromium: the browser test will fail (apt-get install -y chromium)"
 	$(PY) -m pytest -q
+
+# The project's convention (ruff, configured in pyproject.toml); make test runs it first.
+lint: $(STAMP)
+	$(PY) -m ruff check .
 
 # The page (evolve app): draw a goal, watch a shelf policy reach it, on http://127.0.0.1:7860.
 app: $(STAMP)

@@ -63,7 +63,7 @@ def main() -> None:
 
     result, t_batch = timed(backend.apply, states, node, target)
     k = args.loop_states
-    expected, t_loop = timed(kinematic_loop.manipulate, backend.config, states[:k], node[:k], target[:k])
+    expected, t_loop = timed(kinematic_reference.manipulate, backend.config, states[:k], node[:k], target[:k])
     j = args.single_states
     _, t_single = timed(lambda: [backend.apply(states[i:i + 1], node[i:i + 1], target[i:i + 1]) for i in range(j)])
     assert np.allclose(result[:k], expected, atol=1e-9), "vectorised and scalar results disagree"

@@ -92,7 +92,7 @@ def score_distribution(final: dict) -> bytes:
     if not isinstance(scores, dict) or not isinstance(scores.get("policy"), list):
         raise ValueError("final.json has no per-task scores of the policy")
     names = (("policy", "evolved policy"), ("heuristic", "heuristic"), ("random", "random policy"), ("oracle_cells", "oracle (cells)"))
-    for name, label in ((n, l) for n, l in names if isinstance(scores.get(n), list)):
+    for name, label in ((n, text) for n, text in names if isinstance(scores.get(n), list)):
         values = np.clip(scores[name], 0.0, 2.0)
         ax.hist(values, bins=bins, alpha=0.5, label=f"{label}: mean {np.mean(scores[name]):.3f}")
     ax.axvline(1.0, color="k", lw=0.8, ls="--")

@@ -558,8 +558,8 @@ def starting_population(config: TrainConfig) -> list[Ensemble]:
         raise RunError(f"init_from: {config.init_from} has not finished training (no final.json): train it first")
     if source.config.population != config.population or source.config.architecture != config.architecture:
         raise RunError(f"init_from: {config.init_from} evolved {source.config.population} networks of layers "
-                       f"{[list(l) for l in source.config.layers]}, kernel {source.config.kernel_size}; this run needs "
-                       f"{config.population} of layers {[list(l) for l in config.layers]}, kernel {config.kernel_size}")
+                       f"{[list(layer) for layer in source.config.layers]}, kernel {source.config.kernel_size}; this run needs "
+                       f"{config.population} of layers {[list(layer) for layer in config.layers]}, kernel {config.kernel_size}")
     return state["population"]
 
 

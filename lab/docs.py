@@ -13,7 +13,6 @@ A generated table sits between two markers, which the page keeps:
 from __future__ import annotations
 
 import re
-import sys
 from pathlib import Path
 
 from lab.cli import parser, run

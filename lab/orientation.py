@@ -25,7 +25,6 @@ import numpy as np
 from evolve.run import stream
 from lab.cli import out_file, parser, run, seed_type
 from lab.traced_planner import HERE, nearest_node, play, summary
-from lab.traced_rules import R
 from mjthread import make_backend, make_tasks
 from mjthread.cli import bounded_int
 from mjthread.files import write_json

@@ -110,7 +110,7 @@ def main_table(prefix: str = "", setting: str = "32-node thread") -> str:
 
 def transfer(name: str = "transfer") -> str:
     d = load(f"{name}.json")
-    rows = [f"| task | trained on | evaluated on kinematic | evaluated on mujoco | runs |", "|---|---|---|---|---|"]
+    rows = ["| task | trained on | evaluated on kinematic | evaluated on mujoco | runs |", "|---|---|---|---|---|"]
     cells = {(r["moves"], r["trained_on"], r["evaluated_on"]): r for r in d["table"] if "trained_on" in r}
     base = {(r["moves"], r["evaluated_on"]): r["baselines"] for r in d["table"] if "baselines" in r}
     for moves in sorted({m for m, _ in base}):
@@ -128,9 +128,9 @@ def transfer(name: str = "transfer") -> str:
 def resolution() -> str:
     d = load("resolution.json")
     groups = {}
-    for run in d["runs"]:
-        name = Path(run["run"]).name.rsplit("-s", 1)[0]
-        for row in run["rows"]:
+    for entry in d["runs"]:
+        name = Path(entry["entry"]).name.rsplit("-s", 1)[0]
+        for row in entry["rows"]:
             groups.setdefault((name, row["raster"]), {}).setdefault(row["resolution"], []).append(row)
     header = " | ".join(f"R = {r}" for r in d["resolutions"])
     rows = [f"| runs (3 seeds x 512 tasks) | raster | {header} |", "|---|---|" + "---|" * len(d["resolutions"])]
@@ -165,7 +165,7 @@ def direct() -> str:
 
 def scale() -> str:
     d = load("scale.json")
-    rows = [f"| backend | executor | seconds per generation | against local, 1 thread | fitness identical |", "|---|---|---|---|---|"]
+    rows = ["| backend | executor | seconds per generation | against local, 1 thread | fitness identical |", "|---|---|---|---|---|"]
     for r in d["rows"]:
         base = next(b for b in d["rows"] if b["backend"] == r["backend"])
         what = (f"{r['executor']}, {r['count']} thread{'s' if r['count'] > 1 else ''}" if r["executor"] == "local"

@@ -66,7 +66,7 @@ def study_run(name_or_folder: str | Path, resolutions, tasks: int | None = None)
                          "heuristic": {"mean": float(base.mean()), "std": float(base.std())},
                          "seconds": round(time.perf_counter() - began, 1),
                          "scores": {"policy": scores.tolist(), "heuristic": base.tolist()}})
-    return {"run": policy.name, "seed": seed, "moves": cfg.moves, "layers": [list(l) for l in cfg.layers],
+    return {"run": policy.name, "seed": seed, "moves": cfg.moves, "layers": [list(layer) for layer in cfg.layers],
             "activation": cfg.policy_config.activation, "tasks": len(batch), "rows": rows}
 
 
@@ -81,9 +81,9 @@ def main(argv: list[str] | None = None) -> int:
     runs = [study_run(name, args.resolutions, args.tasks) for name in args.policies]
     write_json(args.out, {"command": "python -m lab.resolution " + " ".join(args.policies),
                           "resolutions": args.resolutions, "runs": runs})
-    for run in runs:
-        print(run["run"])
-        for row in run["rows"]:
+    for entry in runs:
+        print(entry["entry"])
+        for row in entry["rows"]:
             print(f"  {row['raster']:8s} R={row['resolution']:3d} k={row['kernel_size']:3d}  policy {row['policy']['mean']:.3f}"
                   f"  heuristic {row['heuristic']['mean']:.3f}")
     print(f"wrote {args.out}")

@@ -242,8 +242,8 @@ def collect(name: str, study: dict, runs: Path, previous: dict | None = None) ->
             continue
         kept = {s["seed"]: s for s in (before or {}).get("per_seed", []) if not s.get("unfinished")}
         per_seed, moments = [], {}
-        for seed, folder in zip(study["seeds"], folders):
-            if not folder.exists() and seed in kept:
+        for seed, path in zip(study["seeds"], folders):
+            if not path.exists() and seed in kept:
                 entry = kept[seed]
                 tasks = entry.get("tasks") or TrainConfig.from_dict(settings(study, variant, seed)).eval_tasks
                 scores = {k: v for k, v in entry.items() if isinstance(v, dict) and {"mean", "std"} <= set(v)}
@@ -251,23 +251,23 @@ def collect(name: str, study: dict, runs: Path, previous: dict | None = None) ->
                 for k, s in scores.items():
                     moments.setdefault(k, []).append((tasks, s["mean"], s["std"]))
                 continue
-            if not (folder / "final.json").is_file():
-                per_seed.append({"seed": seed, "folder": str(folder), "unfinished": True})
+            if not (path / "final.json").is_file():
+                per_seed.append({"seed": seed, "path": str(path), "unfinished": True})
                 continue
-            finished = Run.open(folder)
+            finished = Run.open(path)
             final, log = finished.final(), finished.log()
             scores = {k: np.asarray(v, dtype=np.float64) for k, v in final["scores"].items()}
             selection = final.get("selection")
             if selection:
                 scores["last_best"] = np.asarray(selection["last_best"]["scores"], dtype=np.float64)
-            per_seed.append({"seed": seed, "folder": str(folder), "machines": machines(folder),
+            per_seed.append({"seed": seed, "path": str(path), "machines": machines(path),
                              "training_seconds": final.get("training_seconds"),
                              "no_manipulation": final.get("no_manipulation"), "tasks": len(scores["policy"]),
                              **{k: final[k] for k in final["scores"]},
                              **({"last_best": {k: v for k, v in selection["last_best"].items() if k != "scores"},
                                  "chosen_generation": selection["chosen_generation"],
                                  "candidates": len(selection["candidates"])} if selection else {}),
-                             **({"start": start_summary(folder / "start.json")} if (folder / "start.json").is_file() else {}),
+                             **({"start": start_summary(path / "start.json")} if (path / "start.json").is_file() else {}),
                              "curve": {"best": [e["best"] for e in log], "median": [e["median"] for e in log]}})
             for k, values in scores.items():
                 moments.setdefault(k, []).append((values.size, values.mean(), values.std()))

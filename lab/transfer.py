@@ -27,9 +27,9 @@ from mjthread.files import write_json
 def transfer(folders: list[Path], *, tasks: int = 512, seed: int = 0, out=sys.stderr) -> dict:
     """The transfer table: per moves, per (trained on, evaluated on), pooled scores and per-run means."""
     runs = [Run.open(folder) for folder in folders]
-    best = {run.folder: run.best() for run in runs}
+    best = {trained.folder: trained.best() for trained in runs}
     table = []
-    for moves in sorted({run.config.moves for run in runs}):
+    for moves in sorted({trained.config.moves for trained in runs}):
         for evaluated_on in sorted(BACKENDS):
             began = time.perf_counter()
             backend = make_backend(evaluated_on)
@@ -37,9 +37,9 @@ def transfer(folders: list[Path], *, tasks: int = 512, seed: int = 0, out=sys.st
             reference = {name: {"mean": float(s.mean()), "std": float(s.std())}
                          for name, s in baselines(backend, batch, seed=seed).items()}
             cells = {}
-            for run in (r for r in runs if r.config.moves == moves):
-                scores = run.evaluator(backend).rollout([best[run.folder]], batch).scores[0]
-                cells.setdefault(run.config.backend, []).append((str(run.folder), scores))
+            for trained in (r for r in runs if r.config.moves == moves):
+                scores = trained.evaluator(backend).rollout([best[trained.folder]], batch).scores[0]
+                cells.setdefault(trained.config.backend, []).append((str(trained.folder), scores))
             for trained_on, members in sorted(cells.items()):
                 pooled = np.concatenate([s for _, s in members])
                 table.append({"moves": moves, "trained_on": trained_on, "evaluated_on": evaluated_on,

@@ -92,7 +92,7 @@ def test_compare_puts_the_shelf_policy_beside_the_run(personal, tmp_path, capsys
     run, _ = personal
     assert main(["compare", str(run.folder), "--policy", "tiny-s0", "--video", str(tmp_path / "shelf.gif")]) == 0
     out = capsys.readouterr().out
-    line = next(l for l in out.splitlines() if "shelf policy" in l)
+    line = next(text for text in out.splitlines() if "shelf policy" in text)
     mean = np.mean(run.final()["scores"]["policy"])  # the same policy on the same tasks
     assert "tiny-s0" in line and f"{mean:.3f}" in line
     assert (tmp_path / "shelf.gif").stat().st_size > 0

@@ -2,7 +2,6 @@
 
 import numpy as np
 
-from evolve.run import stream
 from lab.traced_rules import R, Trace, ends_match
 from mjthread import make_backend
 

@@ -168,9 +168,9 @@ class Policy:
 def check_network(config: TrainConfig, ensemble: Ensemble, where: str) -> None:
     """PolicyError unless `ensemble` is the network `config` trains (layers and kernel size)."""
     if ensemble.architecture != config.architecture:
-        raise PolicyError(f"{where}: the ensemble paints layers {[list(l) for l in ensemble.architecture.layers]}, "
+        raise PolicyError(f"{where}: the ensemble paints layers {[list(layer) for layer in ensemble.architecture.layers]}, "
                           f"kernel {ensemble.architecture.kernel_size}, but its config trains layers "
-                          f"{[list(l) for l in config.layers]}, kernel {config.kernel_size}")
+                          f"{[list(layer) for layer in config.layers]}, kernel {config.kernel_size}")
 
 
 def folders() -> list[Path]:
