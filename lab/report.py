@@ -129,7 +129,7 @@ def resolution() -> str:
     d = load("resolution.json")
     groups = {}
     for entry in d["runs"]:
-        name = Path(entry["entry"]).name.rsplit("-s", 1)[0]
+        name = Path(entry["run"]).name.rsplit("-s", 1)[0]
         for row in entry["rows"]:
             groups.setdefault((name, row["raster"]), {}).setdefault(row["resolution"], []).append(row)
     header = " | ".join(f"R = {r}" for r in d["resolutions"])

@@ -82,7 +82,7 @@ def main(argv: list[str] | None = None) -> int:
     write_json(args.out, {"command": "python -m lab.resolution " + " ".join(args.policies),
                           "resolutions": args.resolutions, "runs": runs})
     for entry in runs:
-        print(entry["entry"])
+        print(entry["run"])
         for row in entry["rows"]:
             print(f"  {row['raster']:8s} R={row['resolution']:3d} k={row['kernel_size']:3d}  policy {row['policy']['mean']:.3f}"
                   f"  heuristic {row['heuristic']['mean']:.3f}")
