@@ -252,7 +252,7 @@ def collect(name: str, study: dict, runs: Path, previous: dict | None = None) ->
                     moments.setdefault(k, []).append((tasks, s["mean"], s["std"]))
                 continue
             if not (path / "final.json").is_file():
-                per_seed.append({"seed": seed, "path": str(path), "unfinished": True})
+                per_seed.append({"seed": seed, "folder": str(path), "unfinished": True})
                 continue
             finished = Run.open(path)
             final, log = finished.final(), finished.log()
@@ -260,7 +260,7 @@ def collect(name: str, study: dict, runs: Path, previous: dict | None = None) ->
             selection = final.get("selection")
             if selection:
                 scores["last_best"] = np.asarray(selection["last_best"]["scores"], dtype=np.float64)
-            per_seed.append({"seed": seed, "path": str(path), "machines": machines(path),
+            per_seed.append({"seed": seed, "folder": str(path), "machines": machines(path),
                              "training_seconds": final.get("training_seconds"),
                              "no_manipulation": final.get("no_manipulation"), "tasks": len(scores["policy"]),
                              **{k: final[k] for k in final["scores"]},
