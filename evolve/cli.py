@@ -21,6 +21,7 @@ from mjthread.cli import OneLineParser, bounded_float, bounded_int, output_path,
 from mjthread.files import read_json
 from mjthread.models import PREDICTORS
 from mjthread.provenance import version
+from mjthread.shapes import GOAL_SHAPES, check_shapes
 from mjthread.tasks import GOALS
 from mjthread.video import FPS
 
@@ -129,8 +130,11 @@ def evaluate(args: argparse.Namespace) -> None:
     from evolve.run import format_evaluation
 
     policy = _checked_on(_policy(args), args)
+    goals = args.goals or policy.evaluation.get("goals", policy.config.goals)
+    if args.shapes is not None and goals != "shapes":
+        raise ConfigError(f"--shapes: the tasks' goals are {goals}, not shapes; add --goals shapes")
     result = policy.evaluate(policy.backend(args.backend), tasks=args.tasks, seed=args.seed, moves=args.moves,
-                             actions=args.actions, goals=args.goals)
+                             actions=args.actions, goals=args.goals, shapes=args.shapes)
     _print(json.dumps(result, indent=2) if args.json else format_evaluation(result))
 
 
@@ -425,6 +429,14 @@ def _writable(folder: Path) -> None:
         raise ConfigError(f"output folder {folder} is not writable")
 
 
+def shape_names(text: str) -> tuple[str, ...]:
+    """An argparse type: distinct shape names, comma-separated (`mjthread.shapes.check_shapes`)."""
+    try:
+        return check_shapes(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
 positive = bounded_int(1, 10**7)
 eval_tasks = bounded_int(1, 100_000)
 """--tasks of evaluate: fresh evaluation tasks (beyond 100,000 one evaluation would take hours)."""
@@ -482,6 +494,8 @@ def parser() -> argparse.ArgumentParser:
     e.add_argument("--moves", type=bounded_int(1, 100), help="moves per task, at most 100 (default: the run's; e.g. a one-step policy on two-step tasks)")
     e.add_argument("--actions", type=bounded_int(0, 1000), help="actions per episode, closed loop (default: the policy's)")
     e.add_argument("--goals", choices=GOALS, help="goals of the tasks: moves, random or shapes (default: the policy's)")
+    e.add_argument("--shapes", type=shape_names, help=f"with shape goals: the shapes drawn, comma-separated, one alone allowed "
+                   f"(default: the recorded ones, else {','.join(GOAL_SHAPES)})")
     e.add_argument("--model", choices=PREDICTORS, help="a traced policy's checks predict with this model "
                    "(kinematic, world: the backend itself, or a fitted model; default the policy's)")
     e.add_argument("--margin", type=bounded_float(0.0, 1.0), help="a traced policy acts only where a checked move is predicted "

@@ -40,6 +40,7 @@ from evolve.lamarck import tune_population
 from evolve.threads import ThreadGovernor
 from mjthread import Backend, make_backend, make_tasks, provenance, validate
 from mjthread.files import read_json, regular_file, write_json, write_npz, write_text
+from mjthread.shapes import GOAL_SHAPES, check_shapes
 
 LOG_KEYS = ("generation", "best", "mean", "median", "worst", "seconds")
 """Numeric fields every log.jsonl line holds."""
@@ -478,11 +479,12 @@ def episode_fitness(config: TrainConfig, rollout) -> np.ndarray:
 
 def evaluate(config: TrainConfig, ensemble: Ensemble, backend: Backend, *, tasks: int, seed: int,
              moves: int | None = None, compare: Ensemble | None = None, actions: int | None = None,
-             goals: str | None = None) -> dict:
+             goals: str | None = None, shapes: tuple[str, ...] = GOAL_SHAPES) -> dict:
     """Score `ensemble` (trained with `config`) on `tasks` fresh tasks (drawn from the "final" stream
     of `seed`; `moves` each, default the config's) beside the baselines: a JSON-ready dict.
     `compare`: another ensemble scored on the same tasks ("compare"). `actions` and `goals`
-    (default the config's): episodes of K actions (closed loop) on goals of that kind; then every
+    (default the config's): episodes of K actions (closed loop) on goals of that kind (shape goals drawn
+    from `shapes`, recorded with them); then every
     entry also holds the mean score after each action (`per_action`), the share solved (score
     < 0.1) and the actions used, beside the closed-loop baselines (`CLOSED_LOOP`)."""
     began = time.perf_counter()
@@ -490,7 +492,8 @@ def evaluate(config: TrainConfig, ensemble: Ensemble, backend: Backend, *, tasks
     moves = config.moves if moves is None else moves
     actions = config.actions if actions is None else validate.integer(actions, "actions", 0, 1000)
     goals = config.goals if goals is None else goals
-    batch = make_tasks(backend, tasks, moves=moves, rng=stream(seed, "final"), threshold=config.threshold, goals=goals)
+    batch = make_tasks(backend, tasks, moves=moves, rng=stream(seed, "final"), threshold=config.threshold, goals=goals,
+                       shapes=shapes)
     rollout = config_evaluator(config, backend, actions).rollout([ensemble] + ([compare] if compare is not None else []), batch)
     extra = {} if compare is None else {"compare": {**_summary(rollout.scores[1]),
                                                    "scores": [float(v) for v in rollout.scores[1]]}}
@@ -513,6 +516,7 @@ def evaluate(config: TrainConfig, ensemble: Ensemble, backend: Backend, *, tasks
     return {
         "backend": backend.name, "moves": moves, "tasks": tasks, "seed": seed,
         **({"actions": actions, "goals": goals, "score": "order-free" if batch.order_free else "paper"} if closed else {}),
+        **({"shapes": list(check_shapes(shapes))} if goals == "shapes" else {}),
         **({"model": config.policy_config.model, "margin": config.policy_config.margin} if config.policy_config.checks else {}),
         **{name: entry(name, s) for name, s in steps.items()},
         **({} if closed else {"no_manipulation": float((rollout.nodes[0] < 0).mean())}),

@@ -34,7 +34,19 @@ def random_walks(count: int, n_nodes: int, spacing: float, max_angle: float, rng
 
 
 SHAPES = ("line", "arc", "u", "s", "zigzag", "loop")
-"""The named goal shapes of `make_tasks(goals="shapes")`."""
+"""Every named shape (`shape_turns`); a new one is added at the end."""
+GOAL_SHAPES = ("line", "arc", "u", "s", "zigzag", "loop")
+"""The shapes `make_tasks(goals="shapes")` draws from by default, in this order: fixed, so that a shape added to
+SHAPES redraws no recorded task (it joins a distribution only when named in `shapes=`)."""
+
+
+def check_shapes(shapes) -> tuple[str, ...]:
+    """`shapes` as a tuple if it names one or more distinct shapes of SHAPES (a list or a comma-separated text)."""
+    names = tuple(s.strip() for s in shapes.split(",")) if isinstance(shapes, str) else shapes
+    if not isinstance(names, (tuple, list)) or not names or any(not isinstance(n, str) or n not in SHAPES for n in names) \
+            or len(set(names)) != len(names):
+        raise ValueError(f"shapes must name one or more distinct shapes of {', '.join(SHAPES)}, got {shapes!r}")
+    return tuple(names)
 
 
 def shape_turns(name: str, turns: int, limit: float) -> np.ndarray:
@@ -63,14 +75,16 @@ def shape_turns(name: str, turns: int, limit: float) -> np.ndarray:
     raise ValueError(f"shape must be one of {', '.join(SHAPES)}, got {name!r}")
 
 
-def named_shapes(count: int, n_nodes: int, spacing: float, limit: float, rng: np.random.Generator) -> np.ndarray:
-    """`count` goal shapes (count, n_nodes, 2): each a uniformly drawn name of SHAPES, mirrored
+def named_shapes(count: int, n_nodes: int, spacing: float, limit: float, rng: np.random.Generator,
+                 shapes: tuple[str, ...] = GOAL_SHAPES) -> np.ndarray:
+    """`count` goal shapes (count, n_nodes, 2): each a uniformly drawn name of `shapes`, mirrored
     with probability 1/2, turned uniformly and placed uniformly where its bounding box fits in
     the field, its turning angles within `limit` radians and its steps `spacing` long."""
-    names = rng.integers(len(SHAPES), size=count)
+    shapes = check_shapes(shapes)
+    names = rng.integers(len(shapes), size=count)
     mirror = np.where(rng.uniform(size=count) < 0.5, -1.0, 1.0)
     heading0 = rng.uniform(0.0, 2.0 * np.pi, size=(count, 1))
-    turns = np.stack([shape_turns(SHAPES[k], max(n_nodes - 2, 0), limit) for k in names]) * mirror[:, None]
+    turns = np.stack([shape_turns(shapes[k], max(n_nodes - 2, 0), limit) for k in names]) * mirror[:, None]
     return placed(heading0, turns, spacing, rng)
 
 
@@ -94,13 +108,16 @@ def named_shape(name: str, n_nodes: int, spacing: float, limit: float, *, pose=N
     return state
 
 
-def drawn(kind: str, count: int, n_nodes: int, spacing: float, max_angle: float, rng: np.random.Generator) -> np.ndarray:
-    """`random_walks` (kind "random") or `named_shapes` (kind "shapes"): (count, n_nodes, 2)."""
+def drawn(kind: str, count: int, n_nodes: int, spacing: float, max_angle: float, rng: np.random.Generator,
+          shapes: tuple[str, ...] = GOAL_SHAPES) -> np.ndarray:
+    """`random_walks` (kind "random") or `named_shapes` of `shapes` (kind "shapes"): (count, n_nodes, 2)."""
     if kind not in DRAWS:
         raise ValueError(f"kind must be one of {', '.join(DRAWS)}, got {kind!r}")
     if not isinstance(rng, np.random.Generator):
         raise ValueError(f"rng must be a numpy Generator such as np.random.default_rng(seed), got {rng!r}")
-    return DRAWS[kind](count, n_nodes, spacing, max_angle, rng)
+    if kind == "shapes":
+        return named_shapes(count, n_nodes, spacing, max_angle, rng, shapes)
+    return random_walks(count, n_nodes, spacing, max_angle, rng)
 
 
 def placed(heading0: np.ndarray, turns: np.ndarray, spacing: float, rng: np.random.Generator) -> np.ndarray:

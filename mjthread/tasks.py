@@ -11,6 +11,7 @@ import numpy as np
 from mjthread import validate
 from mjthread.backends.base import Backend
 from mjthread.geometry import FIELD_HALF, MAX_DISTANCE, distance, order_free_distance
+from mjthread.shapes import GOAL_SHAPES, check_shapes
 
 OVERSAMPLE = 1.25
 """Candidate tasks drawn per round, relative to the number still missing."""
@@ -84,13 +85,14 @@ class Tasks:
 
 
 def make_tasks(backend: Backend, count: int, *, moves: int, rng: np.random.Generator, threshold: float = 0.1,
-               goals: str = "moves", physics=None) -> Tasks:
+               goals: str = "moves", shapes: tuple[str, ...] = GOAL_SHAPES, physics=None) -> Tasks:
     """`count` tasks whose goals lie `moves` random moves from their starts (`goals` "moves").
 
     Each move picks a node uniformly and a target uniformly in the field and applies it
     with `backend`, so every goal is reachable by that backend. With `goals` "random" each
     goal is an independent random state of the backend, with "shapes" a named shape at a
-    random pose (`Backend.shape_states`), `moves` unused and the tasks order-free. Tasks with
+    random pose (`Backend.shape_states`) drawn uniformly from `shapes` (default GOAL_SHAPES: adding a
+    shape to the registry changes no task drawn before), `moves` unused and the tasks order-free. Tasks with
     D(start, goal) <= `threshold` are discarded and re-drawn. Deterministic for a given
     backend and rng state.
 
@@ -107,6 +109,7 @@ def make_tasks(backend: Backend, count: int, *, moves: int, rng: np.random.Gener
         raise ValueError(f"rng must be a numpy Generator such as np.random.default_rng(seed), got {rng!r}")
     count = validate.integer(count, "count", 1, validate.MAX_BATCH)
     moves = validate.integer(moves, "moves", 1, 100)
+    shapes = check_shapes(shapes)
     threshold = validate.number(threshold, "threshold", 0.0, MAX_DISTANCE, open_high=True)
     n = backend.n_nodes
     physics = backend if physics is None else physics
@@ -129,7 +132,7 @@ def make_tasks(backend: Backend, count: int, *, moves: int, rng: np.random.Gener
             targets[:, k] = rng.uniform(-FIELD_HALF, FIELD_HALF, size=(batch, 2))
             state = physics.apply(state, nodes[:, k], targets[:, k])
         if goals != "moves":
-            state = physics.settle(backend.draw(batch, rng, goals))
+            state = physics.settle(backend.draw(batch, rng, goals, shapes))
         viable = np.flatnonzero((distance if made else order_free_distance)(start, state) > threshold)[: count - have]
         kept.append(Tasks(start[viable], state[viable], nodes[viable], targets[viable]))
         have += viable.size

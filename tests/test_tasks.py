@@ -3,6 +3,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+import mjthread
 from mjthread import distance, make_backend, make_tasks
 
 
@@ -47,3 +48,38 @@ def test_bad_count():
 def test_impossible_threshold_fails_instead_of_looping():
     with pytest.raises(ValueError, match="threshold"):
         make_tasks(make_backend("kinematic", n_nodes=4), 2, moves=1, rng=np.random.default_rng(0), threshold=5.0)
+
+
+def test_a_shape_added_to_the_registry_redraws_no_task(monkeypatch):
+    """Shape goals are drawn from `shapes=` (default GOAL_SHAPES), not from the registry: a seventh shape
+    leaves every task of today's six bit-identical, and joins a distribution only when it is named."""
+    from mjthread import shapes as registry
+
+    backend = mjthread.make_backend("kinematic")
+    draw = lambda **kw: mjthread.make_tasks(backend, 64, moves=1, rng=np.random.default_rng(5), goals="shapes", **kw)
+    before = draw()
+    monkeypatch.setattr(registry, "SHAPES", registry.SHAPES + ("hook",))
+    real = registry.shape_turns
+    monkeypatch.setattr(registry, "shape_turns", lambda name, turns, limit: np.full(turns, limit / 2) if name == "hook" else real(name, turns, limit))
+    after = draw()
+    assert np.array_equal(before.goal, after.goal) and np.array_equal(before.start, after.start)
+    assert np.array_equal(draw(shapes=registry.GOAL_SHAPES).goal, before.goal)
+    assert not np.array_equal(draw(shapes=registry.GOAL_SHAPES + ("hook",)).goal, before.goal)
+
+
+@pytest.mark.parametrize("backend_name", ["kinematic", "mujoco"])
+def test_one_shape_alone_draws_only_that_shape(backend_name):
+    backend = mjthread.make_backend(backend_name, **({"observation": "raster"} if backend_name == "mujoco" else {}))
+    tasks = mjthread.make_tasks(backend, 4 if backend_name == "mujoco" else 32, moves=1, rng=np.random.default_rng(1),
+                                goals="shapes", shapes=("line",))
+    ends = np.linalg.norm(tasks.goal[:, -1] - tasks.goal[:, 0], axis=1)
+    assert (ends > 0.9 * (backend.n_nodes - 1) * backend.spacing).all()  # straight: its ends a thread's length apart
+
+
+def test_an_evaluation_of_shape_goals_records_its_shapes():
+    from evolve import load_policy
+
+    policy = load_policy("closed-loop-traced-shift-k16-s0")
+    result = policy.evaluate(tasks=8, goals="shapes", actions=2, shapes=("u", "s"))
+    assert result["shapes"] == ["u", "s"] and "shapes" not in policy.evaluate(tasks=8, actions=2)
+    assert result["policy"]["mean"] == policy.evaluate(tasks=8, goals="shapes", actions=2, shapes="u,s")["policy"]["mean"]

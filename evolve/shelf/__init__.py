@@ -25,6 +25,7 @@ from evolve.paint import PaintCache
 from evolve.run import SUMMARY_KEYS, Run, config_backend, evaluate, machines, recorded_environment
 from mjthread import Backend, provenance as records, validate
 from mjthread.files import read_json, write_text
+from mjthread.shapes import GOAL_SHAPES
 
 FORMAT = "evolve.policy/1"
 """Tag of a policy file."""
@@ -121,9 +122,10 @@ class Policy:
         return config_backend(self.config, name or self.evaluation.get("backend"))
 
     def evaluate(self, backend: Backend | None = None, *, tasks: int | None = None, seed: int | None = None,
-                 moves: int | None = None, actions: int | None = None, goals: str | None = None) -> dict:
+                 moves: int | None = None, actions: int | None = None, goals: str | None = None,
+                 shapes: tuple[str, ...] | None = None) -> dict:
         """`evolve.run.evaluate` of this policy; by default on its recorded tasks (backend, count,
-        seed, moves, actions, goals), so that `policy.evaluate()["policy"]["mean"]` re-measures
+        seed, moves, actions, goals, shapes), so that `policy.evaluate()["policy"]["mean"]` re-measures
         its recorded mean."""
         recorded = self.evaluation
         return evaluate(self.config, self.ensemble, backend or self.backend(),
@@ -131,7 +133,8 @@ class Policy:
                         seed=recorded.get("seed", self.config.seed) if seed is None else seed,
                         moves=recorded.get("moves") if moves is None else moves,
                         actions=recorded.get("actions", self.config.actions) if actions is None else actions,
-                        goals=recorded.get("goals", self.config.goals) if goals is None else goals)
+                        goals=recorded.get("goals", self.config.goals) if goals is None else goals,
+                        shapes=tuple(recorded.get("shapes", GOAL_SHAPES)) if shapes is None else shapes)
 
     def summary(self) -> dict:
         """The `evolve policies --json` entry."""

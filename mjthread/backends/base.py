@@ -14,6 +14,7 @@ import numpy as np
 from mjthread import validate
 from mjthread.geometry import FIELD_HALF, RESOLUTION
 from mjthread.raster import rasterize
+from mjthread.shapes import GOAL_SHAPES
 
 
 class Backend(abc.ABC):
@@ -34,15 +35,15 @@ class Backend(abc.ABC):
         """`count` random initial states, (count, n, 2), reproducible from `rng`."""
         return self.settle(self.draw(count, rng))
 
-    def shape_states(self, count: int, rng: np.random.Generator) -> np.ndarray:
-        """`count` named shapes (`mjthread.shapes.SHAPES`) at random poses, each a state this
+    def shape_states(self, count: int, rng: np.random.Generator, shapes: tuple[str, ...] = GOAL_SHAPES) -> np.ndarray:
+        """`count` named shapes of `shapes` (`mjthread.shapes`) at random poses, each a state this
         backend holds: (count, n, 2), reproducible from `rng`."""
-        return self.settle(self.draw(count, rng, "shapes"))
+        return self.settle(self.draw(count, rng, "shapes", shapes))
 
     @abc.abstractmethod
-    def draw(self, count: int, rng: np.random.Generator, kind: str = "random") -> np.ndarray:
-        """The random part of `random_states` (kind "random") or `shape_states` ("shapes"): `count`
-        states as drawn, (count, n, 2), before `settle`. Only this draws random numbers."""
+    def draw(self, count: int, rng: np.random.Generator, kind: str = "random", shapes: tuple[str, ...] = GOAL_SHAPES) -> np.ndarray:
+        """The random part of `random_states` (kind "random") or `shape_states` ("shapes", drawn from `shapes`):
+        `count` states as drawn, (count, n, 2), before `settle`. Only this draws random numbers."""
 
     def settle(self, states: np.ndarray) -> np.ndarray:
         """Drawn states (B, n, 2) as this backend holds them at rest (a kinematic thread: as drawn);

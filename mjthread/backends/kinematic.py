@@ -32,7 +32,7 @@ import numpy as np
 from mjthread import validate
 from mjthread.backends.base import Backend
 from mjthread.geometry import FIELD_HALF, cell_size
-from mjthread.shapes import drawn
+from mjthread.shapes import GOAL_SHAPES, drawn
 
 DEGENERATE = 1e-9
 """Segments shorter than this (field units) are snapped to zero length."""
@@ -93,11 +93,11 @@ class KinematicBackend(Backend):
         self.spacing = self.config.spacing
         self.angle_limit = self.config.max_angle_rad
 
-    def draw(self, count: int, rng: np.random.Generator, kind: str = "random") -> np.ndarray:
+    def draw(self, count: int, rng: np.random.Generator, kind: str = "random", shapes: tuple[str, ...] = GOAL_SHAPES) -> np.ndarray:
         """Smooth random walks inside the field, or named shapes within the angle limit, steps of
         one spacing (`mjthread.shapes`): (count, n, 2)."""
         cfg = self.config
-        return drawn(kind, validate.integer(count, "count", 1, validate.MAX_BATCH), cfg.n_nodes, cfg.spacing, self.angle_limit, rng)
+        return drawn(kind, validate.integer(count, "count", 1, validate.MAX_BATCH), cfg.n_nodes, cfg.spacing, self.angle_limit, rng, shapes)
 
     def drag_frames(self, states: np.ndarray, node: np.ndarray, target: np.ndarray) -> list[np.ndarray]:
         """The states after every drag sub-step, for pictures: list of (M, n, 2), one per sub-step.
