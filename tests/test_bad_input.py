@@ -23,9 +23,8 @@ from evolve.run import Run
 from mjthread.trace import Trace, trace
 from lab.cli import status as lab_status
 from mjthread.cli import main as mjthread_main
+from conftest import TINY
 
-TINY = dict(backend="kinematic", population=4, generations=2, tasks=3, eval_tasks=8, layers=[[2, 2], [2, 2]], kernel_size=5,
-            backend_options={"n_nodes": 10})
 TINY_FLAGS = ["train", "--backend", "kinematic", "--population", "4", "--generations", "2", "--set", "tasks=3", "--set", "eval_tasks=8",
               "--set", "layers=[[2,2],[2,2]]", "--set", "kernel_size=5", "--set", "backend_options.n_nodes=10", "--out", "new", "--quiet"]
 """`evolve train` of the tiny run into new/."""

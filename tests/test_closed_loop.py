@@ -20,7 +20,7 @@ from mjthread import make_backend, make_tasks
 from mjthread.geometry import distance, order_free_distance, segment_lengths, task_score, turning_angles
 from mjthread.raster import raster_mismatch
 from mjthread.shapes import SHAPES, shape_turns
-from test_run import tiny
+from conftest import tiny
 
 BACKEND = make_backend("kinematic", n_nodes=10)
 

@@ -11,7 +11,7 @@ import pytest
 
 from evolve.cli import main
 from evolve.run import Run
-from test_run import assert_same_run, tiny
+from conftest import assert_same_run, tiny
 
 SAVE_WRITES = ("log.jsonl", "best.json", "best_kernels.npz", "checkpoint.json")
 """The files one generation's save writes, in order."""

@@ -4,7 +4,7 @@ from lab.cli import status
 from lab.direct import evolve_direct, main, next_generation, random_population
 from evolve.ga import GAConfig
 from evolve.run import Run
-from test_run import tiny
+from conftest import tiny
 
 
 def test_a_direct_generation_keeps_the_size_the_elite_and_the_weight_range():

@@ -20,7 +20,7 @@ from evolve.executors import EvaluatorSpec, ProcessExecutor, RayExecutor, chunks
 from faults import CrashOnceSpec, FailingSpec
 from evolve.run import Run, RunError
 from mjthread import make_tasks
-from test_run import read, tiny
+from conftest import read, tiny
 
 BACKENDS = {"kinematic": {"n_nodes": 10}, "mujoco": {"n_nodes": 10, "observation": "raster", "threads": 1}}
 

@@ -7,9 +7,8 @@ from evolve.config import TrainConfig
 from evolve.run import Run
 from evolve.video import VideoLayout
 from mjthread.video import video_info
+from conftest import TINY
 
-TINY = dict(backend="kinematic", population=4, generations=2, tasks=3, eval_tasks=8, layers=[[2, 2], [2, 2]], kernel_size=5,
-            backend_options={"n_nodes": 10})
 
 
 @pytest.fixture(scope="module")

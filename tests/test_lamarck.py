@@ -9,7 +9,8 @@ from evolve.policy import PolicyConfig
 from evolve.run import Run
 from evolve.labels import samples
 from mjthread import make_backend, make_tasks
-from test_run import assert_same_run, kill_and_resume, tiny
+from conftest import assert_same_run, tiny
+from test_run import kill_and_resume
 
 FOUR = PolicyConfig(inputs=("current", "goal", "current_only", "goal_only"), activation="relu",
                     pick_on_thread=True, place_on_goal=True)

@@ -6,7 +6,7 @@ from lab.cli import status
 from lab.resolution import RESOLUTIONS, main, study_run
 from evolve.run import Run
 from mjthread import make_backend, rasterize
-from test_run import tiny
+from conftest import tiny
 
 
 def test_every_resolution_keeps_shapes_and_decoding_and_48_is_the_runs_own_evaluation(tmp_path):

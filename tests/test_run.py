@@ -5,31 +5,10 @@ import numpy as np
 import pytest
 
 from evolve.cli import main
-from evolve.config import ConfigError, TrainConfig
+from evolve.config import ConfigError
 from evolve.evaluate import Evaluator
+from conftest import assert_same_run, read, tiny
 from evolve.run import Run, RunError
-
-TINY = dict(backend="kinematic", population=4, generations=2, tasks=3, eval_tasks=8, layers=[[2, 2], [2, 2]], kernel_size=5,
-            backend_options={"n_nodes": 10})
-
-
-def tiny(**changes):
-    return TrainConfig.from_dict({**TINY, **changes})
-
-
-def read(folder):
-    return {name: (folder / name).read_bytes() for name in ("checkpoint.json", "best.json", "best_kernels.npz", "log.jsonl")}
-
-
-def assert_same_run(a, b):
-    fa, fb = read(a.folder), read(b.folder)
-    assert json.loads(fa["checkpoint.json"])["population"] == json.loads(fb["checkpoint.json"])["population"]
-    assert fa["best.json"] == fb["best.json"] and fa["best_kernels.npz"] == fb["best_kernels.npz"]
-    strip = lambda log: [{k: v for k, v in json.loads(line).items() if k not in ("seconds", "timings", "run_id")} for line in log.splitlines()]
-    assert strip(fa["log.jsonl"]) == strip(fb["log.jsonl"])
-    final = [json.loads((r.folder / "final.json").read_text()) for r in (a, b)]
-    assert final[0]["policy"] == final[1]["policy"] and final[0]["random"] == final[1]["random"]
-
 
 def kill_and_resume(monkeypatch, run, kill_during):
     """Train `run` until a KeyboardInterrupt in the middle of evaluation number `kill_during`, then resume it through the CLI."""

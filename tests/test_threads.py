@@ -6,7 +6,7 @@ import pytest
 
 from evolve.run import Run
 from evolve.threads import ThreadGovernor, machine_busy_seconds, own_busy_seconds
-from test_run import assert_same_run, tiny
+from conftest import assert_same_run, tiny
 
 
 def governor(cores, readings):

@@ -3,7 +3,7 @@ import json
 from evolve.run import Run, evaluate
 from lab.cli import status
 from lab.transfer import main, transfer
-from test_run import tiny
+from conftest import tiny
 
 
 def test_transfer_evaluates_runs_of_both_backends_on_both_on_shared_tasks(tmp_path):
