@@ -63,6 +63,12 @@ bench: $(STAMP)
 	$(PY) bench/bench_placement.py
 	$(PY) bench/bench_act.py
 
+# Remove the virtualenv (runs/ and results/ stay).
+clean:
+	rm -rf $(VENV) out
+
+# ==== The studies: each recipe below makes the runs and results/*.json a page of docs/ quotes ====
+
 # $(call train-or-resume,FOLDER,TRAIN OPTIONS): keep a finished run, resume an interrupted one, else start it.
 # EXECUTOR picks where generations are evaluated; executors change no number,
 # e.g. make physics EXECUTOR="--executor processes --workers 2".
@@ -181,9 +187,6 @@ STUDIES := ablation-one-step improved-search improved95-search two-step-search o
 studies: $(STAMP)
 	for name in $(STUDIES); do $(PY) -m lab.study $$name || exit 1; done
 	$(PY) -m lab.sweep
-
-clean:
-	rm -rf $(VENV) out
 
 # The direct encoding: the paper's GA over raw kernels at the paper-one-step budget (200 generations), 3 seeds
 # (compare with `make paper`'s runs: same tasks every generation, same final tasks).

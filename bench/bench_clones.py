@@ -20,7 +20,7 @@ import numpy as np
 
 from evolve import Ensemble, TrainConfig, preset
 from evolve.ensemble import population_kernels
-from evolve.run import config_evaluator
+from evolve.scoring import config_evaluator
 from mjthread import make_backend, make_tasks
 
 

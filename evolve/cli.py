@@ -126,8 +126,8 @@ def _policy(args: argparse.Namespace):
     return shelf.from_run(args.run) if args.run is not None else shelf.load(args.policy)
 
 
-def evaluate(args: argparse.Namespace) -> None:
-    from evolve.run import format_evaluation
+def evaluate_command(args: argparse.Namespace) -> None:
+    from evolve.scoring import format_evaluation
 
     policy = _checked_on(_policy(args), args)
     goals = args.goals or policy.evaluation.get("goals", policy.config.goals)
@@ -150,7 +150,7 @@ def _checked_on(policy, args: argparse.Namespace):
 
 
 def video(args: argparse.Namespace) -> None:
-    from evolve.run import config_evaluator
+    from evolve.scoring import config_evaluator
     from evolve.video import VideoLayout, policy_video
     from mjthread import make_tasks
     from mjthread.video import FORMATS
@@ -262,7 +262,7 @@ def _solve_text(solution, described: dict, actions: int, args) -> str:
 
 def figures(args: argparse.Namespace) -> None:
     from evolve import figures as fig
-    from evolve.run import config_evaluator
+    from evolve.scoring import config_evaluator
     from mjthread import make_tasks
     from mjthread.files import write_bytes, write_image
 
@@ -361,7 +361,7 @@ def shelve(args: argparse.Namespace) -> None:
 def compare(args: argparse.Namespace) -> None:
     """The run's final evaluation beside a shelf policy's on the same tasks, and a GIF of the latter."""
     from evolve import shelf
-    from evolve.run import config_evaluator, format_evaluation
+    from evolve.scoring import config_evaluator, format_evaluation
     from evolve.video import VideoLayout, policy_video
     from mjthread import make_tasks
     from mjthread.video import FORMATS
@@ -501,7 +501,7 @@ def parser() -> argparse.ArgumentParser:
     e.add_argument("--margin", type=bounded_float(0.0, 1.0), help="a traced policy acts only where a checked move is predicted "
                    "to gain more than this (mean point distance; default the policy's, 0)")
     e.add_argument("--json", action="store_true", help="print JSON instead of a table")
-    e.set_defaults(handler=evaluate)
+    e.set_defaults(handler=evaluate_command)
     v = sub.add_parser("video", help="MP4 or GIF of a run's best policy solving tasks")
     _source(v)
     v.add_argument("--backend", choices=sorted(BACKENDS), help="simulate on this backend (default: the run's)")

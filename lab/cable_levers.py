@@ -18,7 +18,7 @@ import time
 from pathlib import Path
 
 from evolve import shelf
-from evolve.run import config_evaluator, stream
+from evolve.scoring import config_evaluator, stream
 from lab.cli import out_file, parser, run, seed_type
 from mjthread import make_backend, make_tasks
 from mjthread.cli import bounded_int

@@ -14,7 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
-from evolve.run import Run, stream
+from evolve.run import Run
+from evolve.scoring import stream
 from lab.cli import parser, run
 from mjthread import make_tasks, validate
 from mjthread.files import write_json

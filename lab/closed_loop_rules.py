@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from evolve.policy import decode
-from evolve.run import stream
+from evolve.scoring import stream
 from lab.cli import parser, run
 from lab.hand_rules import R, gaussian_density
 from mjthread import make_backend, make_tasks, task_score

@@ -56,7 +56,7 @@ def summarise(folder: Path) -> dict:
 def add_heuristic(summary: dict) -> dict:
     """`summary` with the heuristic's scores on its own final tasks (regenerated and checked)."""
     from evolve.baselines import heuristic, oracle_in_cells, random_policy
-    from evolve.run import stream
+    from evolve.scoring import stream
     from mjthread import make_backend, make_tasks
 
     backend = make_backend(summary["backend"], **summary.get("backend_options", {}))

@@ -24,7 +24,7 @@ from evolve.baselines import DESCRIPTIONS, baselines
 from evolve.config import ConfigError, TrainConfig, preset
 from evolve.evaluate import Evaluator
 from evolve.ga import GAConfig, two_parents, rank
-from evolve.run import stream
+from evolve.scoring import stream
 from lab.cli import out_file, parser, run, seed_type
 from mjthread import make_backend, make_tasks
 from mjthread.files import write_json

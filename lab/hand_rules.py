@@ -20,7 +20,7 @@ import numpy as np
 
 from evolve.baselines import heuristic_action
 from evolve.policy import decode
-from evolve.run import stream
+from evolve.scoring import stream
 from lab.cli import parser, run
 from mjthread import make_backend, make_tasks, task_score
 from mjthread.files import write_json

@@ -22,7 +22,7 @@ import sys
 
 import numpy as np
 
-from evolve.run import stream
+from evolve.scoring import stream
 from lab.cli import out_file, parser, run, seed_type
 from lab.traced_planner import HERE, nearest_node, play, summary
 from mjthread import make_backend, make_tasks

@@ -16,7 +16,8 @@ from pathlib import Path
 import numpy as np
 
 from evolve.baselines import heuristic_move
-from evolve.run import Run, stream
+from evolve.run import Run
+from evolve.scoring import stream
 from lab.cli import parser, run, tasks_type
 from mjthread import make_tasks, task_score
 from mjthread.files import write_json

@@ -21,7 +21,7 @@ import numpy as np
 from evolve.baselines import heuristic
 from evolve.evaluate import Evaluator
 from evolve import shelf
-from evolve.run import stream
+from evolve.scoring import stream
 from lab.cli import out_file, parser, run, tasks_type
 from mjthread import Backend, make_tasks, rasterize
 from mjthread.cli import bounded_int

@@ -26,7 +26,7 @@ from evolve.ensemble import MAX_KERNEL, Architecture
 from evolve.evaluate import Evaluator
 from evolve.labels import batch_maps, loss, samples
 from evolve.policy import ACTIVATIONS, INPUT_MAPS, PolicyConfig
-from evolve.run import stream
+from evolve.scoring import stream
 from lab.cli import out_file, parser, run, seed_type, tasks_type
 from mjthread import BACKENDS, Backend, make_backend, make_tasks, validate
 from mjthread.cli import bounded_int
@@ -119,7 +119,7 @@ def train(config: SupervisedConfig, backend: Backend, *, out=sys.stderr) -> tupl
     return [w.detach().numpy().astype(np.float32) for w in weights], losses
 
 
-def evaluate(kernels: list[np.ndarray], backend: Backend, *, policy: PolicyConfig, tasks: int, seed: int, moves: int,
+def evaluate_kernels(kernels: list[np.ndarray], backend: Backend, *, policy: PolicyConfig, tasks: int, seed: int, moves: int,
              resolution: int = 48) -> dict:
     """Scores of the trained CNN on fresh tasks (its own decoding, and with the pick restricted to the thread)."""
     batch = make_tasks(backend, tasks, moves=moves, rng=stream(seed, "final"))
@@ -180,7 +180,7 @@ def main(argv: list[str] | None = None) -> int:
     began = time.perf_counter()
     kernels, losses = train(config, backend)
     seconds = time.perf_counter() - began
-    scores = evaluate(kernels, backend, policy=config.policy_config, tasks=args.eval_tasks, seed=args.eval_seed,
+    scores = evaluate_kernels(kernels, backend, policy=config.policy_config, tasks=args.eval_tasks, seed=args.eval_seed,
                       moves=config.moves, resolution=config.resolution)
     result = {"config": {**dataclasses.asdict(config), "layers": [list(layer) for layer in config.layers],
                          "inputs": list(config.inputs),

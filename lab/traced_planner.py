@@ -38,7 +38,7 @@ from evolve.ensemble import population_kernels
 from evolve.paint import PaintCache
 from evolve.evaluate import Evaluator
 from evolve.policy import PolicyConfig, cnn_forward, input_maps
-from evolve.run import stream
+from evolve.scoring import stream
 from lab.cli import out_file, parser, run, seed_type
 from lab.traced_rules import R
 from mjthread import make_backend, make_tasks, task_score

@@ -18,7 +18,8 @@ from pathlib import Path
 import numpy as np
 
 from evolve.baselines import DESCRIPTIONS, baselines
-from evolve.run import Run, stream
+from evolve.run import Run
+from evolve.scoring import stream
 from lab.cli import folder, out_file, parser, run, seed_type, tasks_type
 from mjthread import BACKENDS, make_backend, make_tasks
 from mjthread.files import write_json

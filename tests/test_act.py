@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import evolve
-from evolve.run import config_evaluator, stream
+from evolve.scoring import config_evaluator, stream
 from mjthread import ThreadEnv, make_backend, make_tasks, task_score
 from mjthread.backends.mujoco_camera import rendering_problem
 from mjthread.geometry import cell_to_point, point_to_cell, snap_pick

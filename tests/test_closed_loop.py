@@ -15,7 +15,8 @@ from evolve.config import PRESETS, TrainConfig, preset
 from evolve.ensemble import Ensemble
 from evolve.evaluate import Evaluator
 from evolve.policy import PolicyConfig
-from evolve.run import Run, evaluate
+from evolve.run import Run
+from evolve.scoring import evaluate_ensemble
 from mjthread import make_backend, make_tasks
 from mjthread.geometry import distance, order_free_distance, segment_lengths, task_score, turning_angles
 from mjthread.raster import raster_mismatch
@@ -110,7 +111,7 @@ def test_closed_loop_baselines_and_the_envelope():
     first = closed_loop_baselines(BACKEND, tasks, actions=1, seed=2)
     assert all(np.array_equal(first[k][:, 0], out[k][:, 0]) for k in out)  # episodes are prefixes of longer ones
     config = tiny(actions=3)
-    result = evaluate(config, Ensemble.random(np.random.default_rng(0), config.architecture), BACKEND, tasks=16, seed=2)
+    result = evaluate_ensemble(config, Ensemble.random(np.random.default_rng(0), config.architecture), BACKEND, tasks=16, seed=2)
     envelope, policy = np.array(result["envelope"]["per_action"]), np.array(result["policy"]["per_action"])
     assert (envelope <= policy + 1e-12).all() and (np.diff(envelope) <= 1e-12).all()
     assert result["actions"] == 3 and result["score"] == "paper" and len(result["scores"]["policy"]) == 16

@@ -73,7 +73,7 @@ def test_run_folder_holds_no_pickles(tmp_path):
 
 def test_final_json_is_a_recomputation_not_a_claim(tmp_path):
     from evolve.baselines import DESCRIPTIONS, baselines
-    from evolve.run import stream
+    from evolve.scoring import stream
     from mjthread import make_tasks
 
     run = Run.create(tmp_path / "run", tiny(eval_tasks=16, policy={"pick_on_thread": False}))
@@ -202,7 +202,7 @@ def test_a_damaged_best_json_is_whole_again_after_the_final_evaluation_resumes(t
     straight = Run.create(tmp_path / "a", tiny())
     straight.train(out=None)
     run = Run.create(tmp_path / "b", tiny())
-    monkeypatch.setattr("evolve.run.evaluate", lambda *a, **k: (_ for _ in ()).throw(KeyboardInterrupt))
+    monkeypatch.setattr("evolve.run.evaluate_ensemble", lambda *a, **k: (_ for _ in ()).throw(KeyboardInterrupt))
     with pytest.raises(KeyboardInterrupt):
         run.train(out=None)
     monkeypatch.undo()
@@ -275,7 +275,8 @@ def test_a_run_with_migrating_islands_resumes_bit_identical(tmp_path, monkeypatc
 
 
 def test_a_run_started_from_another_runs_last_population(tmp_path):
-    from evolve.run import starting_population, stream
+    from evolve.run import starting_population
+    from evolve.scoring import stream
     from mjthread import make_tasks
 
     source = Run.create(tmp_path / "source", tiny(generations=2))
@@ -320,7 +321,7 @@ def test_a_run_from_before_a_config_field_existed_still_resumes(tmp_path):
 
 
 def test_select_tasks_picks_the_champion_best_on_held_out_tasks_without_changing_the_search(tmp_path, monkeypatch):
-    from evolve.run import stream
+    from evolve.scoring import stream
     from mjthread import make_tasks
 
     config = tiny(generations=6, population=6, select_tasks=8, mutation_rate=0.5)

@@ -7,7 +7,7 @@ import torch.nn.functional as F
 from evolve.policy import PolicyConfig
 from evolve.labels import batch_maps, forward, loss, samples
 from lab.cli import status
-from lab.supervised import SupervisedConfig, evaluate, initial_weights, main, train
+from lab.supervised import SupervisedConfig, evaluate_kernels, initial_weights, main, train
 from mjthread import make_backend, make_tasks
 from mjthread.geometry import point_to_cell
 
@@ -59,7 +59,7 @@ def test_training_is_seeded_and_evaluates_beside_the_baselines():
     config = SupervisedConfig(tasks=16, epochs=2, batch=8, **SMALL)
     (a, losses), (b, _) = train(config, backend, out=None), train(config, backend, out=None)
     assert all(np.array_equal(x, y) for x, y in zip(a, b)) and len(losses) == 2
-    scores = evaluate(a, backend, policy=PolicyConfig(activation="relu"), tasks=8, seed=0, moves=1, resolution=16)
+    scores = evaluate_kernels(a, backend, policy=PolicyConfig(activation="relu"), tasks=8, seed=0, moves=1, resolution=16)
     assert {"supervised", "supervised_pick_on_thread", "heuristic", "random", "oracle_cells"} <= set(scores)
     assert all(s.shape == (8,) for s in scores.values())
 

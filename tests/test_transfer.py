@@ -1,6 +1,7 @@
 import json
 
-from evolve.run import Run, evaluate
+from evolve.run import Run
+from evolve.scoring import evaluate_ensemble
 from lab.cli import status
 from lab.transfer import main, transfer
 from conftest import tiny
@@ -17,7 +18,7 @@ def test_transfer_evaluates_runs_of_both_backends_on_both_on_shared_tasks(tmp_pa
     assert all(len(next(iter(c["scores"].values()))) == 3 for c in cells.values())
     assert sum("baselines" in r for r in result["table"]) == 2
     # evaluated on its own backend and tasks seed 0, a run scores as `evolve evaluate` does
-    own = evaluate(kinematic.config, kinematic.best(), kinematic.backend(), tasks=3, seed=0)["scores"]["policy"]
+    own = evaluate_ensemble(kinematic.config, kinematic.best(), kinematic.backend(), tasks=3, seed=0)["scores"]["policy"]
     assert cells[("kinematic", "kinematic")]["scores"][str(kinematic.folder)] == own
     out = tmp_path / "t.json"
     assert main([str(kinematic.folder), "--tasks", "2", "--out", str(out)]) == 0

@@ -22,7 +22,8 @@ from evolve.actors import Action, Actor, Episode, make_actor, rasters
 from evolve.config import TrainConfig
 from evolve.ensemble import Ensemble, population_kernels
 from evolve.paint import PaintCache
-from evolve.run import SUMMARY_KEYS, Run, config_backend, evaluate, machines, recorded_environment
+from evolve.run import Run, machines, recorded_environment
+from evolve.scoring import SUMMARY_KEYS, config_backend, evaluate_ensemble
 from mjthread import Backend, provenance as records, validate
 from mjthread.files import read_json, write_text
 from mjthread.shapes import GOAL_SHAPES
@@ -124,11 +125,11 @@ class Policy:
     def evaluate(self, backend: Backend | None = None, *, tasks: int | None = None, seed: int | None = None,
                  moves: int | None = None, actions: int | None = None, goals: str | None = None,
                  shapes: tuple[str, ...] | None = None) -> dict:
-        """`evolve.run.evaluate` of this policy; by default on its recorded tasks (backend, count,
+        """`evolve.scoring.evaluate_ensemble` of this policy; by default on its recorded tasks (backend, count,
         seed, moves, actions, goals, shapes), so that `policy.evaluate()["policy"]["mean"]` re-measures
         its recorded mean."""
         recorded = self.evaluation
-        return evaluate(self.config, self.ensemble, backend or self.backend(),
+        return evaluate_ensemble(self.config, self.ensemble, backend or self.backend(),
                         tasks=recorded.get("tasks", self.config.eval_tasks) if tasks is None else tasks,
                         seed=recorded.get("seed", self.config.seed) if seed is None else seed,
                         moves=recorded.get("moves") if moves is None else moves,
