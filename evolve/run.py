@@ -17,6 +17,7 @@ that was never interrupted (same seed, backend and device).
 
 from __future__ import annotations
 
+import dataclasses
 import fcntl
 import functools
 import json
@@ -276,119 +277,142 @@ class Run:
 
     # ---- training ----------------------------------------------------------------------
 
-    def train(self, *, out=sys.stderr, executor=None, threads: int | None = None) -> dict:
+    def train(self, *, out=sys.stderr, executor=None, threads: int | None = None, reporter: Reporter | None = None) -> dict:
         """Evolve until config.generations, checkpointing every generation, then evaluate, holding the
         folder's lock throughout (`lock`).
 
         executor: where each generation is evaluated (`evolve.executors`; default here).
         threads: torch threads in this process; None follows the load (`evolve.threads`) unless
         OMP_NUM_THREADS pins them (results do not depend on threads).
+        reporter: where progress goes (default a `Reporter` printing to `out`; None for `out` prints nothing).
         """
         validate.has(out, "out", ("write",), "a text stream such as sys.stderr")
         validate.has(executor, "executor", ("rollout",), "an executor of evolve.executors")
+        validate.has(reporter, "reporter", ("started", "generation", "chose", "finished"), "a Reporter")
         if not (self.folder / "config.json").is_file():
             raise RunError(f"{self.folder} is not a run folder (no config.json): Run.create makes one")
         held = self.folder.resolve() in _LOCKS  # by a resume that checked the folder first
         self.lock()
         try:
-            return self._train(out=out, executor=executor, threads=threads)
+            return self._train(reporter or Reporter(out), executor, threads)
         finally:
             if not held:
                 self.unlock()
 
-    def _train(self, *, out, executor, threads) -> dict:
+    def _train(self, reporter: Reporter, executor, threads) -> dict:
         cfg = self.config
         backend = self.backend()
-        evaluator = self.evaluator(backend)
-        executor = executor or LocalExecutor(evaluator)
-        state = self.checkpoint()
-        if (self.folder / "final.json").is_file() and (state is None or state["generation"] >= cfg.generations):
+        executor = executor or LocalExecutor(self.evaluator(backend))
+        state = self._starting_state()
+        reporter.started(self, state.generation)
+        if threads is not None:
+            torch.set_num_threads(validate.integer(threads, "threads", 1, 1024))
+        governor = ThreadGovernor() if threads is None and "OMP_NUM_THREADS" not in os.environ \
+            and isinstance(executor, LocalExecutor) else None
+        while state.generation < cfg.generations:
+            if governor is not None:  # torch's threads follow the load (results do not depend on them)
+                torch.set_num_threads(governor.threads())
+            state, entry = self._generation(state, backend, executor)
+            self._save(state)
+            reporter.generation(entry, cfg.generations)
+        return self._finish(state, backend, executor, reporter)
+
+    def _starting_state(self) -> Training:
+        """Where training starts: the checkpoint's state, else a random population (or init_from's) at generation 0."""
+        cfg, checkpoint = self.config, self.checkpoint()
+        if (self.folder / "final.json").is_file() and (checkpoint is None or checkpoint["generation"] >= cfg.generations):
             raise RunError(f"{self.folder} has finished training (final.json): nothing to train; extend generations to go on")
-        if state is None:
+        if checkpoint is None:
             if cfg.init_from:
                 population = starting_population(cfg)
             else:
                 init = stream(cfg.seed, "init")
                 population = [Ensemble.random(init, cfg.architecture, cfg.cppn_config) for _ in range(cfg.population)]
-            generators, start = {"tasks": stream(cfg.seed, "tasks"), "ga": stream(cfg.seed, "ga")}, 0
-            if cfg.lamarck_config.steps:
-                generators["lamarck"] = stream(cfg.seed, "lamarck")
-            memory, champions = np.zeros((2, cfg.population)), []
-        else:
-            population, generators, start, memory = state["population"], state["rng"], state["generation"], state["memory"]
-            champions = [c for c in state["champions"] if c[0] < start]
-            if start < cfg.generations:
-                self._record_resume(start)
-        log = [entry for entry in self.log(start) if entry["generation"] < start]
-        _progress(out, f"run {self.folder}: {cfg.backend} backend, {cfg.moves}-move tasks, population {cfg.population}, "
-                       f"{cfg.tasks_per_generation} tasks/generation, "
-                       + (f"{cfg.islands} islands, " if cfg.islands > 1 else "") + f"seed {cfg.seed}"
-                       + (f", resuming at generation {start}" if start else "")
-                       + (f", starting from the population of {cfg.init_from}" if cfg.init_from and not start else ""))
-        if threads is not None:
-            torch.set_num_threads(validate.integer(threads, "threads", 1, 1024))
-        governor = ThreadGovernor() if threads is None and "OMP_NUM_THREADS" not in os.environ \
-            and isinstance(executor, LocalExecutor) else None
-        for generation in range(start, cfg.generations):
-            if governor is not None:  # torch's threads follow the load (results do not depend on them)
-                torch.set_num_threads(governor.threads())
-            began = time.perf_counter()
-            tasks = make_tasks(backend, cfg.tasks_per_generation, moves=cfg.moves, rng=generators["tasks"], threshold=cfg.threshold,
-                               goals=cfg.goals, physics=getattr(executor, "physics", None))
-            drawn = time.perf_counter()
-            try:
-                rollout = executor.rollout(population, tasks)
-            except ExecutorError as exc:
-                raise RunError(f"{exc}; {self.folder} keeps its checkpoint after generation {generation}: "
-                               f"continue with --resume") from None
-            played = time.perf_counter()
-            fitness = episode_fitness(cfg, rollout)
-            selection = rollout.scores.clip(max=cfg.fitness_clip).mean(axis=1) if cfg.fitness_clip else fitness
-            if cfg.elite_memory:  # an elite's record: the sum and count of its scores in earlier generations
-                memory = memory + np.stack([selection, np.ones_like(selection)])
-                selection = memory[0] / memory[1]
-                kept = rank(selection)[: cfg.ga.elite_count]
-                memory = np.concatenate([memory[:, kept], np.zeros((2, cfg.population - kept.size))], axis=1)
-            migrate = cfg.migration_every > 0 and (generation + 1) % cfg.migration_every == 0
-            population, breeding = next_generation(population, selection, generators["ga"], cfg.ga, cfg.cppn_config,
-                                                   migrate=migrate)
-            if cfg.select_tasks and (not champions or champions[-1][1] != population[0]):
-                champions.append((generation, population[0]))
-            tuning = None
-            if cfg.lamarck_config.steps:
-                population, tuning = tune_population(population, backend, generators["lamarck"], cfg.lamarck_config,
-                                                     cfg.policy_config, moves=cfg.moves, resolution=cfg.resolution,
-                                                     threshold=cfg.threshold)
-            seconds = time.perf_counter() - began
-            serial = {"tasks": drawn - began, "breed": seconds - (played - began)}  # in this process, whatever the executor
-            entry = {
-                **self._stamp(), "generation": generation, "best": float(fitness.min()), "mean": float(fitness.mean()),
-                "median": float(np.median(fitness)), "worst": float(fitness.max()), "seconds": round(seconds, 3),
-                "timings": {**{k: round(v, 3) for k, v in rollout.timings.items()}, **{k: round(v, 3) for k, v in serial.items()},
-                            "serial_share": round(sum(serial.values()) / seconds, 3) if seconds > 0 else 0.0},
-                "simulated": rollout.simulated, "failed": rollout.failed,
-                "no_manipulation": float((rollout.nodes < 0).mean()),
-                "mutations": {"modified": breeding.modified, "replaced": breeding.replaced, "copied": breeding.copied},
-                **({"island_best": [float(f) for f in fitness.reshape(cfg.islands, -1).min(axis=1)]} if cfg.islands > 1 else {}),
-                **({"lamarck": tuning} if tuning else {}),
-            }
-            log.append(entry)
-            self._save(generation + 1, population, generators, log, memory, champions)
-            _progress(out, f"{_bar(generation + 1, cfg.generations)} gen {generation + 1:4d}/{cfg.generations}  best {entry['best']:.3f}  median {entry['median']:.3f}  "
-                           f"mean {entry['mean']:.3f}  worst {entry['worst']:.3f}  {seconds:5.1f} s "
-                           f"(cnn {rollout.timings['cnn']:.1f}, sim {rollout.timings['simulate']:.1f})")
-        chosen, selection = population[0], None
+            generators = {"tasks": stream(cfg.seed, "tasks"), "ga": stream(cfg.seed, "ga"),
+                          **({"lamarck": stream(cfg.seed, "lamarck")} if cfg.lamarck_config.steps else {})}
+            return Training(0, population, generators, np.zeros((2, cfg.population)), [], [])
+        start = checkpoint["generation"]
+        if start < cfg.generations:
+            self._record_resume(start)
+        return Training(start, checkpoint["population"], checkpoint["rng"], checkpoint["memory"],
+                        [c for c in checkpoint["champions"] if c[0] < start],
+                        [entry for entry in self.log(start) if entry["generation"] < start])
+
+    def _generation(self, state: Training, backend: Backend, executor) -> tuple[Training, dict]:
+        """One generation from `state`: its tasks, the rollout, fitness, breeding, champions and Lamarckian
+        tuning; the state after it and its log entry."""
+        cfg, generation, generators = self.config, state.generation, state.generators
+        began = time.perf_counter()
+        tasks = make_tasks(backend, cfg.tasks_per_generation, moves=cfg.moves, rng=generators["tasks"], threshold=cfg.threshold,
+                           goals=cfg.goals, physics=getattr(executor, "physics", None))
+        drawn = time.perf_counter()
+        try:
+            rollout = executor.rollout(state.population, tasks)
+        except ExecutorError as exc:
+            raise RunError(f"{exc}; {self.folder} keeps its checkpoint after generation {generation}: "
+                           f"continue with --resume") from None
+        played = time.perf_counter()
+        fitness = episode_fitness(cfg, rollout)
+        selection, memory = self._selection(fitness, rollout, state.memory)
+        migrate = cfg.migration_every > 0 and (generation + 1) % cfg.migration_every == 0
+        population, breeding = next_generation(state.population, selection, generators["ga"], cfg.ga, cfg.cppn_config,
+                                               migrate=migrate)
+        champions = state.champions
+        if cfg.select_tasks and (not champions or champions[-1][1] != population[0]):
+            champions = [*champions, (generation, population[0])]
+        tuning = None
+        if cfg.lamarck_config.steps:
+            population, tuning = tune_population(population, backend, generators["lamarck"], cfg.lamarck_config,
+                                                 cfg.policy_config, moves=cfg.moves, resolution=cfg.resolution,
+                                                 threshold=cfg.threshold)
+        seconds = time.perf_counter() - began
+        serial = {"tasks": drawn - began, "breed": seconds - (played - began)}  # in this process, whatever the executor
+        entry = self._log_entry(generation, fitness, rollout, breeding, tuning, seconds, serial)
+        return Training(generation + 1, population, generators, memory, champions, [*state.log, entry]), entry
+
+    def _selection(self, fitness: np.ndarray, rollout, memory: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """What the GA ranks on (fitness, clipped with fitness_clip, averaged with the elite's record with
+        elite_memory) and the elite's record after this generation."""
+        cfg = self.config
+        selection = rollout.scores.clip(max=cfg.fitness_clip).mean(axis=1) if cfg.fitness_clip else fitness
+        if not cfg.elite_memory:
+            return selection, memory
+        memory = memory + np.stack([selection, np.ones_like(selection)])  # an elite's sum and count of scores
+        selection = memory[0] / memory[1]
+        kept = rank(selection)[: cfg.ga.elite_count]
+        return selection, np.concatenate([memory[:, kept], np.zeros((2, cfg.population - kept.size))], axis=1)
+
+    def _log_entry(self, generation: int, fitness: np.ndarray, rollout, breeding, tuning, seconds: float, serial: dict) -> dict:
+        """log.jsonl's line for one generation."""
+        timings = {**{k: round(v, 3) for k, v in rollout.timings.items()}, **{k: round(v, 3) for k, v in serial.items()},
+                   "serial_share": round(sum(serial.values()) / seconds, 3) if seconds > 0 else 0.0}
+        entry = {**self._stamp(), "generation": generation, "best": float(fitness.min()), "mean": float(fitness.mean()),
+                 "median": float(np.median(fitness)), "worst": float(fitness.max()), "seconds": round(seconds, 3),
+                 "timings": timings, "simulated": rollout.simulated, "failed": rollout.failed,
+                 "no_manipulation": float((rollout.nodes < 0).mean()),
+                 "mutations": {"modified": breeding.modified, "replaced": breeding.replaced, "copied": breeding.copied}}
+        if self.config.islands > 1:
+            entry["island_best"] = [float(f) for f in fitness.reshape(self.config.islands, -1).min(axis=1)]
+        if tuning:
+            entry["lamarck"] = tuning
+        return entry
+
+    def _finish(self, state: Training, backend: Backend, executor, reporter: Reporter) -> dict:
+        """The final policy (the last best, or with select_tasks the best champion on held-out tasks), its
+        best files, and its final evaluation written to final.json."""
+        cfg = self.config
+        chosen, selection = state.population[0], None
         if cfg.select_tasks:
-            chosen, selection = self._select(champions, backend, executor)
-            _progress(out, f"chose the champion of generation {selection['chosen_generation']} of "
-                           f"{len(selection['candidates'])} on {cfg.select_tasks} held-out tasks")
+            chosen, selection = self._select(state.champions, backend, executor)
+            reporter.chose(selection)
         self._write_best(chosen)  # again: a resume after a kill here finds best.json whole, whatever became of it
-        final = evaluate_ensemble(cfg, chosen, backend, tasks=cfg.eval_tasks, seed=cfg.seed, compare=population[0] if selection else None)
+        final = evaluate_ensemble(cfg, chosen, backend, tasks=cfg.eval_tasks, seed=cfg.seed,
+                                  compare=state.population[0] if selection else None)
         if selection:
             final["selection"] = {**selection, "last_best": final.pop("compare")}
-        final["training_seconds"] = round(sum(e["seconds"] for e in log), 1)
+        final["training_seconds"] = round(sum(e["seconds"] for e in state.log), 1)
         write_json(self.folder / "final.json", {**self._stamp(), **final})
-        _progress(out, format_evaluation(final))
+        reporter.finished(final)
         return final
 
     def _select(self, champions: list[tuple[int, Ensemble]], backend: Backend, executor) -> tuple[Ensemble, dict]:
@@ -418,9 +442,8 @@ class Run:
         kernels = best.kernels(best.architecture.kernel_size_at(self.config.resolution))
         write_npz(self.folder / "best_kernels.npz", **{f"layer{k}": w for k, w in enumerate(kernels)})
 
-    def _save(self, generation: int, population: list[Ensemble], generators: dict, log: list[dict],
-              memory: np.ndarray, champions: list[tuple[int, Ensemble]]) -> None:
-        """Write the state after `generation` generations. checkpoint.json goes last: it is the
+    def _save(self, state: Training) -> None:
+        """Write `state` (after state.generation generations). checkpoint.json goes last: it is the
         commit point. A kill before it leaves the previous checkpoint, and resuming from it
         redoes the generation, rewriting the log's last line and the best files identically."""
         cppns, index = [], {}
@@ -432,16 +455,66 @@ class Run:
                     cppns.append(cppn.to_dict())
             return [index[cppn] for cppn in ensemble.cppns]
 
-        slots = [row(ensemble) for ensemble in population]
-        hall = [{"generation": g, "slots": row(ensemble)} for g, ensemble in champions]
-        write_text(self.folder / "log.jsonl", "".join(json.dumps(entry) + "\n" for entry in log))
-        self._write_best(population[0])
-        write_json(self.folder / "checkpoint.json", {
-            "format": CHECKPOINT_FORMAT, **self._stamp(), "generation": generation, "config": self.config.to_dict(),
-            "rng": {name: g.bit_generator.state for name, g in generators.items()},
-            "cppns": cppns, "population": slots, "memory": memory.tolist(),
-            **({"champions": hall} if champions else {}),
-        })
+        slots = [row(ensemble) for ensemble in state.population]
+        hall = [{"generation": g, "slots": row(ensemble)} for g, ensemble in state.champions]
+        write_text(self.folder / "log.jsonl", "".join(json.dumps(entry) + "\n" for entry in state.log))
+        self._write_best(state.population[0])
+        checkpoint = {"format": CHECKPOINT_FORMAT, **self._stamp(), "generation": state.generation, "config": self.config.to_dict(),
+                      "rng": {name: g.bit_generator.state for name, g in state.generators.items()},
+                      "cppns": cppns, "population": slots, "memory": state.memory.tolist()}
+        if hall:
+            checkpoint["champions"] = hall
+        write_json(self.folder / "checkpoint.json", checkpoint)
+
+
+@dataclasses.dataclass(frozen=True)
+class Training:
+    """Where a run stands between generations: what checkpoint.json holds, and the log so far."""
+
+    generation: int
+    """Generations done."""
+    population: list
+    """The population the next generation evaluates, (population,) ensembles, best first."""
+    generators: dict
+    """The random streams the generations draw from (tasks, ga, lamarck), advanced in place."""
+    memory: np.ndarray
+    """With elite_memory, the elite's record: (2, population) sums and counts of its scores."""
+    champions: list
+    """With select_tasks, (generation, the best after it) wherever the best changed."""
+    log: list
+    """The log entries so far, one per generation."""
+
+
+class Reporter:
+    """Where a run's progress goes: a line at the start, one per generation, the champion chosen and the final
+    evaluation, printed to `out` (None: nowhere). `Run.train` takes another with these four methods."""
+
+    def __init__(self, out=sys.stderr):
+        self.out = out
+
+    def started(self, run: Run, start: int) -> None:
+        cfg = run.config
+        self._print(f"run {run.folder}: {cfg.backend} backend, {cfg.moves}-move tasks, population {cfg.population}, "
+                    f"{cfg.tasks_per_generation} tasks/generation, " + (f"{cfg.islands} islands, " if cfg.islands > 1 else "")
+                    + f"seed {cfg.seed}" + (f", resuming at generation {start}" if start else "")
+                    + (f", starting from the population of {cfg.init_from}" if cfg.init_from and not start else ""))
+
+    def generation(self, entry: dict, total: int) -> None:
+        done, timings = entry["generation"] + 1, entry["timings"]
+        self._print(f"{_bar(done, total)} gen {done:4d}/{total}  best {entry['best']:.3f}  median {entry['median']:.3f}  "
+                    f"mean {entry['mean']:.3f}  worst {entry['worst']:.3f}  {entry['seconds']:5.1f} s "
+                    f"(cnn {timings['cnn']:.1f}, sim {timings['simulate']:.1f})")
+
+    def chose(self, selection: dict) -> None:
+        self._print(f"chose the champion of generation {selection['chosen_generation']} of "
+                    f"{len(selection['candidates'])} on {selection['tasks']} held-out tasks")
+
+    def finished(self, final: dict) -> None:
+        self._print(format_evaluation(final))
+
+    def _print(self, text: str) -> None:
+        if self.out is not None:
+            print(text, file=self.out, flush=True)
 
 
 def check_runnable(config: TrainConfig, *, starting: bool = True) -> None:
@@ -547,7 +620,3 @@ def _bar(done: int, total: int, width: int = 20) -> str:
     filled = int(round(width * done / total))
     return "[" + "#" * filled + "." * (width - filled) + "]"
 
-
-def _progress(out, text: str) -> None:
-    if out is not None:
-        print(text, file=out, flush=True)

@@ -366,3 +366,31 @@ def test_the_log_holds_the_serial_share_of_each_generation(tmp_path):
         t = entry["timings"]
         assert {"tasks", "breed", "serial_share"} <= set(t) and 0 <= t["serial_share"] <= 1
         assert t["tasks"] + t["breed"] <= entry["seconds"] + 1e-3
+
+
+def test_a_reporter_of_ones_own_hears_every_step(tmp_path):
+    """Run.train's progress goes through a replaceable reporter: the start, each generation's log entry, the choice
+    of champion and the final evaluation, the same entries log.jsonl holds."""
+    heard = []
+
+    class Listener:
+        def started(self, run, start):
+            heard.append(("started", start))
+
+        def generation(self, entry, total):
+            heard.append(("generation", entry["generation"], total, entry["best"]))
+
+        def chose(self, selection):
+            heard.append(("chose", selection["chosen_generation"]))
+
+        def finished(self, final):
+            heard.append(("finished", final["policy"]["mean"]))
+
+    run = Run.create(tmp_path / "r", tiny(select_tasks=3))
+    final = run.train(reporter=Listener())
+    log = run.log()
+    assert heard[0] == ("started", 0) and heard[-1] == ("finished", final["policy"]["mean"])
+    assert heard[1:3] == [("generation", e["generation"], 2, e["best"]) for e in log]
+    assert heard[3] == ("chose", final["selection"]["chosen_generation"])
+    with pytest.raises(ValueError, match="reporter"):
+        Run.create(tmp_path / "s", tiny()).train(reporter=object())
