@@ -22,7 +22,7 @@ DESCRIPTIONS = {
                     "of the target's cell",
 }
 """One sentence per baseline, for every place a score is reported."""
-CLOSED_LOOP = {
+CLOSED_LOOP_DESCRIPTIONS = {
     "heuristic": "the heuristic's move after every action, stopping as the policy's observed rule does (when the "
                  "last move did not shrink the raster mismatch)",
     "random": "a random node to a random cell, every action",

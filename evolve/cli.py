@@ -29,7 +29,8 @@ TRAIN_FLAGS = ("backend", "moves", "actions", "goals", "generations", "populatio
 
 
 def train(args: argparse.Namespace) -> None:
-    from evolve.config import TrainConfig, assign, load_toml, preset
+    from evolve.config import TrainConfig, assign, load_toml
+    from evolve.presets import preset
     from evolve.run import Run, RunError, check_runnable, recorded_environment
     from mjthread.files import write_json
 

@@ -13,7 +13,7 @@ from evolve.ga import GAConfig
 from evolve.lamarck import LamarckConfig
 from evolve.policy import PolicyConfig
 from mjthread.files import regular_file
-from evolve.presets import CLOSED_LOOP, HEURISTIC_RANKS, IMPROVED, IMPROVED_ONE_STEP, PRESETS, ConfigError, preset  # noqa: F401
+from evolve.presets import ConfigError
 from mjthread import validate
 from mjthread.backends import BACKENDS, check_options
 from mjthread.geometry import MAX_DISTANCE

@@ -82,7 +82,7 @@ def chunks(count: int, pieces: int) -> list[slice]:
     return [slice(a, b) for a, b in zip(bounds[:-1], bounds[1:])]
 
 
-def combine(parts: Sequence[Rollout]) -> Rollout:
+def merge_rollouts(parts: Sequence[Rollout]) -> Rollout:
     """One rollout from the rollouts of consecutive chunks of individuals (timings: summed over workers)."""
     timings = {k: sum(p.timings.get(k, 0.0) for p in parts) for k in parts[0].timings}
     return Rollout(scores=np.concatenate([p.scores for p in parts]),
@@ -153,7 +153,7 @@ class ProcessExecutor:
 
     def rollout(self, population: Sequence[Ensemble], tasks: Tasks) -> Rollout:
         pieces = chunks(len(population), self.workers)
-        return combine(self.run("rollout", [(population[p], tasks) for p in pieces],
+        return merge_rollouts(self.run("rollout", [(population[p], tasks) for p in pieces],
                                 [f"evaluation chunk {k} (individuals {p.start}..{p.stop - 1})" for k, p in enumerate(pieces)]))
 
     def run(self, method: str, jobs: list[tuple], labels: list[str]) -> list:
@@ -215,7 +215,7 @@ class RayExecutor:
     def rollout(self, population: Sequence[Ensemble], tasks: Tasks) -> Rollout:
         pieces = chunks(len(population), self.workers)
         tasks_ref = self.ray.put(tasks)
-        return combine(self.run("rollout", [(list(population[p]), tasks_ref) for p in pieces],
+        return merge_rollouts(self.run("rollout", [(list(population[p]), tasks_ref) for p in pieces],
                                 [f"evaluation chunk {k}" for k in range(len(pieces))]))
 
     def run(self, method: str, jobs: list[tuple], labels: list[str]) -> list:

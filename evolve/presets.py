@@ -28,7 +28,7 @@ goal cell its distance to the thread, scaled to [0, 1] (what `improved-one-step-
 IMPROVED_ONE_STEP = dict(backend="kinematic", moves=1, generations=200, population=64, tasks=64, kernel_size=95,
                          mutation_rate=0.1, **IMPROVED)
 
-CLOSED_LOOP = dict(fitness="per_action", policy={**IMPROVED["policy"], "stop": "observed"})
+CLOSED_LOOP_SETTINGS = dict(fitness="per_action", policy={**IMPROVED["policy"], "stop": "observed"})
 """What the closed-loop presets add to improved-one-step: episodes of several actions (each
 preset's `actions`), the observed stop rule, and selection on the mean score over the actions.
 `closed-loop-traced` is the traced policy instead (`evolve.actors.checked_move`): its CNN picks on the traced
@@ -41,10 +41,10 @@ PRESETS = {
     "improved-two-step": dict(backend="kinematic", moves=2, generations=200, population=64, tasks=128, kernel_size=33, **IMPROVED),
     "improved-one-step-physics": {**IMPROVED_ONE_STEP, "backend": "mujoco", "generations": 100, "layers": [[6, 2]],
                                   "policy": {**IMPROVED["policy"], "inputs": [*IMPROVED["policy"]["inputs"], *HEURISTIC_RANKS]}},
-    "closed-loop-one-step": {**IMPROVED_ONE_STEP, **CLOSED_LOOP, "actions": 4},
-    "closed-loop-two-step": {**IMPROVED_ONE_STEP, **CLOSED_LOOP, "moves": 2, "actions": 6},
-    "closed-loop-random": {**IMPROVED_ONE_STEP, **CLOSED_LOOP, "goals": "random", "actions": 10},
-    "closed-loop-physics": {**IMPROVED_ONE_STEP, **CLOSED_LOOP, "backend": "mujoco", "generations": 100, "actions": 4},
+    "closed-loop-one-step": {**IMPROVED_ONE_STEP, **CLOSED_LOOP_SETTINGS, "actions": 4},
+    "closed-loop-two-step": {**IMPROVED_ONE_STEP, **CLOSED_LOOP_SETTINGS, "moves": 2, "actions": 6},
+    "closed-loop-random": {**IMPROVED_ONE_STEP, **CLOSED_LOOP_SETTINGS, "goals": "random", "actions": 10},
+    "closed-loop-physics": {**IMPROVED_ONE_STEP, **CLOSED_LOOP_SETTINGS, "backend": "mujoco", "generations": 100, "actions": 4},
     "closed-loop-traced": {**IMPROVED_ONE_STEP, "fitness": "per_action", "actions": 4, "layers": [[3, 2]], "kernel_size": 5, "generations": 100,
                            "policy": {"inputs": ["current", "goal", "shift"], "checks": 4}},
     "quick": dict(backend="mujoco", moves=1, generations=12, population=16, tasks=16, eval_tasks=128, kernel_size=95, **IMPROVED),

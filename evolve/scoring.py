@@ -12,7 +12,7 @@ import time
 
 import numpy as np
 
-from evolve.baselines import CLOSED_LOOP, DESCRIPTIONS, baselines, closed_loop_baselines
+from evolve.baselines import CLOSED_LOOP_DESCRIPTIONS, DESCRIPTIONS, baselines, closed_loop_baselines
 from evolve.config import TrainConfig
 from evolve.ensemble import Ensemble
 from evolve.evaluate import Evaluator
@@ -61,7 +61,7 @@ def evaluate_ensemble(config: TrainConfig, ensemble: Ensemble, backend: Backend,
     (default the config's): episodes of K actions (closed loop) on goals of that kind (shape goals drawn
     from `shapes`, recorded with them); then every
     entry also holds the mean score after each action (`per_action`), the share solved (score
-    < 0.1) and the actions used, beside the closed-loop baselines (`CLOSED_LOOP`)."""
+    < 0.1) and the actions used, beside the closed-loop baselines (`CLOSED_LOOP_DESCRIPTIONS`)."""
     began = time.perf_counter()
     tasks, seed = validate.integer(tasks, "tasks", 1, validate.MAX_BATCH), validate.integer(seed, "seed", 0, validate.MAX_SEED)
     moves = config.moves if moves is None else moves
@@ -97,7 +97,7 @@ def evaluate_ensemble(config: TrainConfig, ensemble: Ensemble, backend: Backend,
         **({} if closed else {"no_manipulation": float((rollout.nodes[0] < 0).mean())}),
         "seconds": round(time.perf_counter() - began, 2),
         "failed": int(rollout.failed),
-        "baselines": CLOSED_LOOP if closed else DESCRIPTIONS,
+        "baselines": CLOSED_LOOP_DESCRIPTIONS if closed else DESCRIPTIONS,
         "scores": {name: [float(v) for v in s[:, -1]] for name, s in steps.items()},
         **extra,
     }
@@ -110,7 +110,7 @@ def format_evaluation(result: dict) -> str:
             else f"{result['moves']}-move tasks")
     lines = [f"evaluation on {result['tasks']} fresh {what} ({result['backend']} backend, seed {result['seed']}); "
              f"{result.get('score', 'paper')} score, 0 = solved, 1 = unchanged:"]
-    rules = result.get("baselines", CLOSED_LOOP if closed else DESCRIPTIONS)
+    rules = result.get("baselines", CLOSED_LOOP_DESCRIPTIONS if closed else DESCRIPTIONS)
     for name in SUMMARY_KEYS:
         if name in result:
             s = result[name]

@@ -21,7 +21,8 @@ import time
 import numpy as np
 
 from evolve.baselines import DESCRIPTIONS, baselines
-from evolve.config import ConfigError, TrainConfig, preset
+from evolve.config import TrainConfig
+from evolve.presets import ConfigError, preset
 from evolve.evaluate import Evaluator
 from evolve.ga import GAConfig, two_parents, rank
 from evolve.scoring import stream

@@ -24,7 +24,8 @@ from pathlib import Path
 
 import numpy as np
 
-from evolve.config import HEURISTIC_RANKS, IMPROVED, ConfigError, TrainConfig, preset, set_dotted
+from evolve.config import TrainConfig, set_dotted
+from evolve.presets import HEURISTIC_RANKS, IMPROVED, ConfigError, preset
 from lab.cli import folder, out_file, parser, run, writable
 from mjthread.cli import bounded_int
 from mjthread.files import read_json, write_json
@@ -273,7 +274,7 @@ def collect(name: str, study: dict, runs: Path, previous: dict | None = None) ->
                 moments.setdefault(k, []).append((values.size, values.mean(), values.std()))
         variants[variant] = {
             "overrides": study["variants"][variant],
-            "pooled": {k: combine(m) for k, m in moments.items()},
+            "pooled": {k: pooled_moments(m) for k, m in moments.items()},
             "per_seed": per_seed,
             "finished": all(not s.get("unfinished") for s in per_seed),
         }
@@ -288,7 +289,7 @@ def start_summary(path: Path) -> dict:
             "policy": start["scores"].get("policy")}
 
 
-def combine(parts: list[tuple[int, float, float]]) -> dict:
+def pooled_moments(parts: list[tuple[int, float, float]]) -> dict:
     """Mean and (population) std of the union of samples given as (count, mean, std) each."""
     counts, means, stds = (np.array(x, dtype=np.float64) for x in zip(*parts))
     total = counts.sum()

@@ -12,11 +12,11 @@ TURN_SPREAD = 0.5
 """Standard deviation of the turning angle as a fraction of the angle limit (before clipping)."""
 
 
-def random_walks(count: int, n_nodes: int, spacing: float, max_angle: float, rng: np.random.Generator) -> np.ndarray:
+def random_walks(count: int, n_nodes: int, spacing: float, limit: float, rng: np.random.Generator) -> np.ndarray:
     """Random thread shapes: (count, n_nodes, 2) float64.
 
     Each is a walk of n_nodes - 1 steps of length `spacing` whose turning angle (radians)
-    follows a clipped AR(1) process, so it varies smoothly and never exceeds `max_angle`.
+    follows a clipped AR(1) process, so it varies smoothly and never exceeds `limit`.
     The heading starts uniform on the circle, and each walk is translated to a uniformly
     drawn position among those that keep its bounding box inside the field (no rejection:
     a walk of length < 2 always fits). The number of draws from `rng` depends only on the
@@ -26,11 +26,11 @@ def random_walks(count: int, n_nodes: int, spacing: float, max_angle: float, rng
     noise = rng.standard_normal(size=(count, max(n_nodes - 2, 0)))
     turns = np.empty_like(noise)
     prev = np.zeros(count)
-    innovation = np.sqrt(1.0 - TURN_MEMORY ** 2) * TURN_SPREAD * max_angle
+    innovation = np.sqrt(1.0 - TURN_MEMORY ** 2) * TURN_SPREAD * limit
     for k in range(noise.shape[1]):
-        prev = np.clip(TURN_MEMORY * prev + innovation * noise[:, k], -max_angle, max_angle)
+        prev = np.clip(TURN_MEMORY * prev + innovation * noise[:, k], -limit, limit)
         turns[:, k] = prev
-    return placed(heading0, turns, spacing, rng)
+    return place_threads(heading0, turns, spacing, rng)
 
 
 SHAPES = ("line", "arc", "u", "s", "zigzag", "loop")
@@ -85,7 +85,7 @@ def named_shapes(count: int, n_nodes: int, spacing: float, limit: float, rng: np
     mirror = np.where(rng.uniform(size=count) < 0.5, -1.0, 1.0)
     heading0 = rng.uniform(0.0, 2.0 * np.pi, size=(count, 1))
     turns = np.stack([shape_turns(shapes[k], max(n_nodes - 2, 0), limit) for k in names]) * mirror[:, None]
-    return placed(heading0, turns, spacing, rng)
+    return place_threads(heading0, turns, spacing, rng)
 
 
 def named_shape(name: str, n_nodes: int, spacing: float, limit: float, *, pose=None,
@@ -97,7 +97,7 @@ def named_shape(name: str, n_nodes: int, spacing: float, limit: float, *, pose=N
     if pose is None:
         rng = np.random.default_rng() if rng is None else rng
         mirror = -1.0 if rng.uniform() < 0.5 else 1.0
-        return placed(rng.uniform(0.0, 2.0 * np.pi, size=(1, 1)), turns * mirror, spacing, rng)[0]
+        return place_threads(rng.uniform(0.0, 2.0 * np.pi, size=(1, 1)), turns * mirror, spacing, rng)[0]
     x, y, degrees = pose
     headings = np.radians(degrees) + np.concatenate([[0.0], np.cumsum(turns[0])])
     walk = np.concatenate([[[0.0, 0.0]], np.cumsum(spacing * np.stack([np.cos(headings), np.sin(headings)], axis=-1), axis=0)])
@@ -108,19 +108,20 @@ def named_shape(name: str, n_nodes: int, spacing: float, limit: float, *, pose=N
     return state
 
 
-def drawn(kind: str, count: int, n_nodes: int, spacing: float, max_angle: float, rng: np.random.Generator,
-          shapes: tuple[str, ...] = GOAL_SHAPES) -> np.ndarray:
-    """`random_walks` (kind "random") or `named_shapes` of `shapes` (kind "shapes"): (count, n_nodes, 2)."""
-    if kind not in DRAWS:
-        raise ValueError(f"kind must be one of {', '.join(DRAWS)}, got {kind!r}")
+def draw_threads(goals: str, count: int, n_nodes: int, spacing: float, limit: float, rng: np.random.Generator,
+                 shapes: tuple[str, ...] = GOAL_SHAPES) -> np.ndarray:
+    """`random_walks` (goals "random") or `named_shapes` of `shapes` (goals "shapes"), turning at most `limit`
+    radians: (count, n_nodes, 2)."""
+    if goals not in DRAWN_GOALS:
+        raise ValueError(f"goals must be one of {', '.join(DRAWN_GOALS)}, got {goals!r}")
     if not isinstance(rng, np.random.Generator):
         raise ValueError(f"rng must be a numpy Generator such as np.random.default_rng(seed), got {rng!r}")
-    if kind == "shapes":
-        return named_shapes(count, n_nodes, spacing, max_angle, rng, shapes)
-    return random_walks(count, n_nodes, spacing, max_angle, rng)
+    if goals == "shapes":
+        return named_shapes(count, n_nodes, spacing, limit, rng, shapes)
+    return random_walks(count, n_nodes, spacing, limit, rng)
 
 
-def placed(heading0: np.ndarray, turns: np.ndarray, spacing: float, rng: np.random.Generator) -> np.ndarray:
+def place_threads(heading0: np.ndarray, turns: np.ndarray, spacing: float, rng: np.random.Generator) -> np.ndarray:
     """Threads (count, n, 2) from their first headings (count, 1) and turning angles (count, n - 2),
     steps `spacing` long, each translated to a uniformly drawn position among those that keep
     its bounding box inside the field."""
@@ -134,5 +135,5 @@ def placed(heading0: np.ndarray, turns: np.ndarray, spacing: float, rng: np.rand
     return np.clip(walks + offset[:, None, :], -FIELD_HALF, FIELD_HALF)
 
 
-DRAWS = {"random": random_walks, "shapes": named_shapes}
-"""The kinds of drawn states (`Backend.draw`)."""
+DRAWN_GOALS = ("random", "shapes")
+"""The goals a backend draws (`Backend.draw`); "moves" goals are made by moves instead."""

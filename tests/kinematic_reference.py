@@ -26,7 +26,7 @@ def manipulate_one(config: KinematicConfig, state: np.ndarray, node: int, target
     dx, dy = tgt_x - sx, tgt_y - sy
     steps = int(config.substeps(np.array(math.sqrt(dx * dx + dy * dy))))
     tx, ty = _tangent(pts, node)
-    half = 0.5 * config.max_angle_rad
+    half = 0.5 * math.radians(config.max_angle)
     for s in range(1, steps + 1):
         frac = s / steps
         pts[node] = [tgt_x, tgt_y] if frac == 1.0 else [sx + dx * frac, sy + dy * frac]
@@ -36,7 +36,7 @@ def manipulate_one(config: KinematicConfig, state: np.ndarray, node: int, target
             while 0 <= i < n:
                 anchor = pts[i - direction]
                 pts[i], (ux, uy) = _follow(anchor, pts[i], (ux, uy), limit, config.spacing, config.extensible)
-                limit = config.max_angle_rad
+                limit = math.radians(config.max_angle)
                 i += direction
     return np.array(pts)
 

@@ -516,7 +516,7 @@ API = [
     ("config bool generations", lambda: TrainConfig.from_dict({"generations": True}), "generations"),
     ("config negative actions", lambda: TrainConfig.from_dict({"actions": -1}), "actions"),
     ("tasks physics without settle", lambda: mjthread.make_tasks(backend, 2, moves=1, rng=np.random.default_rng(0), physics=object()), "physics"),
-    ("draw unknown kind", lambda: backend.draw(2, np.random.default_rng(0), "circles"), "kind"),
+    ("draw unknown goals", lambda: backend.draw(2, np.random.default_rng(0), "circles"), "goals"),
     ("draw from an int rng", lambda: backend.draw(2, 0), "rng"),
     ("draw count zero", lambda: backend.draw(0, np.random.default_rng(0)), "count"),
     ("settle NaN states", lambda: backend.settle(np.full((1, 10, 2), np.nan)), "states"),

@@ -11,7 +11,8 @@ from hypothesis import strategies as st
 from evolve import shelf
 from evolve.baselines import closed_loop_baselines
 from evolve.cli import main
-from evolve.config import PRESETS, TrainConfig, preset
+from evolve.config import TrainConfig
+from evolve.presets import PRESETS, preset
 from evolve.ensemble import Ensemble
 from evolve.evaluate import Evaluator
 from evolve.policy import PolicyConfig

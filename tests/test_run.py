@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from evolve.cli import main
-from evolve.config import ConfigError
+from evolve.presets import ConfigError
 from evolve.evaluate import Evaluator
 from conftest import assert_same_run, read, tiny
 from evolve.run import Run, RunError

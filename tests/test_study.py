@@ -140,7 +140,8 @@ def test_chosen_variants_train_with_the_runs_they_start_from_and_nothing_else(tm
 
 
 def test_the_physics_preset_is_the_study_runs_behind_its_figures():
-    from evolve.config import TrainConfig, preset
+    from evolve.config import TrainConfig
+    from evolve.presets import preset
 
     physics = preset("improved-one-step-physics")
     for seed in (0, 1, 2):

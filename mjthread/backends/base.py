@@ -41,8 +41,8 @@ class Backend(abc.ABC):
         return self.settle(self.draw(count, rng, "shapes", shapes))
 
     @abc.abstractmethod
-    def draw(self, count: int, rng: np.random.Generator, kind: str = "random", shapes: tuple[str, ...] = GOAL_SHAPES) -> np.ndarray:
-        """The random part of `random_states` (kind "random") or `shape_states` ("shapes", drawn from `shapes`):
+    def draw(self, count: int, rng: np.random.Generator, goals: str = "random", shapes: tuple[str, ...] = GOAL_SHAPES) -> np.ndarray:
+        """The random part of `random_states` (goals "random") or `shape_states` ("shapes", drawn from `shapes`):
         `count` states as drawn, (count, n, 2), before `settle`. Only this draws random numbers."""
 
     def settle(self, states: np.ndarray) -> np.ndarray:

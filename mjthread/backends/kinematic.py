@@ -32,7 +32,7 @@ import numpy as np
 from mjthread import validate
 from mjthread.backends.base import Backend
 from mjthread.geometry import FIELD_HALF, cell_size
-from mjthread.shapes import GOAL_SHAPES, drawn
+from mjthread.shapes import GOAL_SHAPES, draw_threads
 
 DEGENERATE = 1e-9
 """Segments shorter than this (field units) are snapped to zero length."""
@@ -71,11 +71,6 @@ class KinematicConfig:
         if (self.n_nodes - 1) * self.spacing >= 2.0 * FIELD_HALF:
             raise ValueError(f"n_nodes {self.n_nodes} at spacing {self.spacing:g} make a thread longer than the field is wide")
 
-    @property
-    def max_angle_rad(self) -> float:
-        """max_angle in radians."""
-        return math.radians(self.max_angle)
-
     def substeps(self, length: np.ndarray) -> np.ndarray:
         """Number of drag sub-steps for drags of the given lengths: (...,) -> (...,) int64 >= 1."""
         return np.maximum(1, np.ceil(length / (self.substep * self.spacing))).astype(np.int64)
@@ -91,13 +86,13 @@ class KinematicBackend(Backend):
         self.config = KinematicConfig(**options)
         self.n_nodes = self.config.n_nodes
         self.spacing = self.config.spacing
-        self.angle_limit = self.config.max_angle_rad
+        self.angle_limit = math.radians(self.config.max_angle)
 
-    def draw(self, count: int, rng: np.random.Generator, kind: str = "random", shapes: tuple[str, ...] = GOAL_SHAPES) -> np.ndarray:
+    def draw(self, count: int, rng: np.random.Generator, goals: str = "random", shapes: tuple[str, ...] = GOAL_SHAPES) -> np.ndarray:
         """Smooth random walks inside the field, or named shapes within the angle limit, steps of
         one spacing (`mjthread.shapes`): (count, n, 2)."""
         cfg = self.config
-        return drawn(kind, validate.integer(count, "count", 1, validate.MAX_BATCH), cfg.n_nodes, cfg.spacing, self.angle_limit, rng, shapes)
+        return draw_threads(goals, validate.integer(count, "count", 1, validate.MAX_BATCH), cfg.n_nodes, cfg.spacing, self.angle_limit, rng, shapes)
 
     def drag_frames(self, states: np.ndarray, node: np.ndarray, target: np.ndarray) -> list[np.ndarray]:
         """The states after every drag sub-step, for pictures: list of (M, n, 2), one per sub-step.
@@ -148,9 +143,9 @@ class KinematicBackend(Backend):
         UX[restart, rows], UY[restart, rows] = -tx, -ty
         entry = np.arange(n + 1)[:, None]
         near_grip = (entry == 1) | (entry == restart + 1)  # (n + 1, m): segment touching the gripper
-        half = 0.5 * cfg.max_angle_rad
-        cos_lim = np.where(near_grip, math.cos(half), math.cos(cfg.max_angle_rad))
-        sin_lim = np.where(near_grip, math.sin(half), math.sin(cfg.max_angle_rad))
+        half = 0.5 * self.angle_limit
+        cos_lim = np.where(near_grip, math.cos(half), math.cos(self.angle_limit))
+        sin_lim = np.where(near_grip, math.sin(half), math.sin(self.angle_limit))
 
         def grip(s, cols):
             """Gripper positions at sub-step s (cols,), exactly the target at the last one."""

@@ -31,7 +31,7 @@ from mjthread.backends.mujoco_camera import Camera
 from mjthread.backends.mujoco_program import PARKED, pick_and_place, settle_program
 from mjthread.backends.mujoco_scene import MujocoConfig, Scene
 from mjthread.geometry import FIELD_HALF, RESOLUTION
-from mjthread.shapes import GOAL_SHAPES, drawn
+from mjthread.shapes import GOAL_SHAPES, draw_threads
 
 log = logging.getLogger(__name__)
 
@@ -88,11 +88,11 @@ class MujocoBackend(Backend):
         self._last: mujoco_rollout.Outcome | None = None
         self.scene.rest_height = self._rest_height()
 
-    def draw(self, count: int, rng: np.random.Generator, kind: str = "random", shapes: tuple[str, ...] = GOAL_SHAPES) -> np.ndarray:
+    def draw(self, count: int, rng: np.random.Generator, goals: str = "random", shapes: tuple[str, ...] = GOAL_SHAPES) -> np.ndarray:
         """Kinematic random walks or named shapes (`mjthread.shapes`) within `shape_angle`, before
         they are laid on the table: (count, n, 2)."""
         cfg = self.config
-        return drawn(kind, validate.integer(count, "count", 1, validate.MAX_BATCH), cfg.n_nodes, cfg.spacing, self.angle_limit, rng, shapes)
+        return draw_threads(goals, validate.integer(count, "count", 1, validate.MAX_BATCH), cfg.n_nodes, cfg.spacing, self.angle_limit, rng, shapes)
 
     def settle(self, states: np.ndarray) -> np.ndarray:
         """Drawn states (B, n, 2) laid on the table and simulated until they rest: (B, n, 2)."""
