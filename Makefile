@@ -101,47 +101,45 @@ closed-loop: $(STAMP)
 	$(PY) -m lab.collect runs/closed-loop-one-step-warm-s*
 
 # The traced policy in the closed loop (CNN picks on the traced thread, checked on a kinematic
-# model), 3 seeds from scratch; then each on the cable, on two-step tasks and on random goals.
-# The -world runs check on the world itself: the same training here, the cable's own simulation there.
+# model), 3 seeds from scratch; then each on the cable, on two-step tasks and on random goals, and on
+# the cable with its checks on the cable itself (--model world; results/*-world-*.json).
 closed-loop-traced: $(STAMP)
 	for s in $(SEEDS); do \
 	  $(call train-or-resume,runs/closed-loop-traced-s$$s,--preset closed-loop-traced --seed $$s) || exit 1; \
-	  $(call train-or-resume,runs/closed-loop-traced-world-s$$s,--preset closed-loop-traced --set policy.model=world --seed $$s) || exit 1; \
 	done
-	$(PY) -m lab.collect runs/closed-loop-traced-s* runs/closed-loop-traced-world-s*
+	$(PY) -m lab.collect runs/closed-loop-traced-s*
 	for s in $(SEEDS); do \
 	  $(VENV)/bin/evolve evaluate --policy closed-loop-traced-s$$s --backend mujoco --tasks 512 --json > results/closed-loop-traced-s$$s-on-mujoco.json && \
 	  $(VENV)/bin/evolve evaluate --policy closed-loop-traced-s$$s --moves 2 --actions 6 --tasks 512 --json > results/closed-loop-traced-s$$s-two-step.json && \
 	  $(VENV)/bin/evolve evaluate --policy closed-loop-traced-s$$s --goals random --actions 10 --tasks 512 --json > results/closed-loop-traced-s$$s-random.json && \
-	  $(VENV)/bin/evolve evaluate --policy closed-loop-traced-world-s$$s --backend mujoco --tasks 512 --json > results/closed-loop-traced-world-s$$s-on-mujoco.json || exit 1; \
+	  $(VENV)/bin/evolve evaluate --policy closed-loop-traced-s$$s --model world --backend mujoco --tasks 512 --json > results/closed-loop-traced-world-s$$s-on-mujoco.json || exit 1; \
 	done
 	# and through the shelf on an unseen task seed
 	$(VENV)/bin/evolve verify --seed 20261218 closed-loop-traced-s0 closed-loop-traced-s1 closed-loop-traced-s2
 	for s in $(SEEDS); do \
 	  $(VENV)/bin/evolve evaluate --policy closed-loop-traced-s$$s --goals random --actions 10 --tasks 512 --seed 20261218 --json > results/closed-loop-traced-s$$s-random-unseen.json && \
-	  $(VENV)/bin/evolve evaluate --policy closed-loop-traced-world-s$$s --backend mujoco --tasks 512 --seed 20261218 --json > results/closed-loop-traced-world-s$$s-on-mujoco-unseen.json || exit 1; \
+	  $(VENV)/bin/evolve evaluate --policy closed-loop-traced-s$$s --model world --backend mujoco --tasks 512 --seed 20261218 --json > results/closed-loop-traced-world-s$$s-on-mujoco-unseen.json || exit 1; \
 	done
 
 # The traced policy with one input map (shift) and a 3 x 3 kernel, the hand rule's neighbourhood:
-# the same evaluations as closed-loop-traced (-world checks on the cable), and -k16 with 16 checks
+# the same evaluations as closed-loop-traced (--model world: checks on the cable), and -k16 with 16 checks
 # (50 generations); then how much of a goal's node order the rasters hold (lab.orientation) and
 # where it is lost (lab.inverse).
 SHIFT := --preset closed-loop-traced --set kernel_size=3 --set 'layers=[[1, 2]]' --set 'policy.inputs=["shift"]'
 closed-loop-shift: $(STAMP)
 	for s in $(SEEDS); do \
 	  $(call train-or-resume,runs/closed-loop-traced-shift-s$$s,$(SHIFT) --seed $$s) || exit 1; \
-	  $(call train-or-resume,runs/closed-loop-traced-shift-world-s$$s,$(SHIFT) --set policy.model=world --seed $$s) || exit 1; \
 	  $(call train-or-resume,runs/closed-loop-traced-shift-k16-s$$s,$(SHIFT) --set policy.checks=16 --generations 50 --seed $$s) || exit 1; \
 	done
-	$(PY) -m lab.collect runs/closed-loop-traced-shift-s* runs/closed-loop-traced-shift-world-s* runs/closed-loop-traced-shift-k16-s*
+	$(PY) -m lab.collect runs/closed-loop-traced-shift-s* runs/closed-loop-traced-shift-k16-s*
 	for s in $(SEEDS); do for p in closed-loop-traced-shift closed-loop-traced-shift-k16; do \
 	  $(VENV)/bin/evolve evaluate --policy $$p-s$$s --moves 2 --actions 6 --tasks 512 --json > results/$$p-s$$s-two-step.json && \
 	  $(VENV)/bin/evolve evaluate --policy $$p-s$$s --goals random --actions 10 --tasks 512 --json > results/$$p-s$$s-random.json && \
 	  $(VENV)/bin/evolve evaluate --policy $$p-s$$s --seed 20261218 --json > results/$$p-s$$s-unseen.json && \
 	  $(VENV)/bin/evolve evaluate --policy $$p-s$$s --goals random --actions 10 --tasks 512 --seed 20261218 --json > results/$$p-s$$s-random-unseen.json || exit 1; \
 	done; \
-	  $(VENV)/bin/evolve evaluate --policy closed-loop-traced-shift-world-s$$s --backend mujoco --tasks 512 --json > results/closed-loop-traced-shift-world-s$$s-on-mujoco.json && \
-	  $(VENV)/bin/evolve evaluate --policy closed-loop-traced-shift-world-s$$s --backend mujoco --tasks 512 --seed 20261218 --json > results/closed-loop-traced-shift-world-s$$s-on-mujoco-unseen.json || exit 1; \
+	  $(VENV)/bin/evolve evaluate --policy closed-loop-traced-shift-s$$s --model world --backend mujoco --tasks 512 --json > results/closed-loop-traced-shift-world-s$$s-on-mujoco.json && \
+	  $(VENV)/bin/evolve evaluate --policy closed-loop-traced-shift-s$$s --model world --backend mujoco --tasks 512 --seed 20261218 --json > results/closed-loop-traced-shift-world-s$$s-on-mujoco-unseen.json || exit 1; \
 	done
 	$(PY) -m lab.orientation --seeds $(SEEDS) --tasks 128
 	$(PY) -m lab.inverse --seeds $(SEEDS) --tasks 64
@@ -201,7 +199,7 @@ solve-example: $(STAMP)
 	$(VENV)/bin/evolve solve --policy closed-loop-traced-shift-k16-s0 --start random --goal docs/drawn-goal.png --seed 2 --out docs/solve.gif --record results/solve-example.json
 	$(PY) -m lab.drawn --drawings 64 --policies closed-loop-traced-shift-k16-s0 closed-loop-traced-shift-k16-s1 \
 	  closed-loop-traced-shift-k16-s2 closed-loop-traced-shift-s0 closed-loop-one-step-warm-s0
-	$(PY) -m lab.drawn --drawings 16 --backend mujoco --policies closed-loop-traced-shift-world-s0 closed-loop-traced-shift-k16-s0
+	$(PY) -m lab.drawn --drawings 16 --backend mujoco --policies closed-loop-traced-shift-s0:world closed-loop-traced-shift-k16-s0
 
 # A model of the cable fitted to its manipulations (mjthread/models/cable.json, results/cable-model.json), then
 # the traced policies on the cable's goals with no simulator in the loop (checks on the fitted model) and with
@@ -222,7 +220,7 @@ cable-goals: $(STAMP)
 	  done; \
 	done
 	for g in random shapes; do \
-	  $(VENV)/bin/evolve evaluate --policy closed-loop-traced-shift-world-s0 --goals $$g --actions 10 $(CABLE) > results/closed-loop-traced-shift-world-s0-cable-$$g.json || exit 1; \
+	  $(VENV)/bin/evolve evaluate --policy closed-loop-traced-shift-s0 --model world --goals $$g --actions 10 $(CABLE) > results/closed-loop-traced-shift-world-s0-cable-$$g.json || exit 1; \
 	done
 	$(call train-or-resume,runs/$(K16)-fitted-s0,$(FITTED) --seed 0)
 	$(VENV)/bin/evolve evaluate runs/$(K16)-fitted-s0 --model cable $(CABLE) > results/$(K16)-fitted-s0-cable-fitted.json

@@ -1,6 +1,6 @@
 """Goals drawn as pictures: shelf policies reaching one-stroke line drawings from random starts.
 
-    python -m lab.drawn [--drawings 64] [--policies NAME ...] [--backend kinematic|mujoco] [--out FILE]
+    python -m lab.drawn [--drawings 64] [--policies NAME[:MODEL] ...] [--backend kinematic|mujoco] [--out FILE]
     python -m lab.drawn --example docs/drawn-goal.png   # one drawing of an S, as the README's example
 
 Each drawing is a goal as a user would hand it over: a picture of one stroke, in an image whose
@@ -56,11 +56,21 @@ def drawings(backend, count: int, seed: int) -> list[dict]:
     return out
 
 
+def played(spec: str):
+    """The shelf policy a `--policies` entry names: NAME, or NAME:MODEL for a traced policy checking on MODEL."""
+    name, _, model = spec.partition(":")
+    policy = shelf.load(name)
+    if model and not policy.config.policy_config.checks:
+        raise ValueError(f"--policies {spec}: {name} is not a traced policy; only a traced policy checks on a model")
+    return policy.checked_on(model=model) if model else policy
+
+
 def main(argv: list[str] | None = None) -> int:
     p = parser("python -m lab.drawn", __doc__.splitlines()[0])
     p.add_argument("--drawings", type=bounded_int(1, 4096), default=64, help="drawn goals (default 64)")
     p.add_argument("--policies", nargs="+", default=[f"closed-loop-traced-shift-k16-s{s}" for s in range(3)],
-                   help="shelf policies (default the traced policy with 16 checks, 3 seeds)")
+                   help="shelf policies, NAME or NAME:MODEL (a traced policy checking on MODEL, e.g. world); "
+                        "default the traced policy with 16 checks, 3 seeds")
     p.add_argument("--backend", choices=("kinematic", "mujoco"), default="kinematic", help="the world (default kinematic)")
     p.add_argument("--actions", type=bounded_int(1, 100), default=10, help="actions per episode (default 10)")
     p.add_argument("--seed", type=seed_type, default=20261224, help="seed of the drawings and the starts (default 20261224)")
@@ -71,7 +81,7 @@ def main(argv: list[str] | None = None) -> int:
         write_image(args.example, next(d for d in drawings(make_backend("kinematic"), 6, args.seed) if d["shape"] == "s")["picture"])
         print(f"wrote {args.example}")
         return 0
-    policies = [shelf.load(name) for name in args.policies]
+    policies = {spec: played(spec) for spec in args.policies}
     out = args.out or HERE / f"drawn-goals{'-on-mujoco' if args.backend == 'mujoco' else ''}.json"
     backend = make_backend(args.backend)
     pictures = drawings(backend, args.drawings, args.seed)
@@ -88,11 +98,11 @@ def main(argv: list[str] | None = None) -> int:
                 continue
             start = make_thread("random", backend, rng=rng).state
             row = {**drawn, "fit_error": goal.line.fit_error, "length_ratio": goal.line.length_ratio, "policies": {}}
-            for policy in policies:
+            for spec, policy in policies.items():
                 began = time.perf_counter()
                 solution = solve(policy, backend, start, goal.state, actions=args.actions, heuristic="heuristic" not in row)
                 row.setdefault("heuristic", solution.heuristic)
-                row["policies"][policy.name] = {"final": solution.final, "actions": len(solution.actions),
+                row["policies"][spec] = {"final": solution.final, "actions": len(solution.actions),
                                                 "seconds": round(time.perf_counter() - began, 2)}
             rows.append(row)
             print(f"drawing {k} ({drawn['shape']}, {drawn['size']} px): " + ", ".join(

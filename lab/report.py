@@ -201,10 +201,10 @@ def closed_loop_headline() -> str:
         return (f"{mean('policy'):.3f}" + ("" if len(runs) == 3 else f" ({len(runs)} of 3 seeds)"), mean("heuristic")) if runs else ("", None)
 
     groups = ("closed-loop-traced-shift", "closed-loop-traced-shift-k16")
-    rows = ["| closed loop: tasks, actions | CNN `closed-loop-one-step-warm-s*` | traced `closed-loop-traced-shift[-world]-s*` | "
+    rows = ["| closed loop: tasks, actions | CNN `closed-loop-one-step-warm-s*` | traced `closed-loop-traced-shift-s*` | "
             "16 checks `-shift-k16-s*` | heuristic, iterated |", "|---|---|---|---|---|"]
     for kind, suffix, what in (("", "", "one-step, 4"), ("", "-two-step", "two-step, 6"), ("", "-random", "random goals (order-free), 10"),
-                               ("-world", "-on-mujoco", "the cable, one-step, 4 (traced: checked on the cable)"),
+                               ("-world", "-on-mujoco", "the cable, one-step, 4 (traced: `--model world`, checked on the cable)"),
                                ("", "-cable-fitted-margin-random", "the cable, random goals, 10 (fitted model, margin 0.02)"),
                                ("", "-cable-fitted-margin-shapes", "the cable, named shapes, 10 (the same)")):
         cnn, _ = pooled_mean(rf"closed-loop-one-step-warm-s\d{suffix}") if suffix in ("", "-on-mujoco") else ("", None)
@@ -366,7 +366,8 @@ def cable_goals() -> str:
               (k16, ("-cable-fitted-margin", "-cable-fitted-margin-random", "-cable-fitted-margin-shapes"),
                "the same, margin 0.02 (chosen on the lever tasks)"),
               (fitted, ("-cable-fitted", "-cable-fitted-random", None), "16 checks on the fitted model, trained on it as its world"),
-              ("closed-loop-traced-shift-world", ("-on-mujoco-unseen", "-cable-random", "-cable-shapes"), "4 checks on the cable itself"))
+              ("closed-loop-traced-shift-world", ("-on-mujoco-unseen", "-cable-random", "-cable-shapes"),
+               "4 checks on the cable itself (`closed-loop-traced-shift-s*` with `--model world`)"))
     rows = ["| policy `-s*`, checks | " + " | ".join(kinds) + " |", "|---|" + "---|" * len(kinds)]
     for group, tags, what in checks:
         cells = []

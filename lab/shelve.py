@@ -35,7 +35,7 @@ def runs_behind_numbers(runs: Path) -> list[tuple[Path, str, str, str | None]]:
     rows += [(runs / f"closed-loop-one-step-warm-s{s}", f"closed-loop-one-step-warm-s{s}",
               f"results/closed-loop-one-step-warm-s{s}.json", None) for s in SEEDS]
     rows += [(runs / f"closed-loop-traced{kind}-s{s}", f"closed-loop-traced{kind}-s{s}", f"results/closed-loop-traced{kind}-s{s}.json", None)
-             for kind in ("", "-world", "-shift", "-shift-world", "-shift-k16") for s in SEEDS]
+             for kind in ("", "-shift", "-shift-k16") for s in SEEDS]
     return rows
 
 
