@@ -88,19 +88,30 @@ def evaluate_ensemble(config: TrainConfig, ensemble: Ensemble, backend: Backend,
         return {**_summary(s[:, -1]), "per_action": [float(v) for v in s.mean(axis=0)], "solved": float((s[:, -1] < SOLVED).mean()),
                 **({"actions": float(rollout.taken[0].mean())} if name == "policy" else {})}
 
-    return {
-        "backend": backend.name, "moves": moves, "tasks": tasks, "seed": seed,
-        **({"actions": actions, "goals": goals, "score": "order-free" if batch.order_free else "paper"} if closed else {}),
-        **({"shapes": list(check_shapes(shapes))} if goals == "shapes" else {}),
-        **({"model": config.policy_config.model, "margin": config.policy_config.margin} if config.policy_config.checks else {}),
-        **{name: entry(name, s) for name, s in steps.items()},
-        **({} if closed else {"no_manipulation": float((rollout.nodes[0] < 0).mean())}),
-        "seconds": round(time.perf_counter() - began, 2),
-        "failed": int(rollout.failed),
-        "baselines": CLOSED_LOOP_DESCRIPTIONS if closed else DESCRIPTIONS,
-        "scores": {name: [float(v) for v in s[:, -1]] for name, s in steps.items()},
-        **extra,
-    }
+    result = {**_tasks_record(backend, batch, moves, seed, actions if closed else None, goals, shapes),
+              **_checks_record(config), **{name: entry(name, s) for name, s in steps.items()}}
+    if not closed:
+        result["no_manipulation"] = float((rollout.nodes[0] < 0).mean())
+    return {**result, "seconds": round(time.perf_counter() - began, 2), "failed": int(rollout.failed),
+            "baselines": CLOSED_LOOP_DESCRIPTIONS if closed else DESCRIPTIONS,
+            "scores": {name: [float(v) for v in s[:, -1]] for name, s in steps.items()}, **extra}
+
+
+def _tasks_record(backend: Backend, batch, moves: int, seed: int, actions: int | None, goals: str, shapes) -> dict:
+    """What an evaluation's tasks were: backend, moves, count and seed; in the closed loop (`actions` given) the
+    actions, goals and score; with shape goals the shapes drawn from."""
+    record = {"backend": backend.name, "moves": moves, "tasks": len(batch), "seed": seed}
+    if actions is not None:
+        record.update(actions=actions, goals=goals, score="order-free" if batch.order_free else "paper")
+    if goals == "shapes":
+        record["shapes"] = list(check_shapes(shapes))
+    return record
+
+
+def _checks_record(config: TrainConfig) -> dict:
+    """A traced policy's model and margin, as an evaluation records them ({} for a CNN policy)."""
+    policy = config.policy_config
+    return {"model": policy.model, "margin": policy.margin} if policy.checks else {}
 
 
 def format_evaluation(result: dict) -> str:
