@@ -55,13 +55,13 @@ docs: $(STAMP)
 	$(PY) -m lab.docs
 
 bench: $(STAMP)
-	$(PY) bench/bench_app.py
 	$(PY) bench/bench_kinematic.py
 	$(PY) bench/bench_cnn.py
 	$(PY) bench/bench_generation.py
 	$(PY) bench/bench_mujoco.py
 	$(PY) bench/bench_placement.py
 	$(PY) bench/bench_act.py
+	$(PY) bench/bench_app.py
 
 # Remove the virtualenv (runs/ and results/ stay).
 clean:

@@ -103,6 +103,8 @@ def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--out", type=Path, default=ROOT / "results" / "bench-app.json")
     args = p.parse_args()
+    if not CHROMIUM.is_file():
+        sys.exit(f"bench_app.py: error: the page's benchmark needs Chromium at {CHROMIUM}: apt-get install -y chromium")
     rows = {}
     with serving() as url, sync_playwright() as pw:
         chromium = browser(pw)

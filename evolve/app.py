@@ -9,7 +9,11 @@ no public share link. Needs the extra: `pip install 'mjthread[app]'`.
 
 from __future__ import annotations
 
+import collections
 import os
+import shutil
+import tempfile
+from pathlib import Path
 
 from evolve import page
 from mjthread.models import PREDICTORS
@@ -20,6 +24,8 @@ CANVAS = 400
 """Side of the drawing canvas, pixels (it spans the table)."""
 FILES = [".png", ".jpg", ".jpeg", ".json", ".npy"]
 """What the page's uploads take."""
+KEEP = 8
+"""Episode folders (video, plot, drawings) the page keeps on disk; older ones are removed."""
 CONCURRENT = 2
 """Episodes solved at once (each browser tab gets its own results; more wait in Gradio's queue)."""
 
@@ -29,7 +35,7 @@ def build():
     os.environ.setdefault("GRADIO_ANALYTICS_ENABLED", "False")
     import gradio as gr
 
-    choices = page.policy_choices()
+    choices, recent = page.policy_choices(), collections.deque()
     with gr.Blocks(title="evolve: draw a goal, watch a policy reach it") as demo:
         gr.Markdown("## Draw a goal, watch a shelf policy reach it\nA thread lies on the table; the policy sees it and "
                     "your goal as two 48x48 rasters and picks up one point and puts it down, action after action.")
@@ -68,8 +74,12 @@ def build():
                 goal_kind, canvas, goal_name, goal_upload, progress=gr.Progress()):
             start = {"source": start_kind, "seed": seed_value, "shape": start_name, "file": start_upload}
             goal = {"source": goal_kind, "seed": seed_value, "shape": goal_name, "file": goal_upload, "drawing": canvas}
+            folder = Path(tempfile.mkdtemp(prefix="evolve-page-"))
+            recent.append(folder)
+            while len(recent) > KEEP:  # Gradio has copied the older episodes' files into its own cache
+                shutil.rmtree(recent.popleft(), ignore_errors=True)
             try:
-                played = page.play(policy_name, backend_name, start, goal, steps, model=checks_model,
+                played = page.play(policy_name, backend_name, start, goal, steps, model=checks_model, folder=folder,
                                    progress=lambda fraction, text: progress(fraction, desc=text))
             except page.PageError as exc:
                 raise gr.Error(str(exc), print_exception=False) from None

@@ -133,6 +133,7 @@ STUDIES = {
         seeds=(0, 1, 2),
         variants={f"{backend}-{name}": {"backend": backend, **({"moves": 2} if name == "two-step" else {})}
                   for name in ("one-step", "two-step") for backend in ("kinematic", "mujoco")},
+        out="transfer-study.json",  # results/transfer.json is lab.transfer's table of these runs
     ),
     "paper-setting": dict(  # the paper-faithful GA at a reduced budget where the sweep looks most like the paper
         base={**preset("paper-one-step"), "generations": 50},
@@ -321,7 +322,7 @@ def main(argv: list[str] | None = None) -> int:
             for v in study["variants"] if v in (args.variants or study["variants"]) for s in study["seeds"]]
     for _, data, _ in jobs:  # every config is checked before the first run starts
         TrainConfig.from_dict(data)
-    out = writable(args.out or Path("results") / f"{args.name}.json")
+    out = writable(args.out or Path("results") / study.get("out", f"{args.name}.json"))
     previous = read_json(out, "--out ") if out.exists() else None
     if previous is not None and not (isinstance(previous, dict) and previous.get("study") == args.name
                                      and isinstance(previous.get("variants"), dict)):

@@ -237,7 +237,7 @@ def from_run(folder: str | Path, name: str | None = None, results: str | None = 
     if final is not None:
         options = run.config.backend_options if final["backend"] == run.config.backend else {}
         evaluation = {"backend": final["backend"], "backend_options": options, "moves": final["moves"],
-                      **{k: final[k] for k in ("actions", "goals", "score") if k in final},
+                      **{k: final[k] for k in ("actions", "goals", "shapes", "score") if k in final},
                       "tasks": final["tasks"], "seed": final.get("seed", run.config.seed),
                       **{k: final[k] for k in SUMMARY_KEYS if k in final},
                       **({"no_manipulation": final["no_manipulation"]} if "no_manipulation" in final else {})}
