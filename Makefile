@@ -203,12 +203,15 @@ solve-example: $(STAMP)
 
 # A model of the cable fitted to its manipulations (mjthread/models/cable.json, results/cable-model.json), then
 # the traced policies on the cable's goals with no simulator in the loop (checks on the fitted model) and with
-# checks on the cable itself, 256 tasks of the unseen seed; -fitted trains on the fitted model as its world.
+# checks on the cable itself, 256 tasks of the unseen seed; -fitted trains on the fitted model as its world,
+# -oncable on the cable itself with its checks on the fitted model and the margin (25 generations of 32 tasks).
 cable-model: $(STAMP)
 	[ -f runs/cable-data.npz ] || $(PY) -m lab.cable_data --count 4096
 	$(PY) -m lab.cable_model
 FITTED := $(SHIFT) --set policy.checks=16 --generations 50 --set backend_options.max_angle=179.0 --set backend_options.substep=100.0
 CABLE := --backend mujoco --tasks 256 --seed 20261218 --json
+ONCABLE := $(SHIFT) --backend mujoco --set backend_options.observation=raster --set policy.checks=16 --set policy.model=cable \
+  --set policy.margin=0.02 --generations 25 --tasks 32
 K16 := closed-loop-traced-shift-k16
 cable-goals: $(STAMP)
 	for s in $(SEEDS); do \
@@ -225,4 +228,13 @@ cable-goals: $(STAMP)
 	$(call train-or-resume,runs/$(K16)-fitted-s0,$(FITTED) --seed 0)
 	$(VENV)/bin/evolve evaluate runs/$(K16)-fitted-s0 --model cable $(CABLE) > results/$(K16)-fitted-s0-cable-fitted.json
 	$(VENV)/bin/evolve evaluate runs/$(K16)-fitted-s0 --model cable --goals random --actions 10 $(CABLE) > results/$(K16)-fitted-s0-cable-fitted-random.json
+	for s in $(SEEDS); do $(call train-or-resume,runs/$(K16)-oncable-s$$s,$(ONCABLE) --seed $$s) || exit 1; done
+	for s in $(SEEDS); do for g in "" "--goals random --actions 10" "--goals shapes --actions 10"; do \
+	  tag=$$(echo $$g | sed 's/--goals \([a-z]*\).*/-\1/'); \
+	  $(VENV)/bin/evolve evaluate runs/$(K16)-oncable-s$$s $$g $(CABLE) > results/$(K16)-oncable-s$$s-cable-fitted-margin$$tag.json || exit 1; \
+	done; done
+	for shape in line arc u s zigzag loop; do \
+	  $(VENV)/bin/evolve evaluate runs/$(K16)-oncable-s0 --goals shapes --shapes $$shape --actions 10 --backend mujoco --tasks 64 \
+	    --seed 20261218 --json > results/$(K16)-oncable-s0-cable-shape-$$shape.json || exit 1; \
+	done
 	$(PY) -m lab.cable_levers

@@ -15,6 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
+from mjthread.shapes import SHAPES
+
 HERE = Path(__file__).resolve().parent.parent / "results"
 """The results folder."""
 PAPER = {1: (0.330, 0.16), 2: (0.387, 0.13)}
@@ -366,6 +368,8 @@ def cable_goals() -> str:
               (k16, ("-cable-fitted-margin", "-cable-fitted-margin-random", "-cable-fitted-margin-shapes"),
                "the same, margin 0.02 (chosen on the lever tasks)"),
               (fitted, ("-cable-fitted", "-cable-fitted-random", None), "16 checks on the fitted model, trained on it as its world"),
+              (f"{k16}-oncable", ("-cable-fitted-margin", "-cable-fitted-margin-random", "-cable-fitted-margin-shapes"),
+               "16 checks on the fitted model, margin 0.02, trained on the cable itself"),
               ("closed-loop-traced-shift-world", ("-on-mujoco-unseen", "-cable-random", "-cable-shapes"),
                "4 checks on the cable itself (`closed-loop-traced-shift-s*` with `--model world`)"))
     rows = ["| policy `-s*`, checks | " + " | ".join(kinds) + " |", "|---|" + "---|" * len(kinds)]
@@ -377,6 +381,16 @@ def cable_goals() -> str:
             cells.append(f"{mean('policy'):.3f} ({len(runs)} seeds; heuristic {mean('heuristic'):.3f})" if runs else "")
         if any(cells):
             rows.append(f"| `{group}`, {what} | " + " | ".join(cells) + " |")
+    return "\n".join(rows)
+
+
+def cable_shapes() -> str:
+    """Each named shape alone on the cable (results/*-cable-shape-NAME.json: `evolve evaluate --goals shapes --shapes NAME`)."""
+    rows = ["| shape (64 tasks of the unseen seed, 10 actions, order-free) | policy | heuristic | solved (< 0.1) |", "|---|---|---|---|"]
+    for path in sorted(HERE.glob("*-cable-shape-*.json"), key=lambda f: SHAPES.index(f.stem.rsplit("-", 1)[1])):
+        d = load(path.name)
+        rows.append(f"| {d['shapes'][0]} (`{path.stem.split('-cable-shape-')[0]}`) | {d['policy']['mean']:.3f} | "
+                    f"{d['heuristic']['mean']:.3f} | {d['policy']['solved']:.0%} |")
     return "\n".join(rows)
 
 
@@ -395,7 +409,7 @@ TABLES = {"supervised": supervised, "sweep": sweep, "main": main_table, "transfe
           "closed-loop": closed_loop, "traced-planner": traced_planner,
           "closed-loop-headline": closed_loop_headline, "orientation": orientation, "inverse": inverse,
           "drawn": drawn, "cable-model": cable_model, "cable-goals": cable_goals,
-          "cable-levers": cable_levers}
+          "cable-shapes": cable_shapes, "cable-levers": cable_levers}
 """Table name -> its printer; any other name is a study's (results/NAME.json)."""
 
 
