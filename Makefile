@@ -233,6 +233,7 @@ cable-goals: $(STAMP)
 	  tag=$$(echo $$g | sed 's/--goals \([a-z]*\).*/-\1/'); \
 	  $(VENV)/bin/evolve evaluate runs/$(K16)-oncable-s$$s $$g $(CABLE) > results/$(K16)-oncable-s$$s-cable-fitted-margin$$tag.json || exit 1; \
 	done; done
+	$(VENV)/bin/evolve evaluate runs/$(K16)-oncable-s0 --model world $(CABLE) > results/$(K16)-oncable-s0-cable-world.json
 	for shape in line arc u s zigzag loop; do \
 	  $(VENV)/bin/evolve evaluate runs/$(K16)-oncable-s0 --goals shapes --shapes $$shape --actions 10 --backend mujoco --tasks 64 \
 	    --seed 20261218 --json > results/$(K16)-oncable-s0-cable-shape-$$shape.json || exit 1; \

@@ -370,6 +370,7 @@ def cable_goals() -> str:
               (fitted, ("-cable-fitted", "-cable-fitted-random", None), "16 checks on the fitted model, trained on it as its world"),
               (f"{k16}-oncable", ("-cable-fitted-margin", "-cable-fitted-margin-random", "-cable-fitted-margin-shapes"),
                "16 checks on the fitted model, margin 0.02, trained on the cable itself"),
+              (f"{k16}-oncable", ("-cable-world", None, None), "the same, its 16 checks on the cable itself (`--model world`)"),
               ("closed-loop-traced-shift-world", ("-on-mujoco-unseen", "-cable-random", "-cable-shapes"),
                "4 checks on the cable itself (`closed-loop-traced-shift-s*` with `--model world`)"))
     rows = ["| policy `-s*`, checks | " + " | ".join(kinds) + " |", "|---|" + "---|" * len(kinds)]
