@@ -166,10 +166,7 @@ def video(args: argparse.Namespace) -> None:
     if goals != "moves" and not actions:
         raise ConfigError(f"--goals {goals}: these goals are not made by moves; give --actions K")
     layout = VideoLayout(panel=args.panel, fps=args.fps, frames_per_move=args.frames_per_move, hold=args.hold)
-    try:
-        layout.check(args.tasks, actions or moves, "--tasks, --actions or --moves, --panel, --frames-per-move, --hold")
-    except ValueError as exc:
-        raise ConfigError(str(exc)) from None
+    layout.check(args.tasks, actions or moves, "--tasks, --actions or --moves, --panel, --frames-per-move, --hold")
     tasks = make_tasks(backend, args.tasks, moves=moves, rng=np.random.default_rng(args.seed), threshold=policy.config.threshold,
                        goals=goals)
     _writable(args.out.parent)
@@ -218,10 +215,7 @@ def solve(args: argparse.Namespace) -> None:
     if args.out is not None:
         from evolve.video import SOLVE_VIDEO
 
-        try:
-            SOLVE_VIDEO.check(1, actions, "--actions with --out")
-        except ValueError as exc:
-            raise ConfigError(str(exc)) from None
+        SOLVE_VIDEO.check(1, actions, "--actions with --out")
     for path in (args.out, args.record):
         if path is not None:
             _writable(path.parent)

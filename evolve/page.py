@@ -16,6 +16,7 @@ from evolve import shelf
 from evolve.solve import Solution, solve
 from mjthread import BACKENDS
 from mjthread.files import write_bytes, write_image
+from mjthread.geometry import order_free_distance
 from mjthread.models import PREDICTORS
 from mjthread.shapes import SHAPES
 from mjthread.specs import make_thread
@@ -144,9 +145,9 @@ def play(policy_name: str, backend_name: str, start: dict, goal: dict, actions: 
     of `thread` but `which`), at most `actions` actions, a traced policy's checks predicting with `model` (one of
     PREDICTORS; None: its own), with its video, panels, plot and summary written into `folder` (default: a new
     temporary folder). `progress(fraction, text)`, if given, hears of each action."""
-    names = [name for _, name in policy_choices()]
-    if policy_name not in names:
-        raise PageError(f"policy: choose one of the shelf's {len(names)} policies")
+    shelved = shelf.files()
+    if policy_name not in shelved:
+        raise PageError(f"policy: choose one of the shelf's {len(shelved)} policies")
     if backend_name not in BACKENDS:
         raise PageError(f"backend: choose {' or '.join(sorted(BACKENDS))}")
     if isinstance(actions, bool) or not isinstance(actions, (int, float)) or not np.isfinite(actions) or actions != int(actions) \
@@ -155,7 +156,7 @@ def play(policy_name: str, backend_name: str, start: dict, goal: dict, actions: 
     if model is not None and model not in PREDICTORS:
         raise PageError(f"checks: choose one of {', '.join(PREDICTORS)}")
     folder = Path(folder or tempfile.mkdtemp(prefix="evolve-page-"))
-    policy = shelf.load(policy_name)
+    policy = shelf.read(shelved[policy_name], shelf=True)
     if model is not None and policy.config.policy_config.checks:
         policy = policy.checked_on(model=model)
     backend = policy.backend(backend_name)
@@ -163,7 +164,7 @@ def play(policy_name: str, backend_name: str, start: dict, goal: dict, actions: 
         if progress is not None:
             progress(0.0, "making the start and the goal")
         states = {which: thread(backend=backend, which=which, folder=folder, **spec) for which, spec in (("start", start), ("goal", goal))}
-        if np.array_equal(states["start"], states["goal"]):
+        if order_free_distance(states["start"], states["goal"]) == 0:  # as `evolve solve` refuses it
             raise PageError("goal: the goal is the start: there is nothing to solve")
         report = None if progress is None else lambda done, total: progress(done / (total + 1), f"action {done} of {total}")
         solution = solve(policy, backend, states["start"], states["goal"], actions=int(actions), maps=True, name=policy_name,

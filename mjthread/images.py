@@ -11,12 +11,11 @@ from __future__ import annotations
 
 import dataclasses
 import os
-import stat
-from pathlib import Path
 
 import numpy as np
 
 from mjthread import validate
+from mjthread.files import regular_file
 from mjthread.geometry import RESOLUTION, cell_to_point, point_to_cell
 from mjthread.trace import Trace
 
@@ -115,13 +114,7 @@ def _grey(path) -> np.ndarray:
     import mediapy
     from PIL import Image, UnidentifiedImageError
 
-    path = Path(path)
-    try:
-        mode = path.stat().st_mode
-    except OSError as exc:
-        raise ImageError(f"cannot read image {path}: {exc.strerror or exc}") from None
-    if not stat.S_ISREG(mode):
-        raise ImageError(f"cannot read image {path}: not a regular file")
+    path = regular_file(path, "image ", ImageError)
     try:
         with Image.open(path) as probe:  # the header only: the size is checked before the pixels are decoded
             width, height = probe.size

@@ -16,13 +16,13 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import stat
 from pathlib import Path
 
 import numpy as np
 
 from mjthread import validate
 from mjthread.backends.base import Backend
+from mjthread.files import regular_file
 from mjthread.geometry import segment_lengths
 from mjthread.images import ImageLine, image_line
 from mjthread.shapes import SHAPES, named_shape
@@ -75,7 +75,7 @@ def make_thread(spec: str, backend: Backend, *, rng: np.random.Generator | None 
     if suffix not in IMAGES + STATES:
         raise SpecError(f"{name} {spec!r}: not a spec (random, shape:NAME[@x,y,degrees], or a file ending in "
                         f"{', '.join(STATES + IMAGES)})")
-    _regular(spec, name)
+    regular_file(spec, f"{name} ", SpecError)
     if suffix in IMAGES:
         try:
             line = image_line(spec, backend.n_nodes, backend.spacing)
@@ -101,15 +101,6 @@ def _shape(spec: str, backend: Backend, rng, name: str) -> np.ndarray:
         return named_shape(shape, backend.n_nodes, backend.spacing, backend.angle_limit, pose=values, rng=rng)
     except ValueError as exc:
         raise SpecError(f"{name} {spec!r}: {exc}") from None
-
-
-def _regular(path: str, name: str) -> None:
-    try:
-        info = Path(path).stat()
-    except OSError as exc:
-        raise SpecError(f"{name} {path}: cannot read it: {exc.strerror or exc}") from None
-    if not stat.S_ISREG(info.st_mode):
-        raise SpecError(f"{name} {path}: not a regular file")
 
 
 def _state_file(path: str, name: str) -> np.ndarray:
