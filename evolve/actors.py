@@ -133,6 +133,7 @@ class TracedActor(Actor):
     def __init__(self, kernels, policy, backend, *, device="cpu"):
         super().__init__(kernels, policy, backend, device=device)
         self.model = thread_model(backend, policy.model)
+        self.world = backend if policy.verify else None
 
     def goal(self, goal_view):
         return Goal(goal_view, trace(goal_view, self.backend.n_nodes)[0])
@@ -140,7 +141,8 @@ class TracedActor(Actor):
     def act(self, views, goal, *, states=None, keep_maps=False):
         P, R, policy = self.players, views.shape[-1], self.policy
         pick_scores = lambda shift: self._forward(input_maps(views, goal.view, policy.inputs, shift=shift))[:, :, 0].cpu().numpy()
-        pick, place = checked_move(pick_scores, views, goal.lines, self.model, policy.checks, P, policy.margin, policy.refine)
+        pick, place = checked_move(pick_scores, views, goal.lines, self.model, policy.checks, P, policy.margin, policy.refine,
+                                   world=self.world, verify=policy.verify)
         acts = pick >= 0
         node = None
         if states is not None:
@@ -206,8 +208,8 @@ def nearness(lines: np.ndarray, goal_lines: np.ndarray) -> np.ndarray:
     return np.minimum(distance(lines, goal_lines), distance(lines, goal_lines[..., ::-1, :]))
 
 
-def checked_move(pick_scores, views: np.ndarray, goal_lines: np.ndarray, model, checks: int,
-                 players: int, margin: float = 0.0, refine: int = 0) -> tuple[np.ndarray, np.ndarray]:
+def checked_move(pick_scores, views: np.ndarray, goal_lines: np.ndarray, model, checks: int, players: int,
+                 margin: float = 0.0, refine: int = 0, *, world=None, verify: int = 0) -> tuple[np.ndarray, np.ndarray]:
     """A move chosen by a pick map over the traced thread and checked on a model (the traced policy's).
 
     views (P, T, R, R), or (T, R, R) shared by P = `players`; goal_lines (T, n, 2) traced;
@@ -217,11 +219,16 @@ def checked_move(pick_scores, views: np.ndarray, goal_lines: np.ndarray, model, 
     line, and the move predicted nearest the goal line is taken, none if no move beats staying by more
     than `margin` (field units of mean point distance). `refine` rounds of a pattern search then move the
     chosen place target to the best of its 8 neighbours on the model, half a spacing away and halving.
+    With `verify`, the `verify` candidates (the refined one among them) predicted nearest are simulated
+    again on `world` (the backend acted on), and the nearest there is taken if it beats staying by `margin`.
     Returns the picked cell (P*T,) (row * R + col; -1: none) and the place target (P*T, 2).
     """
     checks, players = validate.integer(checks, "checks", 1, 4096), validate.integer(players, "players", 1, validate.MAX_BATCH)
     margin, refine = validate.number(margin, "margin", 0.0, 2.0), validate.integer(refine, "refine", 0, 64)
+    verify = validate.integer(verify, "verify", 0, 4096)
     validate.instance(model, "model", Backend)  # what `thread_model` gives
+    if verify:
+        validate.instance(world, "world", Backend)
     goal_lines = validate.real(goal_lines, "goal_lines")
     if goal_lines.ndim != 3 or goal_lines.shape[-1] != 2:
         raise ValueError(f"goal_lines must be (T, n, 2), got shape {goal_lines.shape}")
@@ -250,7 +257,29 @@ def checked_move(pick_scores, views: np.ndarray, goal_lines: np.ndarray, model, 
     if refine:
         acting = np.flatnonzero(picked >= 0)
         _refine(model, lines[acting], goal[acting], point[acting, picked[acting]], target, best, acting, refine)
+    if verify:
+        costs = np.where(mask[rows, cells], costs, np.inf)
+        cells, places = np.vstack([cells, np.maximum(picked, 0)[None]]), np.concatenate([places, target[None]])
+        costs = np.vstack([costs, np.where(picked >= 0, best, np.inf)[None]])
+        return _verified(world, lines, goal, point, cells, places, costs, min(verify, C + 1), margin)
     return picked, target
+
+
+def _verified(world, lines: np.ndarray, goal: np.ndarray, point: np.ndarray, cells: np.ndarray, places: np.ndarray,
+              costs: np.ndarray, m: int, margin: float) -> tuple[np.ndarray, np.ndarray]:
+    """The move among the `m` candidates of least predicted cost that `world` brings nearest the goal, none
+    unless it beats staying by `margin`: lines, goal (B, n, 2); point (B, R*R) the cells' points; candidate
+    cells (C, B), places (C, B, 2), costs (C, B) (inf: no candidate) -> picked (B,) (-1: none), target (B, 2)."""
+    B, n, rows = lines.shape[0], lines.shape[1], np.arange(lines.shape[0])
+    top = np.argpartition(costs, m - 1, axis=0)[:m]  # (m, B)
+    cell, place, real = cells[top, rows], places[top, rows], np.isfinite(costs[top, rows])
+    node = np.where(real, point[rows, cell], -1)
+    ends = apply_unique(world, np.broadcast_to(lines, (m, B, n, 2)).reshape(m * B, n, 2), node.reshape(-1),
+                        place.reshape(m * B, 2))[0]
+    cost = np.where(real, nearness(ends.reshape(m, B, n, 2), goal), np.inf)
+    k = cost.argmin(axis=0)
+    acts = cost[k, rows] < nearness(lines, goal) - margin
+    return np.where(acts, cell[k, rows], -1), np.where(acts[:, None], place[k, rows], 0.0)
 
 
 COMPASS = np.array([[np.cos(a), np.sin(a)] for a in np.arange(8) * np.pi / 4])

@@ -15,17 +15,14 @@ from pathlib import Path
 
 import numpy as np
 
-from evolve.presets import EXECUTORS, MIN_TIMEOUT, PRESETS, ConfigError
-from mjthread import BACKENDS, validate
-from mjthread.cli import OneLineParser, bounded_float, bounded_int, output_path, positive_float, ray_address, text
+from evolve import arguments
+from evolve.presets import ConfigError
+from mjthread import validate
 from mjthread.files import read_json
-from mjthread.models import PREDICTORS
-from mjthread.provenance import version
-from mjthread.shapes import GOAL_SHAPES, check_shapes
-from mjthread.tasks import GOALS
-from mjthread.video import FPS
 
-TRAIN_FLAGS = ("backend", "moves", "actions", "goals", "generations", "population", "tasks", "seed", "device")
+CHECK_FLAGS = ("model", "margin", "checks", "verify")
+"""The traced policy's options an evaluation or an episode may change (`Policy.checked_on`)."""
+TRAIN_FLAGS = ("backend", "moves", "actions", "goals", "shapes", "generations", "population", "tasks", "seed", "device")
 
 
 def train(args: argparse.Namespace) -> None:
@@ -139,9 +136,14 @@ def evaluate_command(args: argparse.Namespace) -> None:
     _print(json.dumps(result, indent=2) if args.json else format_evaluation(result))
 
 
+def _checks_given(args: argparse.Namespace) -> dict:
+    """The traced policy's options given on the command line: --model, --margin, --checks, --verify."""
+    return {k: getattr(args, k) for k in CHECK_FLAGS if getattr(args, k) is not None}
+
+
 def _checked_on(policy, args: argparse.Namespace):
-    """`policy`, its checks predicting with --model and held back below --margin when given (a traced policy only)."""
-    given = {k: getattr(args, k) for k in ("model", "margin") if getattr(args, k) is not None}
+    """`policy` with the CHECK_FLAGS given (a traced policy only)."""
+    given = _checks_given(args)
     if not given:
         return policy
     if not policy.config.policy_config.checks:
@@ -168,7 +170,7 @@ def video(args: argparse.Namespace) -> None:
     layout = VideoLayout(panel=args.panel, fps=args.fps, frames_per_move=args.frames_per_move, hold=args.hold)
     layout.check(args.tasks, actions or moves, "--tasks, --actions or --moves, --panel, --frames-per-move, --hold")
     tasks = make_tasks(backend, args.tasks, moves=moves, rng=np.random.default_rng(args.seed), threshold=policy.config.threshold,
-                       goals=goals)
+                       goals=goals, shapes=policy.config.shapes)
     _writable(args.out.parent)
     count = policy_video(args.out, policy.ensemble, config_evaluator(policy.config, backend, actions), tasks, layout)
     width, height = layout.size
@@ -188,11 +190,12 @@ def solve(args: argparse.Namespace) -> None:
     if args.record is not None and args.record.suffix.lower() != ".json":
         raise ConfigError(f"--record {args.record}: the episode record must be a .json file")
     if args.replay is not None:
-        given = [f"--{k}" for k in ("policy", "start", "goal", "backend", "actions", "seed", "model", "margin") if getattr(args, k) is not None]
+        given = [f"--{k}" for k in ("policy", "start", "goal", "backend", "actions", "seed", *CHECK_FLAGS) if getattr(args, k) is not None]
         if given:
             raise ConfigError(f"--replay plays the recorded policy, backend, start and goal; drop {', '.join(given)}")
         record = play.read_record(args.replay)
-        policy = shelf.load(record["policy"])
+        checks = record.get("policy_checks", {})
+        policy = shelf.load(record["policy"]).checked_on(**checks)
         play.check_replayable(record, args.replay, policy)
         backend = policy.backend(record["backend"])
         start, goal, actions, seed = np.array(record["start"]), np.array(record["goal"]), record["actions"], record["seed"]
@@ -202,7 +205,7 @@ def solve(args: argparse.Namespace) -> None:
         missing = [f"--{k}" for k in ("policy", "start", "goal") if getattr(args, k) is None]
         if missing:
             raise ConfigError(f"solve needs {', '.join(missing)} (or --replay FILE)")
-        policy, named = _checked_on(shelf.load(args.policy), args), args.policy
+        policy, named, checks = _checked_on(shelf.load(args.policy), args), args.policy, _checks_given(args)
         backend = policy.backend(args.backend)
         actions, seed = 10 if args.actions is None else args.actions, 0 if args.seed is None else args.seed
         rng = np.random.default_rng(seed)
@@ -227,7 +230,7 @@ def solve(args: argparse.Namespace) -> None:
         from mjthread.files import write_json
 
         write_json(args.record, solution.to_record(specs=specs, seed=seed, limit=actions, digest=play.policy_digest(policy),
-                                                   options=options))
+                                                   options=options, checks=checks))
     if args.out is not None:
         from evolve.video import solution_video
 
@@ -316,9 +319,13 @@ def verify(args: argparse.Namespace) -> None:
         raise ConfigError(f"{', '.join(unrecorded)}: no recorded evaluation to verify")
     tolerance = args.tolerance or (0.01 if args.seed is None else 0.04)
     groups: dict[str, list] = {}
+    redrawn = []
     for policy in chosen:
         e = policy.evaluation
-        measured = policy.evaluate(seed=args.seed)["policy"]["mean"]
+        result = policy.evaluate(seed=args.seed)
+        measured = result["policy"]["mean"]
+        if args.seed is None and e.get("tasks_fingerprint", result["tasks_fingerprint"]) != result["tasks_fingerprint"]:
+            redrawn.append(policy.name)
         groups.setdefault(re.sub(r"-s\d+$", "", policy.name) if args.seed is not None else policy.name, []).append(
             (e["tasks"], e["policy"]["mean"], measured))
         _print(f"{policy.name:34s} {e['backend']:9s} {e['tasks']} tasks: recorded {e['policy']['mean']:.4f} (seed {e['seed']}), "
@@ -333,6 +340,9 @@ def verify(args: argparse.Namespace) -> None:
         if args.seed is not None:
             _print(f"  {group}: {len(rows)} seeds pooled, recorded {recorded:.4f}, measured {measured:.4f} on seed {args.seed}")
     what = "groups" if args.seed is not None else "policies"
+    if redrawn:
+        raise Mismatch(f"{', '.join(redrawn)}: the tasks drawn differ from the recorded ones (their fingerprints differ: "
+                       f"a change to the code redrew them), so the recorded means cannot be re-measured")
     if missed:
         raise Mismatch(f"{len(missed)} of {len(groups)} {what} missed by more than {tolerance:g}: {', '.join(missed)}")
     _print(f"all {len(groups)} {what} within {tolerance:g} of their recorded means")
@@ -378,14 +388,15 @@ def compare(args: argparse.Namespace) -> None:
     _writable(gif.parent)
     backend = mine.backend()
     actions, goals = final.get("actions", 0), final.get("goals", "moves")  # the run's own episodes and goals
+    shapes = tuple(final.get("shapes", mine.config.shapes))
     theirs = other.evaluate(backend, tasks=final["tasks"], seed=final["seed"], moves=final["moves"], actions=actions,
-                            goals=goals)["policy"]
+                            goals=goals, shapes=shapes)["policy"]
     _print("\n".join([format_evaluation(final).replace("  policy       ", "  this run     ", 1),
                       f"  shelf policy  {theirs['mean']:.3f} +- {theirs['std']:.3f}  (median {theirs['median']:.3f})  "
                       f"the shelf's policy {other.name} ({note}; recorded {other.evaluation['policy']['mean']:.3f} "
                       f"on its own {other.evaluation['tasks']} tasks)"]))
     tasks = make_tasks(backend, 3, moves=final["moves"], rng=np.random.default_rng(0), threshold=other.config.threshold,
-                       goals=goals)
+                       goals=goals, shapes=shapes)
     policy_video(gif, other.ensemble, config_evaluator(other.config, backend, actions), tasks,
                  VideoLayout(panel=160, frames_per_move=20, hold=6))
     print(f"wrote {gif}: {other.name} playing 3 tasks on {backend.name}")
@@ -424,140 +435,11 @@ def _writable(folder: Path) -> None:
         raise ConfigError(f"output folder {folder} is not writable")
 
 
-def shape_names(text: str) -> tuple[str, ...]:
-    """An argparse type: distinct shape names, comma-separated (`mjthread.shapes.check_shapes`)."""
-    try:
-        return check_shapes(text)
-    except ValueError as exc:
-        raise argparse.ArgumentTypeError(str(exc)) from None
-
-
-positive = bounded_int(1, 10**7)
-eval_tasks = bounded_int(1, 100_000)
-"""--tasks of evaluate: fresh evaluation tasks (beyond 100,000 one evaluation would take hours)."""
-video_tasks = bounded_int(1, 1000)
-"""--tasks of video: tasks shown."""
-frames = bounded_int(1, 1000)
-pixels = bounded_int(16, 2048)
-non_negative = bounded_int(0, 2**63 - 1)
-
-
-def _source(command: argparse.ArgumentParser) -> None:
-    """The policy a command plays: RUN or --policy."""
-    command.add_argument("run", type=Path, nargs="?", help="run folder (or --policy)")
-    command.add_argument("--policy", metavar="NAME_OR_FILE",
-                         help="a shelf policy by name (`evolve policies`), a policy file, or a run's best.json, instead of RUN")
-
-
 def parser() -> argparse.ArgumentParser:
-    p = OneLineParser(prog="evolve", description="Evolve CPPN-CNN policies for thread manipulation.")
-    p.add_argument("--version", action="version", version=f"evolve (mjthread) {version('mjthread') or 'unknown (not installed)'}")
-    sub = p.add_subparsers(dest="command", required=True, parser_class=OneLineParser)
-
-    t = sub.add_parser("train", help="evolve a policy; writes a run folder")
-    t.add_argument("--preset", help=f"starting settings: {', '.join(PRESETS)}")
-    t.add_argument("--config", type=Path, help="TOML file of settings (keys as in evolve.config.TrainConfig), or a run's config.json")
-    t.add_argument("--backend", choices=sorted(BACKENDS), help="thread simulator (default mujoco; the paper-* presets use kinematic)")
-    t.add_argument("--moves", type=positive, help="moves per task: 1 (one-step) or 2 (two-step)")
-    t.add_argument("--actions", type=bounded_int(0, 1000), help="actions per episode, closed loop (default: as many as moves)")
-    t.add_argument("--goals", choices=GOALS, help="goals of the tasks: moves from the start (default), random or shapes")
-    t.add_argument("--generations", type=positive, help="generations to evolve (default 200)")
-    t.add_argument("--population", type=positive, help="individuals per generation (default 64)")
-    t.add_argument("--tasks", type=positive, help="tasks per generation (default 64 one-step, 32 two-step)")
-    t.add_argument("--seed", type=non_negative, help="random seed (default 0)")
-    t.add_argument("--device", help="torch device of painting and the CNN: cpu (default) or cuda")
-    t.add_argument("--set", action="append", metavar="KEY=VALUE",
-                   help="override any config field, e.g. --set mutation_rate=0.1 --set policy.pick_on_thread=true "
-                        "--set backend_options.n_nodes=16 (TOML values; applied after the preset, file and flags)")
-    t.add_argument("--out", type=output_path, help="run folder (default runs/PRESET-BACKEND-NmoveS-seedS)")
-    t.add_argument("--resume", action="store_true", help="continue the run in --out from its checkpoint")
-    t.add_argument("--quiet", action="store_true", help="no progress output")
-    t.add_argument("--executor", choices=EXECUTORS, default="local",
-                   help="where generations are evaluated: here (local, default), a pool of local worker processes, or Ray")
-    t.add_argument("--workers", type=positive, help="worker processes or Ray workers (default: one per CPU)")
-    t.add_argument("--threads", type=positive, default=1, help="torch threads per worker (default 1)")
-    t.add_argument("--ray-address", type=ray_address, help="a running Ray cluster: auto or HOST:PORT (default: start a local Ray)")
-    t.add_argument("--chunk-timeout", type=bounded_float(MIN_TIMEOUT, 1e7), default=600.0,
-                   help=f"seconds before a worker's chunk is retried, at least {MIN_TIMEOUT:g} (default 600)")
-    t.set_defaults(handler=train)
-
-    e = sub.add_parser("evaluate", help="score a run's best policy on fresh tasks, with baselines")
-    _source(e)
-    e.add_argument("--tasks", type=eval_tasks, help="fresh evaluation tasks, at most 100,000 (default: as many as the recorded evaluation, else 512)")
-    e.add_argument("--backend", choices=sorted(BACKENDS), help="evaluate on this backend (default: the run's)")
-    e.add_argument("--seed", type=non_negative, help="seed of the tasks (default: that of the recorded evaluation, final.json's)")
-    e.add_argument("--moves", type=bounded_int(1, 100), help="moves per task, at most 100 (default: the run's; e.g. a one-step policy on two-step tasks)")
-    e.add_argument("--actions", type=bounded_int(0, 1000), help="actions per episode, closed loop (default: the policy's)")
-    e.add_argument("--goals", choices=GOALS, help="goals of the tasks: moves, random or shapes (default: the policy's)")
-    e.add_argument("--shapes", type=shape_names, help=f"with shape goals: the shapes drawn, comma-separated, one alone allowed "
-                   f"(default: the recorded ones, else {','.join(GOAL_SHAPES)})")
-    e.add_argument("--model", choices=PREDICTORS, help="a traced policy's checks predict with this model "
-                   "(kinematic, world: the backend itself, or a fitted model; default the policy's)")
-    e.add_argument("--margin", type=bounded_float(0.0, 1.0), help="a traced policy acts only where a checked move is predicted "
-                   "to gain more than this (mean point distance; default the policy's, 0)")
-    e.add_argument("--json", action="store_true", help="print JSON instead of a table")
-    e.set_defaults(handler=evaluate_command)
-    v = sub.add_parser("video", help="MP4 or GIF of a run's best policy solving tasks")
-    _source(v)
-    v.add_argument("--backend", choices=sorted(BACKENDS), help="simulate on this backend (default: the run's)")
-    v.add_argument("--tasks", type=video_tasks, default=3, help="fresh tasks to show, at most 1000 (default 3)")
-    v.add_argument("--moves", type=bounded_int(1, 100), help="moves per task, at most 100 (default: the run's)")
-    v.add_argument("--actions", type=bounded_int(0, 1000), help="actions per episode, closed loop (default: the policy's)")
-    v.add_argument("--goals", choices=GOALS, help="goals of the tasks: moves, random or shapes (default: the policy's)")
-    v.add_argument("--seed", type=non_negative, default=0, help="seed of the tasks (default 0)")
-    v.add_argument("--out", type=output_path, default=Path("policy.mp4"), help="output .mp4 or .gif (default policy.mp4)")
-    v.add_argument("--panel", type=pixels, default=240, help="pixels per panel side, 16..2048 (default 240)")
-    v.add_argument("--fps", type=bounded_float(*FPS), default=20.0, help=f"frames per second, {FPS[0]:g}..{FPS[1]:g} (default 20)")
-    v.add_argument("--frames-per-move", type=frames, default=30, help="frames per manipulation, at most 1000 (default 30)")
-    v.add_argument("--hold", type=frames, default=10, help="frames on each task's start and end, at most 1000 (default 10)")
-    v.set_defaults(handler=video)
-
-    o = sub.add_parser("solve", help="play one episode of a policy from your start to your goal (a shape, a state file, a drawing)")
-    o.add_argument("--policy", metavar="NAME_OR_FILE", help="a shelf policy by name (`evolve policies`), a policy file, or a run's best.json")
-    o.add_argument("--start", metavar="SPEC", help="random, shape:NAME[@x,y,degrees], FILE.json or FILE.npy (an (n, 2) state), or FILE.png/.jpg (a drawn line)")
-    o.add_argument("--goal", metavar="SPEC", help="as --start; a drawn goal is scored on its traced line")
-    o.add_argument("--backend", choices=sorted(BACKENDS), help="simulate on this backend (default: the policy's recorded one)")
-    o.add_argument("--actions", type=bounded_int(1, 1000), help="most actions, at most 1000 (default 10)")
-    o.add_argument("--seed", type=non_negative, help="seed of random starts and goals and random shape poses (default 0)")
-    o.add_argument("--model", choices=PREDICTORS, help="a traced policy's checks predict with this model (as for evaluate)")
-    o.add_argument("--margin", type=bounded_float(0.0, 1.0), help="the least predicted gain a traced policy acts on (as for evaluate)")
-    o.add_argument("--out", type=output_path, help="a video of the episode, .mp4 or .gif")
-    o.add_argument("--json", action="store_true", help="print JSON instead of text")
-    o.add_argument("--record", type=output_path, help="write the episode (specs, states, actions, scores, policy, commit) to this .json")
-    o.add_argument("--replay", type=Path, help="play a recorded episode again and check it bit-identically")
-    o.set_defaults(handler=solve)
-
-    f = sub.add_parser("figures", help="PNG figures of a run: tasks, outcomes, kernels, learning curve, scores")
-    _source(f)
-    f.add_argument("--out", type=output_path, help="output folder (default RUN/figures)")
-    f.add_argument("--backend", choices=sorted(BACKENDS), help="simulate on this backend (default: the run's)")
-    f.add_argument("--seed", type=non_negative, default=0, help="seed of the example tasks (default 0)")
-    f.set_defaults(handler=figures)
-
-    s = sub.add_parser("policies", help="list the shelf: the trained policies shipped with mjthread (and EVOLVE_SHELF's)")
-    s.add_argument("--json", action="store_true", help="print a JSON list instead of a table")
-    s.set_defaults(handler=policies)
-    r = sub.add_parser("verify", help="re-evaluate shelf policies on their recorded tasks; exit 1 if one misses")
-    r.add_argument("names", nargs="*", metavar="NAME", help="policies to check (default: the whole shelf)")
-    r.add_argument("--seed", type=non_negative, help="re-evaluate on fresh tasks of this seed instead, pooled per group of seeds (NAME-sN)")
-    r.add_argument("--tolerance", type=positive_float, help="largest allowed |measured - recorded| mean (default 0.01; 0.04 with --seed)")
-    r.set_defaults(handler=verify)
-    h = sub.add_parser("shelve", help="put a finished run's policy on a shelf folder (a policy file NAME.json)")
-    h.add_argument("run", type=Path, help="finished run folder")
-    h.add_argument("--name", type=text, help="policy name (default: the run folder's name)")
-    h.add_argument("--out", type=Path, help="shelf folder (default: the first of EVOLVE_SHELF)")
-    h.add_argument("--results", help="the results file the policy's number appears in (recorded as provenance)")
-    h.set_defaults(handler=shelve)
-    c = sub.add_parser("compare", help="a finished run beside the shelf's best policy for its backend and moves, on the same tasks")
-    c.add_argument("run", type=Path, help="finished run folder")
-    c.add_argument("--policy", metavar="NAME_OR_FILE", help="the shelf policy to compare with (default: the best for the run's backend and moves)")
-    c.add_argument("--video", type=Path, help="GIF of the shelf policy playing (default RUN/shelf-NAME.gif)")
-    c.set_defaults(handler=compare)
-    a = sub.add_parser("app", help="a local page to draw a goal and watch a shelf policy reach it (needs mjthread[app])")
-    a.add_argument("--host", type=text, default="127.0.0.1", help="address to bind (default 127.0.0.1: this machine only)")
-    a.add_argument("--port", type=bounded_int(1, 65535), default=7860, help="port (default 7860)")
-    a.set_defaults(handler=app)
-    return p
+    """The command line's grammar (`evolve.arguments`), each command calling its function here."""
+    handlers = {"train": train, "evaluate": evaluate_command, "video": video, "solve": solve, "figures": figures,
+                "policies": policies, "verify": verify, "shelve": shelve, "compare": compare, "app": app}
+    return arguments.parser(handlers)
 
 
 def main(argv: list[str] | None = None) -> int:

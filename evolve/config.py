@@ -17,6 +17,7 @@ from evolve.presets import ConfigError
 from mjthread import validate
 from mjthread.backends import BACKENDS, check_options
 from mjthread.geometry import MAX_DISTANCE
+from mjthread.shapes import GOAL_SHAPES, check_shapes
 from mjthread.tasks import GOALS
 
 
@@ -41,6 +42,8 @@ class TrainConfig:
     """Actions per episode, K: the policy observes and acts again up to K times, or stops (0: K = moves, the paper's)."""
     goals: str = "moves"
     """Goals of the tasks: "moves" (N random moves from the start), "random" or "shapes" (order-free; see mjthread.make_tasks)."""
+    shapes: tuple = GOAL_SHAPES
+    """With goals "shapes": the named shapes (`mjthread.shapes.SHAPES`) the goals are drawn from, uniformly, in this order."""
     generations: int = 200
     """Generations to evolve."""
     population: int = 64
@@ -80,7 +83,7 @@ class TrainConfig:
     fitness: str = "final"
     """What selection minimises: "final" (the score at the episode's end) or "per_action" (the mean over its actions)."""
 
-    # Knobs of the studies (docs/results.md)
+    # Search options beyond the paper's GA (docs/policy.md), off by default; each one's study is in docs/results.md
     distinct_elite: bool = GAConfig().distinct_elite
     """Keep only distinct ensembles in the elite (off: clones may fill it, as in the paper)."""
     islands: int = GAConfig().islands
@@ -107,11 +110,14 @@ class TrainConfig:
                     object.__setattr__(self, name, value)
             validate.boolean(self.elite_memory, "elite_memory")
             validate.choice(self.goals, "goals", GOALS)
+            object.__setattr__(self, "shapes", check_shapes(self.shapes))
             validate.choice(self.fitness, "fitness", ("final", "per_action"))
         except ValueError as exc:
             raise ConfigError(str(exc)) from None
         if self.goals != "moves" and not self.actions:
             raise ConfigError(f"goals {self.goals!r} are not made by moves: set actions (the episode's length) >= 1")
+        if self.shapes != GOAL_SHAPES and self.goals != "shapes":
+            raise ConfigError(f"shapes {','.join(self.shapes)}: the tasks' goals are {self.goals}, not shapes; set goals = \"shapes\"")
         if self.migration_every and self.islands == 1:
             raise ConfigError(f"migration_every {self.migration_every} needs islands > 1 (one population has nowhere to migrate to)")
         if self.elite_memory and self.islands > 1:
@@ -171,6 +177,7 @@ class TrainConfig:
     def to_dict(self) -> dict:
         data = dataclasses.asdict(self)
         data["layers"] = [list(layer) for layer in self.layers]
+        data["shapes"] = list(self.shapes)
         return data
 
     @classmethod

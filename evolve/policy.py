@@ -85,6 +85,9 @@ class PolicyConfig:
     refine: int = 0
     """Rounds of a pattern search on the model that move the traced policy's chosen place target to a better
     neighbour, from half a spacing away, halving (0: the counterpart itself)."""
+    verify: int = 0
+    """The traced policy's `verify` candidates predicted nearest the goal by its model are checked again on the
+    backend itself, and the nearest there is taken (a cheaper check on the world than `model` "world"; 0: none)."""
 
     def __post_init__(self):
         inputs = tuple(self.inputs) if isinstance(self.inputs, (list, tuple)) else self.inputs
@@ -102,6 +105,7 @@ class PolicyConfig:
         validate.choice(self.model, "model", PREDICTORS)
         validate.number(self.margin, "margin", 0.0, 1.0)
         validate.integer(self.refine, "refine", 0, 16)
+        validate.integer(self.verify, "verify", 0, 128)
         if ("shift" in inputs) != (self.checks > 0) or (self.checks and "pick" in inputs):
             raise ValueError(f"the shift input map and checks > 0 go together (and without the pick map), "
                              f"got inputs {list(inputs)} and checks {self.checks}")

@@ -37,7 +37,8 @@ from evolve.evaluate import Evaluator
 from evolve.executors import ExecutorError, LocalExecutor
 from evolve.ga import next_generation, rank
 from evolve.lamarck import tune_population
-from evolve.scoring import SUMMARY_KEYS, config_backend, config_evaluator, episode_fitness, evaluate_ensemble, format_evaluation, stream
+from evolve.progress import Reporter
+from evolve.scoring import SUMMARY_KEYS, config_backend, config_evaluator, episode_fitness, evaluate_ensemble, stream
 from evolve.threads import ThreadGovernor
 from mjthread import Backend, make_backend, make_tasks, provenance, validate
 from mjthread.files import read_json, regular_file, write_json, write_npz, write_text
@@ -344,7 +345,7 @@ class Run:
         cfg, generation, generators = self.config, state.generation, state.generators
         began = time.perf_counter()
         tasks = make_tasks(backend, cfg.tasks_per_generation, moves=cfg.moves, rng=generators["tasks"], threshold=cfg.threshold,
-                           goals=cfg.goals, physics=getattr(executor, "physics", None))
+                           goals=cfg.goals, shapes=cfg.shapes, physics=getattr(executor, "physics", None))
         drawn = time.perf_counter()
         try:
             rollout = executor.rollout(state.population, tasks)
@@ -429,7 +430,7 @@ class Run:
                 candidates.append((generation, ensemble))
                 seen.add(ensemble)
         tasks = make_tasks(backend, cfg.select_tasks, moves=cfg.moves, rng=stream(cfg.seed, "select"), threshold=cfg.threshold,
-                           goals=cfg.goals, physics=getattr(executor, "physics", None))
+                           goals=cfg.goals, shapes=cfg.shapes, physics=getattr(executor, "physics", None))
         fitness = episode_fitness(cfg, executor.rollout([e for _, e in candidates], tasks))
         best = int(rank(fitness)[0])
         return candidates[best][1], {
@@ -485,38 +486,6 @@ class Training:
     """The log entries so far, one per generation."""
 
 
-class Reporter:
-    """Where a run's progress goes: a line at the start, one per generation, the champion chosen and the final
-    evaluation, printed to `out` (None: nowhere). `Run.train` takes another with these four methods."""
-
-    def __init__(self, out=sys.stderr):
-        self.out = out
-
-    def started(self, run: Run, start: int) -> None:
-        cfg = run.config
-        self._print(f"run {run.folder}: {cfg.backend} backend, {cfg.moves}-move tasks, population {cfg.population}, "
-                    f"{cfg.tasks_per_generation} tasks/generation, " + (f"{cfg.islands} islands, " if cfg.islands > 1 else "")
-                    + f"seed {cfg.seed}" + (f", resuming at generation {start}" if start else "")
-                    + (f", starting from the population of {cfg.init_from}" if cfg.init_from and not start else ""))
-
-    def generation(self, entry: dict, total: int) -> None:
-        done, timings = entry["generation"] + 1, entry["timings"]
-        self._print(f"{_bar(done, total)} gen {done:4d}/{total}  best {entry['best']:.3f}  median {entry['median']:.3f}  "
-                    f"mean {entry['mean']:.3f}  worst {entry['worst']:.3f}  {entry['seconds']:5.1f} s "
-                    f"(cnn {timings['cnn']:.1f}, sim {timings['simulate']:.1f})")
-
-    def chose(self, selection: dict) -> None:
-        self._print(f"chose the champion of generation {selection['chosen_generation']} of "
-                    f"{len(selection['candidates'])} on {selection['tasks']} held-out tasks")
-
-    def finished(self, final: dict) -> None:
-        self._print(format_evaluation(final))
-
-    def _print(self, text: str) -> None:
-        if self.out is not None:
-            print(text, file=self.out, flush=True)
-
-
 def check_runnable(config: TrainConfig, *, starting: bool = True) -> None:
     """Everything a run needs that the config alone cannot check: the backend, a threshold some
     task exceeds, the device and, for a run not yet started (`starting`), the run in init_from.
@@ -527,7 +496,7 @@ def check_runnable(config: TrainConfig, *, starting: bool = True) -> None:
 
     backend = make_backend(config.backend, **config.backend_options)
     try:
-        make_tasks(backend, 1, moves=config.moves, rng=np.random.default_rng(0), threshold=config.threshold, goals=config.goals)
+        make_tasks(backend, 1, moves=config.moves, rng=np.random.default_rng(0), threshold=config.threshold, goals=config.goals, shapes=config.shapes)
     finally:
         backend.close()
     try:
@@ -614,9 +583,3 @@ def _folder(folder) -> Path:
     if not isinstance(folder, (str, os.PathLike)) or not str(folder) or "\0" in str(folder):
         raise RunError(f"the run folder must be a non-empty path without NUL bytes, got {folder!r}")
     return Path(folder)
-
-
-def _bar(done: int, total: int, width: int = 20) -> str:
-    filled = int(round(width * done / total))
-    return "[" + "#" * filled + "." * (width - filled) + "]"
-

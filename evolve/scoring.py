@@ -17,7 +17,8 @@ from evolve.config import TrainConfig
 from evolve.ensemble import Ensemble
 from evolve.evaluate import Evaluator
 from mjthread import Backend, make_backend, make_tasks, validate
-from mjthread.shapes import GOAL_SHAPES, check_shapes
+from mjthread.shapes import check_shapes
+from mjthread.tasks import fingerprint
 
 SOLVED = 0.1
 """A task counts as solved below this score (closed-loop reports)."""
@@ -54,12 +55,12 @@ def episode_fitness(config: TrainConfig, rollout) -> np.ndarray:
 
 def evaluate_ensemble(config: TrainConfig, ensemble: Ensemble, backend: Backend, *, tasks: int, seed: int,
              moves: int | None = None, compare: Ensemble | None = None, actions: int | None = None,
-             goals: str | None = None, shapes: tuple[str, ...] = GOAL_SHAPES) -> dict:
+             goals: str | None = None, shapes: tuple[str, ...] | None = None) -> dict:
     """Score `ensemble` (trained with `config`) on `tasks` fresh tasks (drawn from the "final" stream
     of `seed`; `moves` each, default the config's) beside the baselines: a JSON-ready dict.
     `compare`: another ensemble scored on the same tasks ("compare"). `actions` and `goals`
     (default the config's): episodes of K actions (closed loop) on goals of that kind (shape goals drawn
-    from `shapes`, recorded with them); then every
+    from `shapes`, default the config's, recorded with them); then every
     entry also holds the mean score after each action (`per_action`), the share solved (score
     < 0.1) and the actions used, beside the closed-loop baselines (`CLOSED_LOOP_DESCRIPTIONS`)."""
     began = time.perf_counter()
@@ -67,6 +68,7 @@ def evaluate_ensemble(config: TrainConfig, ensemble: Ensemble, backend: Backend,
     moves = config.moves if moves is None else moves
     actions = config.actions if actions is None else validate.integer(actions, "actions", 0, 1000)
     goals = config.goals if goals is None else goals
+    shapes = config.shapes if shapes is None else shapes
     batch = make_tasks(backend, tasks, moves=moves, rng=stream(seed, "final"), threshold=config.threshold, goals=goals,
                        shapes=shapes)
     rollout = config_evaluator(config, backend, actions).rollout([ensemble] + ([compare] if compare is not None else []), batch)
@@ -99,8 +101,8 @@ def evaluate_ensemble(config: TrainConfig, ensemble: Ensemble, backend: Backend,
 
 def _tasks_record(backend: Backend, batch, moves: int, seed: int, actions: int | None, goals: str, shapes) -> dict:
     """What an evaluation's tasks were: backend, moves, count and seed; in the closed loop (`actions` given) the
-    actions, goals and score; with shape goals the shapes drawn from."""
-    record = {"backend": backend.name, "moves": moves, "tasks": len(batch), "seed": seed}
+    actions, goals and score; with shape goals the shapes drawn from; the tasks' `fingerprint`."""
+    record = {"backend": backend.name, "moves": moves, "tasks": len(batch), "seed": seed, "tasks_fingerprint": fingerprint(batch)}
     if actions is not None:
         record.update(actions=actions, goals=goals, score="order-free" if batch.order_free else "paper")
     if goals == "shapes":
@@ -109,9 +111,15 @@ def _tasks_record(backend: Backend, batch, moves: int, seed: int, actions: int |
 
 
 def _checks_record(config: TrainConfig) -> dict:
-    """A traced policy's model and margin, as an evaluation records them ({} for a CNN policy)."""
+    """A traced policy's model, margin and checks (and verify, where set), as an evaluation records them ({} for a
+    CNN policy)."""
     policy = config.policy_config
-    return {"model": policy.model, "margin": policy.margin} if policy.checks else {}
+    if not policy.checks:
+        return {}
+    record = {"model": policy.model, "margin": policy.margin, "checks": policy.checks}
+    if policy.verify:
+        record["verify"] = policy.verify
+    return record
 
 
 def format_evaluation(result: dict) -> str:

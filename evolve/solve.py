@@ -75,9 +75,10 @@ class Solution:
                  **({"state": state.tolist()} if states else {})}
                 for a, node, score, state in zip(self.actions, self.nodes, self.scores, self.states[1:])]
 
-    def to_record(self, *, specs: dict, seed: int, limit: int, digest: str, options: dict) -> dict:
-        """The episode as a JSON-ready record, sealed by the digest of its content."""
-        record = {"format": FORMAT, "policy": self.policy, "policy_digest": digest, "backend": self.backend,
+    def to_record(self, *, specs: dict, seed: int, limit: int, digest: str, options: dict, checks: dict | None = None) -> dict:
+        """The episode as a JSON-ready record, sealed by the digest of its content; `checks`: the traced policy's
+        options changed for the episode (model, margin, verify; `Policy.checked_on`)."""
+        record = {"format": FORMAT, "policy": self.policy, "policy_checks": checks or {}, "policy_digest": digest, "backend": self.backend,
                   "backend_options": options, "start_spec": specs["start"], "goal_spec": specs["goal"], "seed": seed,
                   "actions": limit, "score": "order-free", "start": self.start.tolist(), "goal": self.goal.tolist(),
                   "steps": self.steps(states=True), "stopped": self.stopped, "final": self.final, "heuristic": self.heuristic,

@@ -233,7 +233,7 @@ def collect(name: str, study: dict, runs: Path, previous: dict | None = None) ->
     folders are not committed, results are), and a variant none of whose folders exist keeps
     its whole entry. With `select_tasks`, `last_best` is the last generation's best on the same
     final tasks."""
-    from evolve.run import Run, machines
+    from evolve.run import Run
 
     variants = {}
     for variant in study["variants"]:
@@ -262,15 +262,7 @@ def collect(name: str, study: dict, runs: Path, previous: dict | None = None) ->
             selection = final.get("selection")
             if selection:
                 scores["last_best"] = np.asarray(selection["last_best"]["scores"], dtype=np.float64)
-            per_seed.append({"seed": seed, "folder": str(path), "machines": machines(path),
-                             "training_seconds": final.get("training_seconds"),
-                             "no_manipulation": final.get("no_manipulation"), "tasks": len(scores["policy"]),
-                             **{k: final[k] for k in final["scores"]},
-                             **({"last_best": {k: v for k, v in selection["last_best"].items() if k != "scores"},
-                                 "chosen_generation": selection["chosen_generation"],
-                                 "candidates": len(selection["candidates"])} if selection else {}),
-                             **({"start": start_summary(path / "start.json")} if (path / "start.json").is_file() else {}),
-                             "curve": {"best": [e["best"] for e in log], "median": [e["median"] for e in log]}})
+            per_seed.append(seed_entry(seed, path, final, log))
             for k, values in scores.items():
                 moments.setdefault(k, []).append((values.size, values.mean(), values.std()))
         variants[variant] = {
@@ -281,6 +273,24 @@ def collect(name: str, study: dict, runs: Path, previous: dict | None = None) ->
         }
     return {"study": name, "base": study["base"], "seeds": list(study["seeds"]), "variants": variants,
             "command": f"python -m lab.study {name}"}
+
+
+def seed_entry(seed: int, path: Path, final: dict, log: list[dict]) -> dict:
+    """One seed's finished run in a study's JSON: where and how long it ran, its scores, the champion
+    selection's figures (with `select_tasks`), its start (with `init_from`) and its curves."""
+    from evolve.run import machines
+
+    entry = {"seed": seed, "folder": str(path), "machines": machines(path), "training_seconds": final.get("training_seconds"),
+             "no_manipulation": final.get("no_manipulation"), "tasks": len(final["scores"]["policy"]),
+             **{k: final[k] for k in final["scores"]}}
+    selection = final.get("selection")
+    if selection:
+        entry["last_best"] = {k: v for k, v in selection["last_best"].items() if k != "scores"}
+        entry["chosen_generation"], entry["candidates"] = selection["chosen_generation"], len(selection["candidates"])
+    if (path / "start.json").is_file():
+        entry["start"] = start_summary(path / "start.json")
+    entry["curve"] = {"best": [e["best"] for e in log], "median": [e["median"] for e in log]}
+    return entry
 
 
 def start_summary(path: Path) -> dict:

@@ -4,6 +4,7 @@ paper's tasks), or drawn apart from it: an independent random thread, or a named
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import math
 
 import numpy as np
@@ -82,6 +83,17 @@ class Tasks:
             return Tasks(self.start[index], self.goal[index], self.nodes[index], self.targets[index])
         except (IndexError, TypeError) as exc:
             raise ValueError(f"index {index!r} does not select among {len(self)} tasks: {exc}") from None
+
+
+def fingerprint(tasks: Tasks) -> str:
+    """16 hex digits of a digest of every drawn number of `tasks` (starts, goals, moved nodes, targets), rounded
+    to 1e-9 so that the last bits of a CPU's arithmetic do not count: an evaluation records it, so that tasks a
+    later change redraws are told apart from the recorded ones."""
+    digest = hashlib.sha256()
+    for values in (tasks.start, tasks.goal, tasks.targets):
+        digest.update(np.round(np.asarray(values, np.float64), 9).tobytes())
+    digest.update(np.asarray(tasks.nodes, np.int64).tobytes())
+    return digest.hexdigest()[:16]
 
 
 def make_tasks(backend: Backend, count: int, *, moves: int, rng: np.random.Generator, threshold: float = 0.1,

@@ -67,6 +67,17 @@ def test_a_record_replays_bit_identically_and_an_edited_one_is_refused(tmp_path,
     assert code == 2 and "action 2 differs" in err
 
 
+def test_an_episode_played_with_changed_checks_replays_with_them(tmp_path, capsys):
+    record = tmp_path / "episode.json"
+    changed = ["--margin", "0.1", "--verify", "3"]
+    code, out, _ = run(capsys, ACCEPTANCE[:-4] + ["--actions", "3", "--seed", "3", *changed, "--record", str(record)])
+    assert code == 0 and json.loads(record.read_text())["policy_checks"] == {"margin": 0.1, "verify": 3}
+    code, again, err = run(capsys, ["solve", "--replay", str(record)])
+    assert code == 0 and "bit-identically" in again, err
+    plain = json.loads(run(capsys, ACCEPTANCE[:-4] + ["--actions", "3", "--seed", "3", "--json"])[1])
+    assert plain["actions"] != json.loads(run(capsys, ACCEPTANCE[:-4] + ["--actions", "3", "--seed", "3", *changed, "--json"])[1])["actions"]
+
+
 def test_a_drawn_goal_is_reached_and_the_output_says_how_it_was_scored(tmp_path, capsys):
     backend = make_backend("kinematic")
     drawn = named_shape("s", 32, backend.spacing, backend.angle_limit, pose=(0.1, -0.1, 30.0))

@@ -83,3 +83,59 @@ def test_an_evaluation_of_shape_goals_records_its_shapes():
     result = policy.evaluate(tasks=8, goals="shapes", actions=2, shapes=("u", "s"))
     assert result["shapes"] == ["u", "s"] and "shapes" not in policy.evaluate(tasks=8, actions=2)
     assert result["policy"]["mean"] == policy.evaluate(tasks=8, goals="shapes", actions=2, shapes="u,s")["policy"]["mean"]
+
+
+def test_a_run_trains_on_the_shapes_it_names_and_records_them(tmp_path):
+    from conftest import tiny
+    from evolve import Run
+    from evolve.presets import ConfigError
+    from mjthread.shapes import GOAL_SHAPES
+
+    config = tiny(goals="shapes", actions=2, shapes=["line", "u"])
+    assert config.shapes == ("line", "u") and type(config).from_dict(config.to_dict()) == config
+    assert tiny().shapes == GOAL_SHAPES and tiny().to_dict()["shapes"] == list(GOAL_SHAPES)
+    final = Run.create(tmp_path / "run", config).train()
+    assert final["shapes"] == ["line", "u"] and final["goals"] == "shapes"
+    with pytest.raises(ConfigError, match="shapes"):
+        tiny(shapes=["line"])  # the goals are moves
+    with pytest.raises(ConfigError, match="shapes"):
+        tiny(goals="shapes", actions=2, shapes=["hook"])
+
+
+def test_the_task_distributions_stay_put():
+    """Every recorded number was measured on tasks drawn by this code: a change that redraws them (a move's
+    node or target, a random walk's turns, a shape, a pose, the oversampling) fails here. Such a change keeps
+    the old draw by default, or the recorded evaluations are measured anew."""
+    from mjthread.tasks import fingerprint
+
+    backend = make_backend("kinematic")
+    drawn = {name: fingerprint(make_tasks(backend, 16, rng=np.random.default_rng(0), **kw)) for name, kw in
+             (("one move", dict(moves=1)), ("two moves", dict(moves=2)), ("random", dict(moves=1, goals="random")),
+              ("shapes", dict(moves=1, goals="shapes")))}
+    assert drawn == {"one move": "a906e9e81729732a", "two moves": "391d68568e69bbaf", "random": "eabe7a28bda812db",
+                     "shapes": "076f33809bb77e5c"}
+
+
+def test_an_evaluation_records_its_tasks_fingerprint_and_verify_refuses_redrawn_tasks(tmp_path, capsys, monkeypatch):
+    import json
+
+    from evolve import load_policy
+    from evolve.cli import main
+    from evolve.scoring import stream
+    from evolve.shelf import files
+    from mjthread import tasks as module
+    from mjthread.tasks import fingerprint
+
+    policy = load_policy("improved-one-step-s0")
+    result = policy.evaluate(tasks=8)
+    drawn = make_tasks(policy.backend(), 8, moves=1, rng=stream(result["seed"], "final"))
+    assert result["tasks_fingerprint"] == fingerprint(drawn)
+    data = json.loads(files()["improved-one-step-s0"].read_text())
+    data["evaluation"].update({k: result[k] for k in ("tasks", "policy", "tasks_fingerprint")})
+    data["scores"], data["name"] = result["scores"], "fingerprinted-s0"
+    (tmp_path / "fingerprinted-s0.json").write_text(json.dumps(data))
+    monkeypatch.setenv("EVOLVE_SHELF", str(tmp_path))
+    assert main(["verify", "fingerprinted-s0"]) == 0
+    monkeypatch.setattr(module, "OVERSAMPLE", 1.5)  # a change that redraws the tasks
+    assert main(["verify", "fingerprinted-s0"]) != 0
+    assert "tasks drawn differ" in capsys.readouterr().err

@@ -145,3 +145,23 @@ def _points(views, cell):
     lines, fractions = trace(views, 12)
     point, _ = counterparts(fractions, lines)
     return point.reshape(len(cell), -1)[np.arange(len(cell)), np.maximum(cell, 0)]
+
+
+def test_checks_verified_on_the_world_take_the_worlds_best_of_the_models_best():
+    tasks = make_tasks(BACKEND, 24, moves=1, rng=np.random.default_rng(12))
+    views, goal = BACKEND.observe(tasks.start, R), trace(BACKEND.observe(tasks.goal, R), 12)[0]
+    lines = trace(views, 12)[0]
+    scores = lambda shift: np.random.default_rng(5).normal(size=(1, *shift.shape))
+    wrong = make_backend("kinematic", n_nodes=12, max_angle=20.0)  # a model that mispredicts the world
+    on_world = checked_move(scores, views, goal, BACKEND, 3, 1)
+    every = checked_move(scores, views, goal, wrong, 3, 1, world=BACKEND, verify=7)  # 2 x 3 candidates and the chosen one
+    np.testing.assert_array_equal(every[0], on_world[0])
+    np.testing.assert_array_equal(every[1][every[0] >= 0], on_world[1][on_world[0] >= 0])
+    assert not np.array_equal(checked_move(scores, views, goal, wrong, 3, 1)[0], on_world[0])
+    for m, margin in ((1, 0.0), (2, 0.03)):
+        cell, target = checked_move(scores, views, goal, wrong, 3, 1, margin=margin, world=BACKEND, verify=m)
+        acted = cell >= 0
+        ends = BACKEND.apply(lines, np.where(acted, _points(views, cell), -1), target)
+        assert (nearness(ends, goal)[acted] < nearness(lines, goal)[acted] - margin).all()
+    with pytest.raises(ValueError, match="world"):
+        checked_move(scores, views, goal, wrong, 3, 1, verify=2)

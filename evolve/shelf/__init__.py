@@ -26,7 +26,6 @@ from evolve.run import Run, machines, recorded_environment
 from evolve.scoring import SUMMARY_KEYS, config_backend, evaluate_ensemble
 from mjthread import Backend, provenance as records, validate
 from mjthread.files import read_json, write_text
-from mjthread.shapes import GOAL_SHAPES
 
 FORMAT = "evolve.policy/1"
 """Tag of a policy file."""
@@ -111,10 +110,12 @@ class Policy:
             self._actors[key] = make_actor(kernels, self.config.policy_config, backend, device=self.config.device)
         return self._actors[key]
 
-    def checked_on(self, model: str | None = None, margin: float | None = None) -> "Policy":
-        """This traced policy with its checks predicting on `model` and acting above `margin` (`PolicyConfig`),
-        where given; ValueError naming a bad one."""
-        changes = {k: v for k, v in (("model", model), ("margin", margin)) if v is not None}
+    def checked_on(self, model: str | None = None, margin: float | None = None, checks: int | None = None,
+                   verify: int | None = None) -> "Policy":
+        """This traced policy with its checks predicting on `model`, acting above `margin`, checking its `checks` best
+        cells each way round and its `verify` best moves again on the world (`PolicyConfig`), where given;
+        ValueError naming a bad one."""
+        changes = {k: v for k, v in (("model", model), ("margin", margin), ("checks", checks), ("verify", verify)) if v is not None}
         config = dataclasses.replace(self.config, policy={**self.config.policy, **changes})  # checked there
         return dataclasses.replace(self, config=config)
 
@@ -135,7 +136,7 @@ class Policy:
                         moves=recorded.get("moves") if moves is None else moves,
                         actions=recorded.get("actions", self.config.actions) if actions is None else actions,
                         goals=recorded.get("goals", self.config.goals) if goals is None else goals,
-                        shapes=tuple(recorded.get("shapes", GOAL_SHAPES)) if shapes is None else shapes)
+                        shapes=tuple(recorded.get("shapes", self.config.shapes)) if shapes is None else shapes)
 
     def summary(self) -> dict:
         """The `evolve policies --json` entry."""
