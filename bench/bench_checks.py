@@ -1,4 +1,5 @@
-"""Cost per action of the traced policy's checks on the cable: the kinematic thread, the fitted model, the cable itself.
+"""Cost per action of the traced policy's checks on the cable: the kinematic thread, the fitted model, the cable
+itself, and the fitted model's best moves checked again on the cable (`verify`).
 
     .venv/bin/python bench/bench_checks.py [--tasks 16] [--policy closed-loop-traced-shift-k16-s0]
 
@@ -22,6 +23,11 @@ from evolve.paint import PaintCache
 from mjthread import make_backend, make_tasks
 
 
+CHECKS = ({"model": "kinematic"}, {"model": "cable"}, {"model": "world"}, {"model": "cable", "verify": 8},
+          {"model": "cable", "checks": 32, "verify": 8})
+"""The kinds of check measured: policy options over the policy's own."""
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--tasks", type=int, default=16)
@@ -36,13 +42,14 @@ def main() -> None:
     cable.apply(tasks.start, tasks.nodes[:, 0], tasks.targets[:, 0])  # the moves that made the goals: a typical action
     action = 1000 * (time.perf_counter() - began) / args.tasks
     print(f"the cable simulating one action, {args.tasks} together: {action:.1f} ms per task (baseline)")
-    for model in ("kinematic", "cable", "world"):
-        actor = make_actor(kernels, policy.config.policy_config.__class__(**{**policy.config.policy, "model": model}), cable)
+    for options in CHECKS:
+        actor = make_actor(kernels, policy.config.policy_config.__class__(**{**policy.config.policy, **options}), cable)
         goal = actor.goal(goal_view)
         began = time.perf_counter()
         actor.act(views, goal, states=tasks.start)
         ms = 1000 * (time.perf_counter() - began) / args.tasks
-        print(f"checks on {model:9s}: {ms:8.1f} ms per task and action ({ms / action:.2f}x the action's own simulation)")
+        what = ", ".join(f"{k} {v}" for k, v in options.items())
+        print(f"checks with {what:30s}: {ms:8.1f} ms per task and action ({ms / action:.2f}x the action's own simulation)")
 
 
 if __name__ == "__main__":

@@ -239,14 +239,8 @@ def checked_move(pick_scores, views: np.ndarray, goal_lines: np.ndarray, model, 
     point, shifts = counterparts(fractions.reshape(views.shape), goal_lines)
     lines, goal = per_task(lines.reshape(*views.shape[:-2], n, 2)), per_task(goal_lines)
     mask, point = per_task(fractions.reshape(views.shape) >= 0).reshape(B, -1), per_task(point).reshape(B, -1)
-    cells, places = [], []
-    for shift, way in zip(shifts, (goal, goal[:, ::-1])):
-        scores = np.where(mask, np.asarray(pick_scores(shift)).reshape(B, R * R), -np.inf)
-        for cell in np.argpartition(-scores, checks - 1, axis=1)[:, :checks].T:  # the k best, in no order
-            cells.append(cell)
-            places.append(way[rows, point[rows, cell]])
+    cells, places = _candidates(pick_scores, shifts, goal, mask, point, checks)
     C = len(cells)
-    cells, places = np.stack(cells), np.stack(places)  # (C, B), (C, B, 2): every candidate predicted in one batch
     predicted = apply_unique(model, np.broadcast_to(lines, (C, B, n, 2)).reshape(C * B, n, 2),
                              point[rows, cells].reshape(-1), places.reshape(C * B, 2))[0]
     costs = nearness(predicted.reshape(C, B, n, 2), goal)
@@ -258,11 +252,24 @@ def checked_move(pick_scores, views: np.ndarray, goal_lines: np.ndarray, model, 
         acting = np.flatnonzero(picked >= 0)
         _refine(model, lines[acting], goal[acting], point[acting, picked[acting]], target, best, acting, refine)
     if verify:
-        costs = np.where(mask[rows, cells], costs, np.inf)
+        costs = np.vstack([np.where(mask[rows, cells], costs, np.inf), np.where(picked >= 0, best, np.inf)[None]])
         cells, places = np.vstack([cells, np.maximum(picked, 0)[None]]), np.concatenate([places, target[None]])
-        costs = np.vstack([costs, np.where(picked >= 0, best, np.inf)[None]])
         return _verified(world, lines, goal, point, cells, places, costs, min(verify, C + 1), margin)
     return picked, target
+
+
+def _candidates(pick_scores, shifts: np.ndarray, goal: np.ndarray, mask: np.ndarray, point: np.ndarray,
+                checks: int) -> tuple[np.ndarray, np.ndarray]:
+    """Each way round, the `checks` best thread cells by the pick map, each placed on its counterpart:
+    shifts (2, ...) as `counterparts` gives them, goal (B, n, 2), mask and point (B, R*R) -> cells (C, B) and
+    places (C, B, 2), C = 2 * checks."""
+    B, rows, cells, places = len(goal), np.arange(len(goal)), [], []
+    for shift, way in zip(shifts, (goal, goal[:, ::-1])):
+        scores = np.where(mask, np.asarray(pick_scores(shift)).reshape(B, -1), -np.inf)
+        for cell in np.argpartition(-scores, checks - 1, axis=1)[:, :checks].T:  # the k best, in no order
+            cells.append(cell)
+            places.append(way[rows, point[rows, cell]])
+    return np.stack(cells), np.stack(places)
 
 
 def _verified(world, lines: np.ndarray, goal: np.ndarray, point: np.ndarray, cells: np.ndarray, places: np.ndarray,

@@ -26,56 +26,15 @@ TRAIN_FLAGS = ("backend", "moves", "actions", "goals", "shapes", "generations", 
 
 
 def train(args: argparse.Namespace) -> None:
-    from evolve.config import TrainConfig, assign, load_toml
-    from evolve.presets import preset
-    from evolve.run import Run, RunError, check_runnable, recorded_environment
     from mjthread.files import write_json
 
-    if args.resume:
-        if args.out is None:
-            raise ConfigError("--resume needs --out RUN, the folder of the run to continue")
-        given = [f"--{name}" for name in TRAIN_FLAGS if getattr(args, name) is not None and name != "generations"]
-        given += [flag for flag, value in (("--preset", args.preset), ("--config", args.config), ("--set", args.set)) if value]
-        if given:
-            raise ConfigError(f"--resume continues a run with its own config (only --generations may change); drop {', '.join(given)}")
-        run = Run.open(args.out)
-        run.lock()  # held through training: a second process on the folder stops here, before it reads anything
-        state = run.checkpoint()  # a corrupt or foreign checkpoint, log or kernels file stops here, before anything is rewritten
-        done = 0 if state is None else state["generation"]
-        if state is None and (run.folder / "final.json").is_file():
-            raise RunError(f"{run.folder / 'checkpoint.json'} is missing, but {run.folder} has finished (final.json): nothing to resume")
-        run.log(done)
-        run.check_kernels()
-        generations = run.config.generations if args.generations is None else args.generations
-        if done > generations:
-            raise ConfigError(f"--generations {generations}: {run.folder} has already run {done} generations")
-        if done == generations and (run.folder / "final.json").is_file():
-            raise ConfigError(f"{run.folder} has finished its {done} generations (final.json); "
-                              f"pass --generations N > {done} to extend it")
-        check_runnable(run.config, starting=state is None)  # a started run holds its population
-        recorded_environment(run.folder)
-        extended = generations != run.config.generations
-        run = Run(run.folder, dataclasses.replace(run.config, generations=generations))
-    else:
-        settings = preset(args.preset) if args.preset is not None else {}
-        if args.config:
-            settings.update(load_toml(args.config))
-        settings.update({name: getattr(args, name) for name in TRAIN_FLAGS if getattr(args, name) is not None})
-        where = str(args.config) if args.config else "options"
-        for assignment in args.set or ():  # the merged settings are validated once, --set last
-            assign(settings, assignment)
-        try:
-            config = TrainConfig.from_dict(settings, where=where)
-        except ConfigError as exc:
-            raise _blame(exc, args.set or [], where) from None
-        try:
-            check_runnable(config)
-        except ValueError as exc:
-            raise _blame(exc, args.set or [], where) from None
-        out = args.out or Path("runs") / f"{args.preset or 'train'}-{config.backend}-{config.moves}move-seed{config.seed}"
-    executor = _executor(args, run.config if args.resume else config)  # Ray's absence stops here, before any write
+    run, extended = _resumed(args) if args.resume else (None, False)
+    config, out = (run.config, run.folder) if args.resume else _new_config(args)
+    executor = _executor(args, config)  # Ray's absence stops here, before any write
     try:
         if not args.resume:
+            from evolve.run import Run
+
             run = Run.create(out, config)
         elif extended:
             write_json(run.folder / "config.json", run.config.to_dict())
@@ -84,6 +43,57 @@ def train(args: argparse.Namespace) -> None:
         if executor is not None:
             executor.close()
     print(run.folder / "final.json")
+
+
+def _resumed(args: argparse.Namespace):
+    """The run in --out to continue, locked and checked whole, with --generations applied; and whether
+    that extends it."""
+    from evolve.run import Run, RunError, check_runnable, recorded_environment
+
+    if args.out is None:
+        raise ConfigError("--resume needs --out RUN, the folder of the run to continue")
+    given = [f"--{name}" for name in TRAIN_FLAGS if getattr(args, name) is not None and name != "generations"]
+    given += [flag for flag, value in (("--preset", args.preset), ("--config", args.config), ("--set", args.set)) if value]
+    if given:
+        raise ConfigError(f"--resume continues a run with its own config (only --generations may change); drop {', '.join(given)}")
+    run = Run.open(args.out)
+    run.lock()  # held through training: a second process on the folder stops here, before it reads anything
+    state = run.checkpoint()  # a corrupt or foreign checkpoint, log or kernels file stops here, before anything is rewritten
+    done = 0 if state is None else state["generation"]
+    if state is None and (run.folder / "final.json").is_file():
+        raise RunError(f"{run.folder / 'checkpoint.json'} is missing, but {run.folder} has finished (final.json): nothing to resume")
+    run.log(done)
+    run.check_kernels()
+    generations = run.config.generations if args.generations is None else args.generations
+    if done > generations:
+        raise ConfigError(f"--generations {generations}: {run.folder} has already run {done} generations")
+    if done == generations and (run.folder / "final.json").is_file():
+        raise ConfigError(f"{run.folder} has finished its {done} generations (final.json); "
+                          f"pass --generations N > {done} to extend it")
+    check_runnable(run.config, starting=state is None)  # a started run holds its population
+    recorded_environment(run.folder)
+    return Run(run.folder, dataclasses.replace(run.config, generations=generations)), generations != run.config.generations
+
+
+def _new_config(args: argparse.Namespace):
+    """A new run's TrainConfig from the preset, the file, the flags and --set, validated once; and its folder."""
+    from evolve.config import TrainConfig, assign, load_toml
+    from evolve.presets import preset
+    from evolve.run import check_runnable
+
+    settings = preset(args.preset) if args.preset is not None else {}
+    if args.config:
+        settings.update(load_toml(args.config))
+    settings.update({name: getattr(args, name) for name in TRAIN_FLAGS if getattr(args, name) is not None})
+    where = str(args.config) if args.config else "options"
+    for assignment in args.set or ():  # the merged settings are validated once, --set last
+        assign(settings, assignment)
+    try:
+        config = TrainConfig.from_dict(settings, where=where)
+        check_runnable(config)
+    except ValueError as exc:  # ConfigError is one
+        raise _blame(exc, args.set or [], where) from None
+    return config, args.out or Path("runs") / f"{args.preset or 'train'}-{config.backend}-{config.moves}move-seed{config.seed}"
 
 
 def _blame(error: Exception, assignments: list[str], where: str) -> ConfigError:
@@ -178,64 +188,94 @@ def video(args: argparse.Namespace) -> None:
           f"on {backend.name} (seed {args.seed}) by {policy.name}")
 
 
+@dataclasses.dataclass
+class _Request:
+    """What `evolve solve` plays: from the command line or from a record (`record`, to compare with)."""
+
+    policy: object
+    named: str
+    checks: dict
+    backend: object
+    start: np.ndarray
+    goal: np.ndarray
+    actions: int
+    seed: int
+    specs: dict
+    described: dict
+    record: dict | None = None
+
+
 def solve(args: argparse.Namespace) -> None:
     """One episode from --start to --goal (or the one a record holds), printed, filmed, recorded."""
-    from evolve import shelf, solve as play
-    from mjthread.geometry import order_free_distance
-    from mjthread.specs import make_thread
+    from evolve import solve as play
     from mjthread.video import FORMATS
 
     if args.out is not None and args.out.suffix.lower() not in FORMATS:
         raise ConfigError(f"--out {args.out}: the video file must end in {' or '.join(FORMATS)}")
     if args.record is not None and args.record.suffix.lower() != ".json":
         raise ConfigError(f"--record {args.record}: the episode record must be a .json file")
-    if args.replay is not None:
-        given = [f"--{k}" for k in ("policy", "start", "goal", "backend", "actions", "seed", *CHECK_FLAGS) if getattr(args, k) is not None]
-        if given:
-            raise ConfigError(f"--replay plays the recorded policy, backend, start and goal; drop {', '.join(given)}")
-        record = play.read_record(args.replay)
-        checks = record.get("policy_checks", {})
-        policy = shelf.load(record["policy"]).checked_on(**checks)
-        play.check_replayable(record, args.replay, policy)
-        backend = policy.backend(record["backend"])
-        start, goal, actions, seed = np.array(record["start"]), np.array(record["goal"]), record["actions"], record["seed"]
-        specs, named = {"start": record["start_spec"], "goal": record["goal_spec"]}, record["policy"]
-        described = dict(specs)
-    else:
-        missing = [f"--{k}" for k in ("policy", "start", "goal") if getattr(args, k) is None]
-        if missing:
-            raise ConfigError(f"solve needs {', '.join(missing)} (or --replay FILE)")
-        policy, named, checks = _checked_on(shelf.load(args.policy), args), args.policy, _checks_given(args)
-        backend = policy.backend(args.backend)
-        actions, seed = 10 if args.actions is None else args.actions, 0 if args.seed is None else args.seed
-        rng = np.random.default_rng(seed)
-        threads = {k: make_thread(getattr(args, k), backend, rng=rng, name=f"--{k}") for k in ("start", "goal")}
-        start, goal = threads["start"].state, threads["goal"].state
-        specs = {"start": args.start, "goal": args.goal}
-        described = {k: play.describe(threads[k], specs[k]) for k in specs}
-        if order_free_distance(start, goal) == 0:
-            raise ConfigError("--start and --goal are the same thread: nothing to solve")
+    asked = _replayed(args) if args.replay is not None else _asked(args)
     if args.out is not None:
         from evolve.video import SOLVE_VIDEO
 
-        SOLVE_VIDEO.check(1, actions, "--actions with --out")
+        SOLVE_VIDEO.check(1, asked.actions, "--actions with --out")
     for path in (args.out, args.record):
         if path is not None:
             _writable(path.parent)
-    solution = play.solve(policy, backend, start, goal, actions=actions, maps=args.out is not None, name=named)
-    if args.replay is not None:
-        play.compare(record, solution, args.replay)
-    options = policy.config.backend_options if backend.name == policy.config.backend else {}
+    policy, backend = asked.policy, asked.backend
+    solution = play.solve(policy, backend, asked.start, asked.goal, actions=asked.actions, maps=args.out is not None, name=asked.named)
+    if asked.record is not None:
+        play.compare(asked.record, solution, args.replay)
     if args.record is not None:
         from mjthread.files import write_json
 
-        write_json(args.record, solution.to_record(specs=specs, seed=seed, limit=actions, digest=play.policy_digest(policy),
-                                                   options=options, checks=checks))
+        options = policy.config.backend_options if backend.name == policy.config.backend else {}
+        write_json(args.record, solution.to_record(specs=asked.specs, seed=asked.seed, limit=asked.actions,
+                                                   digest=play.policy_digest(policy), options=options, checks=asked.checks))
     if args.out is not None:
         from evolve.video import solution_video
 
-        solution_video(args.out, backend, solution, title=Path(named).stem)
-    _print(json.dumps(_solve_json(solution, specs, seed), indent=2) if args.json else _solve_text(solution, described, actions, args))
+        solution_video(args.out, backend, solution, title=Path(asked.named).stem)
+    _print(json.dumps(_solve_json(solution, asked.specs, asked.seed), indent=2) if args.json
+           else _solve_text(solution, asked.described, asked.actions, args))
+
+
+def _replayed(args: argparse.Namespace) -> _Request:
+    """The episode --replay's record holds, checked to be this code's and this policy's."""
+    from evolve import shelf, solve as play
+
+    given = [f"--{k}" for k in ("policy", "start", "goal", "backend", "actions", "seed", *CHECK_FLAGS) if getattr(args, k) is not None]
+    if given:
+        raise ConfigError(f"--replay plays the recorded policy, backend, start and goal; drop {', '.join(given)}")
+    record = play.read_record(args.replay)
+    checks = record.get("policy_checks", {})
+    policy = shelf.load(record["policy"]).checked_on(**checks)
+    play.check_replayable(record, args.replay, policy)
+    specs = {"start": record["start_spec"], "goal": record["goal_spec"]}
+    return _Request(policy, record["policy"], checks, policy.backend(record["backend"]), np.array(record["start"]),
+                    np.array(record["goal"]), record["actions"], record["seed"], specs, dict(specs), record)
+
+
+def _asked(args: argparse.Namespace) -> _Request:
+    """The episode the command line asks for: --policy, --start, --goal and the rest."""
+    from evolve import shelf, solve as play
+    from mjthread.geometry import order_free_distance
+    from mjthread.specs import make_thread
+
+    missing = [f"--{k}" for k in ("policy", "start", "goal") if getattr(args, k) is None]
+    if missing:
+        raise ConfigError(f"solve needs {', '.join(missing)} (or --replay FILE)")
+    policy = _checked_on(shelf.load(args.policy), args)
+    backend = policy.backend(args.backend)
+    seed = 0 if args.seed is None else args.seed
+    rng = np.random.default_rng(seed)
+    threads = {k: make_thread(getattr(args, k), backend, rng=rng, name=f"--{k}") for k in ("start", "goal")}
+    if order_free_distance(threads["start"].state, threads["goal"].state) == 0:
+        raise ConfigError("--start and --goal are the same thread: nothing to solve")
+    specs = {"start": args.start, "goal": args.goal}
+    return _Request(policy, args.policy, _checks_given(args), backend, threads["start"].state, threads["goal"].state,
+                    10 if args.actions is None else args.actions, seed, specs,
+                    {k: play.describe(threads[k], specs[k]) for k in specs})
 
 
 def _solve_json(solution, specs: dict, seed: int) -> dict:

@@ -38,19 +38,37 @@ ROWS = (
 )
 """Each lever: its name, the policy options it changes, the cable's observation."""
 
+CABLE_CHECK_ROWS = (
+    ("checks on the fitted model (the policy's own)", {}, "raster"),
+    ("checks on the cable itself", {"model": "world"}, "raster"),
+    ("the cable itself, margin 0", {"model": "world", "margin": 0.0}, "raster"),
+    ("the cable itself, 2 rounds of place search", {"model": "world", "refine": 2}, "raster"),
+    ("fitted model, its best 4 checked again on the cable", {"verify": 4}, "raster"),
+    ("fitted model, its best 8 checked again on the cable", {"verify": 8}, "raster"),
+    ("fitted model, 32 checks, the best 8 again on the cable", {"checks": 32, "verify": 8}, "raster"),
+    ("fitted model, 2 rounds of place search, the best 8 again on the cable", {"refine": 2, "verify": 8}, "raster"),
+    ("fitted model, 32 checks, the best 16 again on the cable", {"checks": 32, "verify": 16}, "raster"),
+    ("fitted model, 64 checks, the best 8 again on the cable", {"checks": 64, "verify": 8}, "raster"),
+    ("fitted model, 64 checks, the best 16 again on the cable", {"checks": 64, "verify": 16}, "raster"),
+    ("fitted model, 64 checks, 2 rounds of search, the best 16 again on the cable", {"checks": 64, "refine": 2, "verify": 16}, "raster"),
+)
+"""Levers of the checks on the cable for a policy trained there (`--rows cable-checks`): each row as in ROWS."""
+
 
 def main(argv: list[str] | None = None) -> int:
     p = parser("python -m lab.cable_levers", __doc__.splitlines()[0])
     p.add_argument("--tasks", type=bounded_int(1, 4096), default=48, help="one-step cable tasks (default 48)")
     p.add_argument("--seed", type=seed_type, default=777, help="seed of the tasks (default 777, apart from the evaluations')")
     p.add_argument("--policy", default="closed-loop-traced-shift-k16-s0", help="the shelf's traced policy")
+    p.add_argument("--rows", choices=("levers", "cable-checks"), default="levers",
+                   help="ROWS (default) or CABLE_CHECK_ROWS, the checks on the cable")
     p.add_argument("--out", type=out_file, help="JSON output (default results/cable-levers.json)")
     args = p.parse_args(argv)
     policy = shelf.load(args.policy)
     backends = {view: make_backend("mujoco", observation=view) for view in ("render", "raster")}
     tasks = make_tasks(backends["render"], args.tasks, moves=1, rng=stream(args.seed, "final"))
     rows = []
-    for name, options, view in ROWS:
+    for name, options, view in ROWS if args.rows == "levers" else CABLE_CHECK_ROWS:
         config = dataclasses.replace(policy.config, policy={**policy.config.policy, **options})
         began = time.perf_counter()
         rollout = config_evaluator(config, backends[view], 4).rollout([policy.ensemble], tasks)
@@ -61,7 +79,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{name}: {rows[-1]['mean']:.3f} (after each action {' '.join(f'{v:.3f}' for v in rows[-1]['per_action'])})", flush=True)
     out = args.out or Path(__file__).resolve().parent.parent / "results" / "cable-levers.json"
     write_json(out, {"command": "python -m lab.cable_levers " + " ".join(argv if argv is not None else sys.argv[1:]),
-                     "policy": args.policy, "tasks": args.tasks, "seed": args.seed, "actions": 4, "score": "paper", "rows": rows})
+                     "policy": args.policy, "levers": args.rows, "tasks": args.tasks, "seed": args.seed, "actions": 4, "score": "paper", "rows": rows})
     print(f"wrote {out}")
     return 0
 

@@ -395,12 +395,14 @@ def cable_shapes() -> str:
     return "\n".join(rows)
 
 
-def cable_levers() -> str:
-    """The traced policy's levers on the cable's one-step goals (results/cable-levers.json)."""
-    d = load("cable-levers.json")
+def cable_levers(name: str = "cable-levers.json") -> str:
+    """The traced policy's levers on the cable's one-step goals (results/cable-levers*.json), with what each
+    costs an action here (the row's seconds over the actions taken)."""
+    d = load(name)
     rows = [f"| lever (`{d['policy']}`, {d['tasks']} one-step cable tasks of seed {d['seed']}) | score after each of "
-            f"{d['actions']} actions | final | actions taken |", "|---|---|---|---|"]
-    rows += [f"| {r['lever']} | {' / '.join(f'{v:.3f}' for v in r['per_action'])} | {r['mean']:.3f} | {r['actions']:.2f} |" for r in d["rows"]]
+            f"{d['actions']} actions | final | actions taken | ms an action |", "|---|---|---|---|---|"]
+    rows += [f"| {r['lever']} | {' / '.join(f'{v:.3f}' for v in r['per_action'])} | {r['mean']:.3f} | {r['actions']:.2f} | "
+             f"{1000 * r['seconds'] / (d['tasks'] * r['actions']):.0f} |" for r in d["rows"]]
     return "\n".join(rows)
 
 
@@ -410,7 +412,8 @@ TABLES = {"supervised": supervised, "sweep": sweep, "main": main_table, "transfe
           "closed-loop": closed_loop, "traced-planner": traced_planner,
           "closed-loop-headline": closed_loop_headline, "orientation": orientation, "inverse": inverse,
           "drawn": drawn, "cable-model": cable_model, "cable-goals": cable_goals,
-          "cable-shapes": cable_shapes, "cable-levers": cable_levers}
+          "cable-shapes": cable_shapes, "cable-levers": cable_levers,
+          "cable-levers-oncable": lambda: cable_levers("cable-levers-oncable.json")}
 """Table name -> its printer; any other name is a study's (results/NAME.json)."""
 
 

@@ -191,13 +191,21 @@ class KinematicBackend(Backend):
             if snapshots is not None:
                 snapshots.append((X.copy(), Y.copy()))
         if snapshots is not None:
-            history_x, history_y = np.stack([x for x, _ in snapshots]), np.stack([y for _, y in snapshots])
-            for s in range(1, s_max + 1):
-                # entry k finished sub-step min(s, S) at diagonal min(s, S) + k
-                done = np.minimum(s, steps)[None, :] + entry  # (n + 1, m)
-                fx, fy = history_x[done - 1, entry, rows[None, :]], history_y[done - 1, entry, rows[None, :]]
-                frames.append(_unwalk(fx, fy, sequence, order))
+            frames += _frames(snapshots, steps, sequence, order)
         return _unwalk(result_x, result_y, sequence, order)
+
+
+def _frames(snapshots: list, steps: np.ndarray, sequence: np.ndarray, order: np.ndarray) -> list[np.ndarray]:
+    """The states after each sub-step from the sweep's snapshots (X, Y after each diagonal, (n + 1, m) each):
+    a list of (m, n, 2), one per sub-step, in input order (see `_drag`)."""
+    history_x, history_y = np.stack([x for x, _ in snapshots]), np.stack([y for _, y in snapshots])
+    entry, rows, frames = np.arange(sequence.shape[1])[:, None], np.arange(sequence.shape[0]), []
+    for s in range(1, int(steps[0]) + 1):
+        # entry k finished sub-step min(s, S) at diagonal min(s, S) + k
+        done = np.minimum(s, steps)[None, :] + entry  # (n + 1, m)
+        fx, fy = history_x[done - 1, entry, rows[None, :]], history_y[done - 1, entry, rows[None, :]]
+        frames.append(_unwalk(fx, fy, sequence, order))
+    return frames
 
 
 def _walk_order(node: np.ndarray, n: int) -> np.ndarray:
