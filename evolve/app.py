@@ -70,24 +70,30 @@ def build():
         panels = gr.Image(label="each action: pick (small ring) and place (large ring) on the thread, then the CNN's pick and place maps",
                           elem_id="panels")
 
-        def run(policy_name, backend_name, checks_model, steps, start_kind, seed_value, start_name, start_upload,
-                goal_kind, canvas, goal_name, goal_upload, progress=gr.Progress()):
-            start = {"source": start_kind, "seed": seed_value, "shape": start_name, "file": start_upload}
-            goal = {"source": goal_kind, "seed": seed_value, "shape": goal_name, "file": goal_upload, "drawing": canvas}
-            folder = Path(tempfile.mkdtemp(prefix="evolve-page-"))
-            recent.append(folder)
-            while len(recent) > KEEP:  # Gradio has copied the older episodes' files into its own cache
-                shutil.rmtree(recent.popleft(), ignore_errors=True)
-            try:
-                played = page.play(policy_name, backend_name, start, goal, steps, model=checks_model, folder=folder,
-                                   progress=lambda fraction, text: progress(fraction, desc=text))
-            except page.PageError as exc:
-                raise gr.Error(str(exc), print_exception=False) from None
-            return played.summary, str(played.video), str(played.plot), grid(played.panels, columns=min(2, len(played.panels))) if played.panels else None
-
-        solve.click(run, [policy, backend, model, actions, start_source, seed, start_shape, start_file,
+        solve.click(_solver(gr, recent), [policy, backend, model, actions, start_source, seed, start_shape, start_file,
                           goal_source, drawing, goal_shape, goal_file], [summary, video, plot, panels])
     return demo.queue(default_concurrency_limit=CONCURRENT)
+
+
+def _solver(gr, recent: collections.deque):
+    """The Solve button's handler: the page's inputs -> summary, video, plot and panels of one episode, played
+    in a folder of its own (`recent` keeps the last KEEP)."""
+    def run(policy_name, backend_name, checks_model, steps, start_kind, seed_value, start_name, start_upload,
+            goal_kind, canvas, goal_name, goal_upload, progress=gr.Progress()):
+        start = {"source": start_kind, "seed": seed_value, "shape": start_name, "file": start_upload}
+        goal = {"source": goal_kind, "seed": seed_value, "shape": goal_name, "file": goal_upload, "drawing": canvas}
+        folder = Path(tempfile.mkdtemp(prefix="evolve-page-"))
+        recent.append(folder)
+        while len(recent) > KEEP:  # Gradio has copied the older episodes' files into its own cache
+            shutil.rmtree(recent.popleft(), ignore_errors=True)
+        try:
+            played = page.play(policy_name, backend_name, start, goal, steps, model=checks_model, folder=folder,
+                               progress=lambda fraction, text: progress(fraction, desc=text))
+        except page.PageError as exc:
+            raise gr.Error(str(exc), print_exception=False) from None
+        return played.summary, str(played.video), str(played.plot), grid(played.panels, columns=min(2, len(played.panels))) if played.panels else None
+
+    return run
 
 
 def serve(host: str = "127.0.0.1", port: int = 7860) -> None:

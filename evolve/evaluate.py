@@ -104,15 +104,7 @@ class Evaluator:
         (`evolve.actors`) plays every task's episode, the stop rule ending it early."""
         backend, R = self.backend, self.resolution
         P, T, n = kernels[0].shape[0], len(tasks), backend.n_nodes
-        timings = dict.fromkeys(("cnn", "observe", "decode", "simulate"), 0.0)
-        clock = time.perf_counter()
-
-        def lap(name):
-            nonlocal clock
-            now = time.perf_counter()
-            timings[name] += now - clock
-            clock = now
-
+        lap = _Laps("cnn", "observe", "decode", "simulate")
         actor = make_actor(kernels, self.policy, backend, device=self.device)
         actions = self.actions or tasks.moves
         if actions < 1:
@@ -157,5 +149,18 @@ class Evaluator:
             current = after.reshape(P, T, n, 2)
             states.append(current)
             per_action[:, :, move] = task_score(current, tasks.start[None], tasks.goal[None], order_free=tasks.order_free)
-        return Rollout(per_action[:, :, -1], states, nodes, targets, maps_kept, simulated, timings, backend.failures - failures,
+        return Rollout(per_action[:, :, -1], states, nodes, targets, maps_kept, simulated, lap.seconds, backend.failures - failures,
                        per_action, taken.reshape(P, T))
+
+
+class _Laps:
+    """Seconds spent in each named phase of a rollout: `lap(name)` adds the time since the last lap to `name`."""
+
+    def __init__(self, *names: str):
+        self.seconds = dict.fromkeys(names, 0.0)
+        self._clock = time.perf_counter()
+
+    def __call__(self, name: str) -> None:
+        now = time.perf_counter()
+        self.seconds[name] += now - self._clock
+        self._clock = now

@@ -372,6 +372,8 @@ CLI = [
                                                    "--shapes", "u,heart", "--out", str(w / "t")], "evolve", "--shapes"),
     ("--verify beyond its range", lambda w, r: ["evaluate", "--policy", "closed-loop-traced-shift-k16-s0", "--verify", "129"], "evolve",
      "--verify"),
+    ("--checks of none", lambda w, r: ["evaluate", "--policy", "closed-loop-traced-shift-k16-s0", "--checks", "0"], "evolve",
+     "--checks"),
     ("--verify on a CNN policy", lambda w, r: ["evaluate", "--policy", "improved-one-step-s0", "--verify", "2"], "evolve",
      "not a traced policy"),
     # every check before the first write

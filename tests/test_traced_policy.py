@@ -165,3 +165,15 @@ def test_checks_verified_on_the_world_take_the_worlds_best_of_the_models_best():
         assert (nearness(ends, goal)[acted] < nearness(lines, goal)[acted] - margin).all()
     with pytest.raises(ValueError, match="world"):
         checked_move(scores, views, goal, wrong, 3, 1, verify=2)
+
+
+def test_an_evaluation_records_the_checks_it_played_with():
+    from evolve import load_policy
+
+    policy = load_policy("closed-loop-traced-shift-k16-s0")
+    changed = policy.checked_on(checks=8, verify=3).evaluate(tasks=4, actions=2)
+    assert (changed["checks"], changed["verify"], changed["model"]) == (8, 3, "kinematic")
+    plain = policy.evaluate(tasks=4, actions=2)
+    assert plain["checks"] == 16 and "verify" not in plain
+    everything = policy.checked_on(verify=33).evaluate(tasks=4, actions=2)  # 2 x 16 candidates and the chosen one
+    assert everything["policy"]["mean"] == plain["policy"]["mean"]  # the world is the model here

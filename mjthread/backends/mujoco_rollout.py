@@ -60,13 +60,7 @@ def run(scene: Scene, positions: np.ndarray, program: Program, *, threads: int =
     """
     config, model = scene.config, scene.model
     m = len(positions)
-    batch = mujoco.batch.Batch(model, m, threads)
-    batch.reset(stage=mujoco.mjtStage.mjSTAGE_NONE)
-    qpos, qvel = batch.bind("qpos"), batch.bind("qvel")
-    qpos[:, scene.vertex_qpos] = scene.qpos(positions)
-    qvel[:] = 0.0
-    batch.expand("eq_obj2id")[:, scene.weld] = scene.vertex_body[np.maximum(program.grasp, 0)]
-
+    batch, qpos, qvel = _at_rest(scene, positions, program, threads)
     chunk = config.check_every
     settle_cap = program.release + int(config.steps(config.settle))
     steps = np.zeros(m, dtype=np.int64)
@@ -111,6 +105,18 @@ def run(scene: Scene, positions: np.ndarray, program: Program, *, threads: int =
         active = active[~done]
     frames, gripper = recorder.result(final) if recorder else (None, None)
     return Outcome(final, steps, at_rest, failed, reasons, frames, gripper)
+
+
+def _at_rest(scene: Scene, positions: np.ndarray, program: Program, threads: int):
+    """A batch of M simulations at rest at `positions` (M, n, 3), each welded to its grasped vertex: the batch
+    and its bound qpos and qvel."""
+    batch = mujoco.batch.Batch(scene.model, len(positions), threads)
+    batch.reset(stage=mujoco.mjtStage.mjSTAGE_NONE)
+    qpos, qvel = batch.bind("qpos"), batch.bind("qvel")
+    qpos[:, scene.vertex_qpos] = scene.qpos(positions)
+    qvel[:] = 0.0
+    batch.expand("eq_obj2id")[:, scene.weld] = scene.vertex_body[np.maximum(program.grasp, 0)]
+    return batch, qpos, qvel
 
 
 def _diverged(scene: Scene, q, v, pos, warning) -> np.ndarray:
