@@ -234,8 +234,13 @@ cable-goals: $(STAMP)
 	  $(VENV)/bin/evolve evaluate runs/$(K16)-oncable-s$$s $$g $(CABLE) > results/$(K16)-oncable-s$$s-cable-fitted-margin$$tag.json || exit 1; \
 	done; done
 	$(VENV)/bin/evolve evaluate runs/$(K16)-oncable-s0 --model world $(CABLE) > results/$(K16)-oncable-s0-cable-world.json
+	for s in $(SEEDS); do for g in "" "--goals random --actions 10" "--goals shapes --actions 10"; do \
+	  tag=$$(echo $$g | sed 's/--goals \([a-z]*\).*/-\1/'); \
+	  $(VENV)/bin/evolve evaluate --policy $(K16)-oncable-s$$s --checks 32 --verify 8 $$g $(CABLE) > results/$(K16)-oncable-s$$s-cable-verify$$tag.json || exit 1; \
+	done; done
 	for shape in line arc u s zigzag loop; do \
 	  $(VENV)/bin/evolve evaluate runs/$(K16)-oncable-s0 --goals shapes --shapes $$shape --actions 10 --backend mujoco --tasks 64 \
 	    --seed 20261218 --json > results/$(K16)-oncable-s0-cable-shape-$$shape.json || exit 1; \
 	done
 	$(PY) -m lab.cable_levers
+	$(PY) -m lab.cable_levers --rows cable-checks --policy $(K16)-oncable-s0 --out results/cable-levers-oncable.json

@@ -196,24 +196,28 @@ def headline() -> str:
 
 def closed_loop_headline() -> str:
     """The closed-loop summary beside the headline table: the CNN and the traced policies, each pooled over
-    its seeds (results/closed-loop-*.json), with the iterated heuristic on the same tasks."""
+    its seeds (results/closed-loop-*.json), with the iterated heuristic on the same tasks (on the cable, as
+    each column's policy observes them: the camera for the traced column, the raster for `-oncable`)."""
     def pooled_mean(pattern: str):
         runs = [load(f.name) for f in sorted(HERE.glob("closed-loop-*.json")) if re.fullmatch(pattern, f.stem)]
         mean = lambda key: np.mean([r.get("final", r)[key]["mean"] for r in runs])
         return (f"{mean('policy'):.3f}" + ("" if len(runs) == 3 else f" ({len(runs)} of 3 seeds)"), mean("heuristic")) if runs else ("", None)
 
-    groups = ("closed-loop-traced-shift", "closed-loop-traced-shift-k16")
+    traced, k16, oncable = "closed-loop-traced-shift", "closed-loop-traced-shift-k16", "closed-loop-traced-shift-k16-oncable"
     rows = ["| closed loop: tasks, actions | CNN `closed-loop-one-step-warm-s*` | traced `closed-loop-traced-shift-s*` | "
             "16 checks `-shift-k16-s*` | heuristic, iterated |", "|---|---|---|---|---|"]
-    for kind, suffix, what in (("", "", "one-step, 4"), ("", "-two-step", "two-step, 6"), ("", "-random", "random goals (order-free), 10"),
-                               ("-world", "-on-mujoco", "the cable, one-step, 4 (traced: `--model world`, checked on the cable)"),
-                               ("", "-cable-fitted-margin-random", "the cable, random goals, 10 (fitted model, margin 0.02)"),
-                               ("", "-cable-fitted-margin-shapes", "the cable, named shapes, 10 (the same)")):
-        cnn, _ = pooled_mean(rf"closed-loop-one-step-warm-s\d{suffix}") if suffix in ("", "-on-mujoco") else ("", None)
-        traced = [pooled_mean(rf"{group}{kind}-s\d{suffix}") for group in groups]
-        heuristic = next((h for _, h in traced if h is not None), None)
-        if heuristic is not None:
-            rows.append(f"| {what} | {cnn} | " + " | ".join(f"**{mean}**" if mean else "" for mean, _ in traced) + f" | {heuristic:.3f} |")
+    for what, cnn_suffix, columns in (
+            ("one-step, 4", "", ((traced, ""), (k16, ""))), ("two-step, 6", None, ((traced, "-two-step"), (k16, "-two-step"))),
+            ("random goals (order-free), 10", None, ((traced, "-random"), (k16, "-random"))),
+            ("the cable, one-step, 4 (traced: checks on the cable; k16: `-oncable`, on the fitted model)", "-on-mujoco",
+             ((f"{traced}-world", "-on-mujoco"), (oncable, "-cable-fitted-margin"))),
+            ("the cable, random goals, 10 (the same)", None, ((f"{traced}-world", "-cable-random"), (oncable, "-cable-fitted-margin-random"))),
+            ("the cable, named shapes, 10 (the same)", None, ((f"{traced}-world", "-cable-shapes"), (oncable, "-cable-fitted-margin-shapes")))):
+        cnn, _ = pooled_mean(rf"closed-loop-one-step-warm-s\d{cnn_suffix}") if cnn_suffix is not None else ("", None)
+        means = [pooled_mean(rf"{group}-s\d{suffix}") for group, suffix in columns]
+        heuristics = " / ".join(dict.fromkeys(f"{h:.3f}" for _, h in means if h is not None))  # each column's tasks' own
+        if heuristics:
+            rows.append(f"| {what} | {cnn} | " + " | ".join(f"**{mean}**" if mean else "" for mean, _ in means) + f" | {heuristics} |")
     return "\n".join(rows)
 
 
@@ -371,6 +375,8 @@ def cable_goals() -> str:
               (f"{k16}-oncable", ("-cable-fitted-margin", "-cable-fitted-margin-random", "-cable-fitted-margin-shapes"),
                "16 checks on the fitted model, margin 0.02, trained on the cable itself"),
               (f"{k16}-oncable", ("-cable-world", None, None), "the same, its 16 checks on the cable itself (`--model world`)"),
+              (f"{k16}-oncable", ("-cable-verify", "-cable-verify-random", "-cable-verify-shapes"),
+               "the same, 32 checks on the fitted model and its best 8 again on the cable (`--checks 32 --verify 8`)"),
               ("closed-loop-traced-shift-world", ("-on-mujoco-unseen", "-cable-random", "-cable-shapes"),
                "4 checks on the cable itself (`closed-loop-traced-shift-s*` with `--model world`)"))
     rows = ["| policy `-s*`, checks | " + " | ".join(kinds) + " |", "|---|" + "---|" * len(kinds)]
