@@ -51,6 +51,9 @@ CABLE_CHECK_ROWS = (
     ("fitted model, 64 checks, the best 8 again on the cable", {"checks": 64, "verify": 8}, "raster"),
     ("fitted model, 64 checks, the best 16 again on the cable", {"checks": 64, "verify": 16}, "raster"),
     ("fitted model, 64 checks, 2 rounds of search, the best 16 again on the cable", {"checks": 64, "refine": 2, "verify": 16}, "raster"),
+    ("fitted model, 32 checks, the best 8 again on the cable, margin 0.03", {"checks": 32, "verify": 8, "margin": 0.03}, "raster"),
+    ("fitted model, 32 checks, the best 8 again on the cable, the observed stop rule", {"checks": 32, "verify": 8, "stop": "observed"},
+     "raster"),
 )
 """Levers of the checks on the cable for a policy trained there (`--rows cable-checks`): each row as in ROWS."""
 
