@@ -128,24 +128,8 @@ class KinematicBackend(Backend):
         order = np.argsort(-steps, kind="stable")
         states, node, start, delta, target, steps = (a[order] for a in (states, node, start, delta, target, steps))
 
-        # Column c of X, Y walks state c (in sub-step order) outward from its grasped node g:
-        # entries 0..n-g-1 are nodes g..n-1, entries n-g..n are nodes g, g-1, ..., 0. The two
-        # entries that hold g are the gripper; each starts a chain with its own direction.
-        # U holds the direction each entry passes on to the next one.
-        sequence = _walk_order(node, n)  # (m, n + 1) node indices
-        X = np.ascontiguousarray(states[rows[:, None], sequence, 0].T)  # (n + 1, m)
-        Y = np.ascontiguousarray(states[rows[:, None], sequence, 1].T)
-        tx, ty = _gripper_tangent(states, node)
-        restart = n - node  # entry where the second chain (side g-1 .. 0) starts
-        UX, UY = np.empty_like(X), np.empty_like(Y)
+        sequence, X, Y, UX, UY, restart, (tx, ty), (cos_lim, sin_lim) = _chains(states, node, self.angle_limit)
         result_x, result_y = X.copy(), Y.copy()
-        UX[0], UY[0] = tx, ty
-        UX[restart, rows], UY[restart, rows] = -tx, -ty
-        entry = np.arange(n + 1)[:, None]
-        near_grip = (entry == 1) | (entry == restart + 1)  # (n + 1, m): segment touching the gripper
-        half = 0.5 * self.angle_limit
-        cos_lim = np.where(near_grip, math.cos(half), math.cos(self.angle_limit))
-        sin_lim = np.where(near_grip, math.sin(half), math.sin(self.angle_limit))
 
         def grip(s, cols):
             """Gripper positions at sub-step s (cols,), exactly the target at the last one."""
@@ -206,6 +190,33 @@ def _frames(snapshots: list, steps: np.ndarray, sequence: np.ndarray, order: np.
         fx, fy = history_x[done - 1, entry, rows[None, :]], history_y[done - 1, entry, rows[None, :]]
         frames.append(_unwalk(fx, fy, sequence, order))
     return frames
+
+
+def _chains(states: np.ndarray, node: np.ndarray, limit: float):
+    """The drag's two chains per thread, states (m, n, 2) in sub-step order grasped at node (m,).
+
+    Column c of X, Y walks state c outward from its grasped node g: entries 0..n-g-1 are nodes g..n-1,
+    entries n-g..n are nodes g, g-1, ..., 0. The two entries that hold g are the gripper; each starts a
+    chain with its own direction. U holds the direction each entry passes on to the next one. Returns
+    the node index of each entry (m, n + 1); X, Y, UX, UY (n + 1, m); the entry where the second chain
+    (side g-1 .. 0) starts (m,); the gripper's tangent (x, y), (m,) each; the cosine and sine of each
+    segment's largest turn (n + 1, m), half `limit` for the segments touching the gripper.
+    """
+    m, n = states.shape[:2]
+    rows = np.arange(m)
+    sequence = _walk_order(node, n)
+    X = np.ascontiguousarray(states[rows[:, None], sequence, 0].T)
+    Y = np.ascontiguousarray(states[rows[:, None], sequence, 1].T)
+    tx, ty = _gripper_tangent(states, node)
+    restart = n - node
+    UX, UY = np.empty_like(X), np.empty_like(Y)
+    UX[0], UY[0] = tx, ty
+    UX[restart, rows], UY[restart, rows] = -tx, -ty
+    entry = np.arange(n + 1)[:, None]
+    near_grip = (entry == 1) | (entry == restart + 1)
+    cos_lim = np.where(near_grip, math.cos(0.5 * limit), math.cos(limit))
+    sin_lim = np.where(near_grip, math.sin(0.5 * limit), math.sin(limit))
+    return sequence, X, Y, UX, UY, restart, (tx, ty), (cos_lim, sin_lim)
 
 
 def _walk_order(node: np.ndarray, n: int) -> np.ndarray:
