@@ -95,8 +95,10 @@ class Actor(abc.ABC):
         return Goal(goal_view)
 
     @abc.abstractmethod
-    def act(self, views: np.ndarray, goal: Goal, *, states: np.ndarray | None = None, keep_maps: bool = False) -> Decision:
-        """Actions for views (P, T, R, R) or (T, R, R) shared by the P players; states (P*T, n, 2) when known."""
+    def act(self, views: np.ndarray, goal: Goal, *, states: np.ndarray | None = None, keep_maps: bool = False,
+            acting: np.ndarray | None = None) -> Decision:
+        """Actions for views (P, T, R, R) or (T, R, R) shared by the P players; states (P*T, n, 2) when known;
+        acting (P*T,) bool: the episodes whose action is wanted (the others' may be skipped; default all)."""
 
     def _forward(self, maps: np.ndarray, logits: bool = False) -> torch.Tensor:
         return cnn_forward(self.kernels, maps, device=self.device, activation=self.policy.activation, logits=logits)
@@ -105,7 +107,7 @@ class Actor(abc.ABC):
 class CNNActor(Actor):
     """The maps' argmaxes act (the paper's decoding, with the policy's masks)."""
 
-    def act(self, views, goal, *, states=None, keep_maps=False):
+    def act(self, views, goal, *, states=None, keep_maps=False, acting=None):
         policy, P, R = self.policy, self.players, views.shape[-1]
         T = goal.view.shape[0]
         pick_input = policy.inputs.index("pick") if "pick" in policy.inputs else None
@@ -138,11 +140,11 @@ class TracedActor(Actor):
     def goal(self, goal_view):
         return Goal(goal_view, trace(goal_view, self.backend.n_nodes)[0])
 
-    def act(self, views, goal, *, states=None, keep_maps=False):
+    def act(self, views, goal, *, states=None, keep_maps=False, acting=None):
         P, R, policy = self.players, views.shape[-1], self.policy
         pick_scores = lambda shift: self._forward(input_maps(views, goal.view, policy.inputs, shift=shift))[:, :, 0].cpu().numpy()
         pick, place = checked_move(pick_scores, views, goal.lines, self.model, policy.checks, P, policy.margin, policy.refine,
-                                   world=self.world, verify=policy.verify)
+                                   world=self.world, verify=policy.verify, acting=acting)
         acts = pick >= 0
         node = None
         if states is not None:
@@ -209,7 +211,8 @@ def nearness(lines: np.ndarray, goal_lines: np.ndarray) -> np.ndarray:
 
 
 def checked_move(pick_scores, views: np.ndarray, goal_lines: np.ndarray, model, checks: int, players: int,
-                 margin: float = 0.0, refine: int = 0, *, world=None, verify: int = 0) -> tuple[np.ndarray, np.ndarray]:
+                 margin: float = 0.0, refine: int = 0, *, world=None, verify: int = 0,
+                 acting: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """A move chosen by a pick map over the traced thread and checked on a model (the traced policy's).
 
     views (P, T, R, R), or (T, R, R) shared by P = `players`; goal_lines (T, n, 2) traced;
@@ -221,6 +224,7 @@ def checked_move(pick_scores, views: np.ndarray, goal_lines: np.ndarray, model, 
     chosen place target to the best of its 8 neighbours on the model, half a spacing away and halving.
     With `verify`, the `verify` candidates (the refined one among them) predicted nearest are simulated
     again on `world` (the backend acted on), and the nearest there is taken if it beats staying by `margin`.
+    `acting` (P*T,) bool: the rows to check (the others pick none and simulate nothing; default all).
     Returns the picked cell (P*T,) (row * R + col; -1: none) and the place target (P*T, 2).
     """
     checks, players = validate.integer(checks, "checks", 1, 4096), validate.integer(players, "players", 1, validate.MAX_BATCH)
@@ -239,10 +243,14 @@ def checked_move(pick_scores, views: np.ndarray, goal_lines: np.ndarray, model, 
     point, shifts = counterparts(fractions.reshape(views.shape), goal_lines)
     lines, goal = per_task(lines.reshape(*views.shape[:-2], n, 2)), per_task(goal_lines)
     mask, point = per_task(fractions.reshape(views.shape) >= 0).reshape(B, -1), per_task(point).reshape(B, -1)
+    if acting is not None:
+        if np.shape(acting) != (B,):
+            raise ValueError(f"acting must be (P*T,) = ({B},) flags, got shape {np.shape(acting)}")
+        mask = mask & np.asarray(acting, bool)[:, None]
     cells, places = _candidates(pick_scores, shifts, goal, mask, point, checks)
     C = len(cells)
     predicted = apply_unique(model, np.broadcast_to(lines, (C, B, n, 2)).reshape(C * B, n, 2),
-                             point[rows, cells].reshape(-1), places.reshape(C * B, 2))[0]
+                             np.where(mask[rows, cells], point[rows, cells], -1).reshape(-1), places.reshape(C * B, 2))[0]
     costs = nearness(predicted.reshape(C, B, n, 2), goal)
     best, target, picked = nearness(lines, goal) - margin, np.zeros((B, 2)), np.full(B, -1)
     for cell, place, cost in zip(cells, places, costs):

@@ -134,11 +134,12 @@ class Evaluator:
                 if keep_maps:
                     maps_kept += [maps_kept[-1] if maps_kept else np.zeros((P, T, 2, R, R), np.float32)] * (actions - move)
                 break
-            decision = actor.act(observed, goal, states=current.reshape(P * T, n, 2), keep_maps=keep_maps)
+            decision = actor.act(observed, goal, states=current.reshape(P * T, n, 2), keep_maps=keep_maps, acting=active)
             lap("cnn")
             if keep_maps:
                 maps_kept.append(decision.maps.reshape(P, T, 2, R, R))
             node, target = np.where(active, decision.node, -1), decision.place
+            active &= decision.acts  # one that chose to stay sees the same picture next time, and stays again
             taken += node >= 0
             lap("decode")
             after, count = apply_unique(backend, current.reshape(P * T, n, 2), node, target)

@@ -177,3 +177,29 @@ def test_an_evaluation_records_the_checks_it_played_with():
     assert plain["checks"] == 16 and "verify" not in plain
     everything = policy.checked_on(verify=33).evaluate(tasks=4, actions=2)  # 2 x 16 candidates and the chosen one
     assert everything["policy"]["mean"] == plain["policy"]["mean"]  # the world is the model here
+
+
+def test_rows_not_acting_are_neither_checked_nor_moved():
+    from mjthread.backends.kinematic import KinematicBackend
+
+    class Counting(KinematicBackend):
+        moved = 0
+
+        def apply(self, states, node, target):
+            Counting.moved += int((np.asarray(node) >= 0).sum())
+            return super().apply(states, node, target)
+
+    model = Counting(n_nodes=12)
+    tasks = make_tasks(BACKEND, 8, moves=1, rng=np.random.default_rng(21))
+    views, goal = BACKEND.observe(tasks.start, R), trace(BACKEND.observe(tasks.goal, R), 12)[0]
+    scores = lambda shift: np.random.default_rng(6).normal(size=(1, *shift.shape))
+    every = checked_move(scores, views, goal, model, 3, 1, world=model, verify=2)
+    acting = np.arange(8) % 2 == 0
+    Counting.moved = 0
+    some = checked_move(scores, views, goal, model, 3, 1, world=model, verify=2, acting=acting)
+    assert (some[0][~acting] == -1).all() and np.array_equal(some[0][acting], every[0][acting])
+    np.testing.assert_array_equal(some[1][acting], every[1][acting])
+    half = Counting.moved
+    Counting.moved = 0
+    checked_move(scores, views, goal, model, 3, 1, world=model, verify=2, acting=np.zeros(8, bool))
+    assert Counting.moved == 0 < half
