@@ -244,3 +244,8 @@ cable-goals: $(STAMP)
 	done
 	$(PY) -m lab.cable_levers
 	$(PY) -m lab.cable_levers --rows cable-checks --policy $(K16)-oncable-s0 --out results/cable-levers-oncable.json
+	$(PY) -m lab.cable_levers --rows random-margins --policy $(K16)-oncable-s0 --out results/cable-levers-margins.json
+	for s in $(SEEDS); do for g in random shapes; do \
+	  $(VENV)/bin/evolve evaluate --policy $(K16)-oncable-s$$s --checks 32 --verify 8 --margin 0.005 --goals $$g --actions 10 \
+	    $(CABLE) > results/$(K16)-oncable-s$$s-cable-verify-margin-$$g.json || exit 1; \
+	done; done

@@ -1,6 +1,6 @@
 """Levers of the traced policy on the cable's one-step goals, tried on tasks of their own.
 
-    python -m lab.cable_levers [--tasks 48] [--seed 777] [--out results/cable-levers.json]
+    python -m lab.cable_levers [--tasks 48] [--seed 777] [--rows levers|cable-checks|random-margins] [--policy NAME] [--out FILE]
 
 The shelf's traced policy with 16 checks (`closed-loop-traced-shift-k16-s0`) on one-step cable tasks
 (4 actions) of a seed apart from the evaluations' (so that no lever is tuned on the tasks it is
@@ -8,6 +8,8 @@ reported on), each row one change: what its checks predict with (the kinematic t
 model, the cable itself), more checks, a margin the predicted gain must exceed, a pattern search of
 the place target on the model, the direct raster instead of the camera. The score after each action
 is kept: whether a lever helps the first action or only stops the later ones from undoing it.
+`--rows cable-checks` tries the checks on the cable for another policy (`--policy`), `--rows random-margins`
+the margin of verified checks on random goals (10 actions).
 """
 
 from __future__ import annotations
@@ -57,24 +59,29 @@ CABLE_CHECK_ROWS = (
 )
 """Levers of the checks on the cable for a policy trained there (`--rows cable-checks`): each row as in ROWS."""
 
+MARGIN_ROWS = tuple((f"32 checks, the best 8 again on the cable, margin {m:g}", {"checks": 32, "verify": 8, "margin": m}, "raster")
+                    for m in (0.02, 0.01, 0.005, 0.0))
+"""The margin with verified checks on random goals (10 actions, `--rows random-margins`), where the policy stops early."""
+
 
 def main(argv: list[str] | None = None) -> int:
     p = parser("python -m lab.cable_levers", __doc__.splitlines()[0])
     p.add_argument("--tasks", type=bounded_int(1, 4096), default=48, help="one-step cable tasks (default 48)")
     p.add_argument("--seed", type=seed_type, default=777, help="seed of the tasks (default 777, apart from the evaluations')")
     p.add_argument("--policy", default="closed-loop-traced-shift-k16-s0", help="the shelf's traced policy")
-    p.add_argument("--rows", choices=("levers", "cable-checks"), default="levers",
-                   help="ROWS (default) or CABLE_CHECK_ROWS, the checks on the cable")
+    p.add_argument("--rows", choices=("levers", "cable-checks", "random-margins"), default="levers",
+                   help="ROWS (default), CABLE_CHECK_ROWS (the checks on the cable) or MARGIN_ROWS (random goals)")
     p.add_argument("--out", type=out_file, help="JSON output (default results/cable-levers.json)")
     args = p.parse_args(argv)
     policy = shelf.load(args.policy)
     backends = {view: make_backend("mujoco", observation=view) for view in ("render", "raster")}
-    tasks = make_tasks(backends["render"], args.tasks, moves=1, rng=stream(args.seed, "final"))
+    goals, actions = ("random", 10) if args.rows == "random-margins" else ("moves", 4)
+    tasks = make_tasks(backends["render"], args.tasks, moves=1, rng=stream(args.seed, "final"), goals=goals)
     rows = []
-    for name, options, view in ROWS if args.rows == "levers" else CABLE_CHECK_ROWS:
+    for name, options, view in {"levers": ROWS, "cable-checks": CABLE_CHECK_ROWS, "random-margins": MARGIN_ROWS}[args.rows]:
         config = dataclasses.replace(policy.config, policy={**policy.config.policy, **options})
         began = time.perf_counter()
-        rollout = config_evaluator(config, backends[view], 4).rollout([policy.ensemble], tasks)
+        rollout = config_evaluator(config, backends[view], actions).rollout([policy.ensemble], tasks)
         rows.append({"lever": name, "options": options, "observation": view, "mean": float(rollout.scores[0].mean()),
                      "per_action": [float(v) for v in rollout.per_action[0].mean(axis=0)],
                      "actions": float(rollout.taken[0].mean()), "failed": int(rollout.failed),
@@ -82,7 +89,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{name}: {rows[-1]['mean']:.3f} (after each action {' '.join(f'{v:.3f}' for v in rows[-1]['per_action'])})", flush=True)
     out = args.out or Path(__file__).resolve().parent.parent / "results" / "cable-levers.json"
     write_json(out, {"command": "python -m lab.cable_levers " + " ".join(argv if argv is not None else sys.argv[1:]),
-                     "policy": args.policy, "levers": args.rows, "tasks": args.tasks, "seed": args.seed, "actions": 4, "score": "paper", "rows": rows})
+                     "policy": args.policy, "levers": args.rows, "tasks": args.tasks, "seed": args.seed, "goals": goals, "actions": actions,
+                     "score": "paper" if goals == "moves" else "order-free", "rows": rows})
     print(f"wrote {out}")
     return 0
 

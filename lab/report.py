@@ -377,6 +377,8 @@ def cable_goals() -> str:
               (f"{k16}-oncable", ("-cable-world", None, None), "the same, its 16 checks on the cable itself (`--model world`)"),
               (f"{k16}-oncable", ("-cable-verify", "-cable-verify-random", "-cable-verify-shapes"),
                "the same, 32 checks on the fitted model and its best 8 again on the cable (`--checks 32 --verify 8`)"),
+              (f"{k16}-oncable", (None, "-cable-verify-margin-random", "-cable-verify-margin-shapes"),
+               "the same, margin 0.005 (`--margin 0.005`, chosen on random lever tasks)"),
               ("closed-loop-traced-shift-world", ("-on-mujoco-unseen", "-cable-random", "-cable-shapes"),
                "4 checks on the cable itself (`closed-loop-traced-shift-s*` with `--model world`)"))
     rows = ["| policy `-s*`, checks | " + " | ".join(kinds) + " |", "|---|" + "---|" * len(kinds)]
@@ -405,7 +407,8 @@ def cable_levers(name: str = "cable-levers.json") -> str:
     """The traced policy's levers on the cable's one-step goals (results/cable-levers*.json), with what each
     costs an action here (the row's seconds over the actions taken)."""
     d = load(name)
-    rows = [f"| lever (`{d['policy']}`, {d['tasks']} one-step cable tasks of seed {d['seed']}) | score after each of "
+    kind = "one-step" if d.get("goals", "moves") == "moves" else f"{d['goals']}-goal"
+    rows = [f"| lever (`{d['policy']}`, {d['tasks']} {kind} cable tasks of seed {d['seed']}) | score after each of "
             f"{d['actions']} actions | final | actions taken | ms an action |", "|---|---|---|---|---|"]
     rows += [f"| {r['lever']} | {' / '.join(f'{v:.3f}' for v in r['per_action'])} | {r['mean']:.3f} | {r['actions']:.2f} | "
              f"{1000 * r['seconds'] / (d['tasks'] * r['actions']):.0f} |" for r in d["rows"]]
@@ -419,7 +422,8 @@ TABLES = {"supervised": supervised, "sweep": sweep, "main": main_table, "transfe
           "closed-loop-headline": closed_loop_headline, "orientation": orientation, "inverse": inverse,
           "drawn": drawn, "cable-model": cable_model, "cable-goals": cable_goals,
           "cable-shapes": cable_shapes, "cable-levers": cable_levers,
-          "cable-levers-oncable": lambda: cable_levers("cable-levers-oncable.json")}
+          "cable-levers-oncable": lambda: cable_levers("cable-levers-oncable.json"),
+          "cable-levers-margins": lambda: cable_levers("cable-levers-margins.json")}
 """Table name -> its printer; any other name is a study's (results/NAME.json)."""
 
 
