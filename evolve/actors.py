@@ -257,8 +257,8 @@ def checked_move(pick_scores, views: np.ndarray, goal_lines: np.ndarray, model, 
         better = mask[rows, cell] & (cost < best)
         best[better], target[better], picked[better] = cost[better], place[better], cell[better]
     if refine:
-        acting = np.flatnonzero(picked >= 0)
-        _refine(model, lines[acting], goal[acting], point[acting, picked[acting]], target, best, acting, refine)
+        chosen = np.flatnonzero(picked >= 0)
+        _refine(model, lines[chosen], goal[chosen], point[chosen, picked[chosen]], target, best, chosen, refine)
     if verify:
         costs = np.vstack([np.where(mask[rows, cells], costs, np.inf), np.where(picked >= 0, best, np.inf)[None]])
         cells, places = np.vstack([cells, np.maximum(picked, 0)[None]]), np.concatenate([places, target[None]])

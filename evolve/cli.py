@@ -364,7 +364,7 @@ def verify(args: argparse.Namespace) -> None:
         e = policy.evaluation
         result = policy.evaluate(seed=args.seed)
         measured = result["policy"]["mean"]
-        if args.seed is None and e.get("tasks_fingerprint", result["tasks_fingerprint"]) != result["tasks_fingerprint"]:
+        if args.seed is None and "tasks_fingerprint" in e and e["tasks_fingerprint"] != result["tasks_fingerprint"]:
             redrawn.append(policy.name)
         groups.setdefault(re.sub(r"-s\d+$", "", policy.name) if args.seed is not None else policy.name, []).append(
             (e["tasks"], e["policy"]["mean"], measured))

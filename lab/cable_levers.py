@@ -63,22 +63,25 @@ MARGIN_ROWS = tuple((f"32 checks, the best 8 again on the cable, margin {m:g}", 
                     for m in (0.02, 0.01, 0.005, 0.0))
 """The margin with verified checks on random goals (10 actions, `--rows random-margins`), where the policy stops early."""
 
+ROW_SETS = {"levers": (ROWS, "moves", 4), "cable-checks": (CABLE_CHECK_ROWS, "moves", 4), "random-margins": (MARGIN_ROWS, "random", 10)}
+"""Each `--rows` choice: its rows, the goals of its tasks and the actions of an episode."""
+
 
 def main(argv: list[str] | None = None) -> int:
     p = parser("python -m lab.cable_levers", __doc__.splitlines()[0])
-    p.add_argument("--tasks", type=bounded_int(1, 4096), default=48, help="one-step cable tasks (default 48)")
+    p.add_argument("--tasks", type=bounded_int(1, 4096), default=48, help="cable tasks (default 48)")
     p.add_argument("--seed", type=seed_type, default=777, help="seed of the tasks (default 777, apart from the evaluations')")
     p.add_argument("--policy", default="closed-loop-traced-shift-k16-s0", help="the shelf's traced policy")
-    p.add_argument("--rows", choices=("levers", "cable-checks", "random-margins"), default="levers",
+    p.add_argument("--rows", choices=sorted(ROW_SETS), default="levers",
                    help="ROWS (default), CABLE_CHECK_ROWS (the checks on the cable) or MARGIN_ROWS (random goals)")
     p.add_argument("--out", type=out_file, help="JSON output (default results/cable-levers.json)")
     args = p.parse_args(argv)
     policy = shelf.load(args.policy)
     backends = {view: make_backend("mujoco", observation=view) for view in ("render", "raster")}
-    goals, actions = ("random", 10) if args.rows == "random-margins" else ("moves", 4)
+    chosen, goals, actions = ROW_SETS[args.rows]
     tasks = make_tasks(backends["render"], args.tasks, moves=1, rng=stream(args.seed, "final"), goals=goals)
     rows = []
-    for name, options, view in {"levers": ROWS, "cable-checks": CABLE_CHECK_ROWS, "random-margins": MARGIN_ROWS}[args.rows]:
+    for name, options, view in chosen:
         config = dataclasses.replace(policy.config, policy={**policy.config.policy, **options})
         began = time.perf_counter()
         rollout = config_evaluator(config, backends[view], actions).rollout([policy.ensemble], tasks)
