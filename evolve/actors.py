@@ -35,7 +35,7 @@ from mjthread.backends.kinematic import KinematicBackend
 from mjthread.geometry import SNAP_RADIUS, cell_to_point, distance, point_to_cell, snap_pick
 from mjthread.models import MODELS, fitted_model
 from mjthread.raster import raster_mismatch
-from mjthread.trace import trace
+from mjthread.trace import fractions_along, register, trace
 
 
 @dataclasses.dataclass(frozen=True)
@@ -62,6 +62,9 @@ class Goal:
     """Goal rasters, (T, R, R)."""
     lines: np.ndarray | None = None
     """The traced policy's traced goal lines, (T, n, 2)."""
+    memory: dict = dataclasses.field(default_factory=dict)
+    """What the traced policy that tracks (`PolicyConfig.track`) carries to its next action: "lines", where its last
+    moves were predicted to leave the threads, (P*T, n, 2) (NaN rows: no move)."""
 
 
 class StopRule:
@@ -138,13 +141,20 @@ class TracedActor(Actor):
         self.world = backend if policy.verify else None
 
     def goal(self, goal_view):
-        return Goal(goal_view, trace(goal_view, self.backend.n_nodes)[0])
+        return Goal(goal_view, trace(goal_view, self.backend.n_nodes, self.policy.smooth)[0])
 
     def act(self, views, goal, *, states=None, keep_maps=False, acting=None):
         P, R, policy = self.players, views.shape[-1], self.policy
+        estimate = None
+        if policy.track and "lines" in goal.memory:
+            views = np.broadcast_to(views, (P, *views.shape[-3:]))
+            estimate = self._registered(views, goal.memory["lines"])
         pick_scores = lambda shift: self._forward(input_maps(views, goal.view, policy.inputs, shift=shift))[:, :, 0].cpu().numpy()
-        pick, place = checked_move(pick_scores, views, goal.lines, self.model, policy.checks, P, policy.margin, policy.refine,
-                                   world=self.world, verify=policy.verify, acting=acting)
+        pick, place, ends = checked_move(pick_scores, views, goal.lines, self.model, policy.checks, P, policy.margin, policy.refine,
+                                         world=self.world, verify=policy.verify, acting=acting,
+                                         lookahead=policy.lookahead, smooth=policy.smooth, estimate=estimate)
+        if policy.track:
+            goal.memory["lines"] = ends
         acts = pick >= 0
         node = None
         if states is not None:
@@ -152,6 +162,22 @@ class TracedActor(Actor):
             node[acts] = snap_pick(states[acts], centres(pick[acts], R), SNAP_RADIUS)
         maps = _action_maps(pick, place, acts if node is None else node >= 0, R) if keep_maps else None
         return Decision(np.maximum(pick, 0), place, acts, node, maps)
+
+    def _registered(self, views: np.ndarray, lines: np.ndarray) -> np.ndarray:
+        """The predicted lines (B, n, 2) (NaN rows: none) fitted to the views (P, T, R, R) seen now; NaN where the
+        fit leaves more than MAX_UNCOVERED of the thread cells without a point (the thread is then traced afresh)."""
+        known, R = np.flatnonzero(np.isfinite(lines[:, 0, 0])), views.shape[-1]
+        estimate = np.full_like(lines, np.nan)
+        fitted, uncovered = register(views.reshape(-1, R, R)[known], lines[known], self.backend.spacing, REGISTER_ROUNDS)
+        good = uncovered <= MAX_UNCOVERED
+        estimate[known[good]] = fitted[good]
+        return estimate
+
+
+REGISTER_ROUNDS = 5
+"""Rounds of `mjthread.trace.register` fitting a tracking policy's predicted lines to the raster seen."""
+MAX_UNCOVERED = 0.25
+"""The share of thread cells a fitted prediction may leave without a point before the thread is traced afresh."""
 
 
 def make_actor(kernels: list, policy: PolicyConfig, backend, *, device: str = "cpu") -> Actor:
@@ -212,7 +238,8 @@ def nearness(lines: np.ndarray, goal_lines: np.ndarray) -> np.ndarray:
 
 def checked_move(pick_scores, views: np.ndarray, goal_lines: np.ndarray, model, checks: int, players: int,
                  margin: float = 0.0, refine: int = 0, *, world=None, verify: int = 0,
-                 acting: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+                 acting: np.ndarray | None = None, lookahead: int = 0, smooth: int = 0,
+                 estimate: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """A move chosen by a pick map over the traced thread and checked on a model (the traced policy's).
 
     views (P, T, R, R), or (T, R, R) shared by P = `players`; goal_lines (T, n, 2) traced;
@@ -224,12 +251,16 @@ def checked_move(pick_scores, views: np.ndarray, goal_lines: np.ndarray, model, 
     chosen place target to the best of its 8 neighbours on the model, half a spacing away and halving.
     With `verify`, the `verify` candidates (the refined one among them) predicted nearest are simulated
     again on `world` (the backend acted on), and the nearest there is taken if it beats staying by `margin`.
+    With `lookahead`, that many candidates predicted nearest are each valued instead by the best second move
+    after them (`_second_best`, on `model`), verified ones too. `smooth`: as in `mjthread.trace.trace`.
     `acting` (P*T,) bool: the rows to check (the others pick none and simulate nothing; default all).
-    Returns the picked cell (P*T,) (row * R + col; -1: none) and the place target (P*T, 2).
+    `estimate` (P*T, n, 2): where the threads are believed to be (NaN rows: not known, traced), views then (P, T, R, R).
+    Returns the picked cell (P*T,) (row * R + col; -1: none), the place target (P*T, 2) and where the move is
+    predicted to leave the thread (P*T, n, 2), on `world` where verified (NaN where none is taken).
     """
     checks, players = validate.integer(checks, "checks", 1, 4096), validate.integer(players, "players", 1, validate.MAX_BATCH)
     margin, refine = validate.number(margin, "margin", 0.0, 2.0), validate.integer(refine, "refine", 0, 64)
-    verify = validate.integer(verify, "verify", 0, 4096)
+    verify, lookahead = validate.integer(verify, "verify", 0, 4096), validate.integer(lookahead, "lookahead", 0, 4096)
     validate.instance(model, "model", Backend)  # what `thread_model` gives
     if verify:
         validate.instance(world, "world", Backend)
@@ -237,33 +268,62 @@ def checked_move(pick_scores, views: np.ndarray, goal_lines: np.ndarray, model, 
     if goal_lines.ndim != 3 or goal_lines.shape[-1] != 2:
         raise ValueError(f"goal_lines must be (T, n, 2), got shape {goal_lines.shape}")
     P, T, n = players, goal_lines.shape[0], goal_lines.shape[1]
-    R, B, rows = views.shape[-1], P * T, np.arange(P * T)
-    per_task = lambda a: np.broadcast_to(a, (P, T, *a.shape[-2:])).reshape(B, *a.shape[-2:])  # (P, T) or (T) leading
-    lines, fractions = trace(views.reshape(-1, R, R), n)
-    point, shifts = counterparts(fractions.reshape(views.shape), goal_lines)
-    lines, goal = per_task(lines.reshape(*views.shape[:-2], n, 2)), per_task(goal_lines)
-    mask, point = per_task(fractions.reshape(views.shape) >= 0).reshape(B, -1), per_task(point).reshape(B, -1)
+    B, rows = P * T, np.arange(P * T)
+    if acting is not None and np.shape(acting) != (B,):
+        raise ValueError(f"acting must be (P*T,) = ({B},) flags, got shape {np.shape(acting)}")
+    lines, goal, mask, point, shifts = _seen(views, goal_lines, P, smooth, estimate)
     if acting is not None:
-        if np.shape(acting) != (B,):
-            raise ValueError(f"acting must be (P*T,) = ({B},) flags, got shape {np.shape(acting)}")
         mask = mask & np.asarray(acting, bool)[:, None]
     cells, places = _candidates(pick_scores, shifts, goal, mask, point, checks)
     C = len(cells)
     predicted = apply_unique(model, np.broadcast_to(lines, (C, B, n, 2)).reshape(C * B, n, 2),
                              np.where(mask[rows, cells], point[rows, cells], -1).reshape(-1), places.reshape(C * B, 2))[0]
-    costs = nearness(predicted.reshape(C, B, n, 2), goal)
-    best, target, picked = nearness(lines, goal) - margin, np.zeros((B, 2)), np.full(B, -1)
-    for cell, place, cost in zip(cells, places, costs):
+    predicted = predicted.reshape(C, B, n, 2)
+    costs = nearness(predicted, goal)
+    if lookahead:
+        costs = _lookahead(model, predicted, goal, np.where(mask[rows, cells], costs, np.inf), lookahead)
+    best, target, picked, ends = nearness(lines, goal) - margin, np.zeros((B, 2)), np.full(B, -1), np.full((B, n, 2), np.nan)
+    for cell, place, cost, end in zip(cells, places, costs, predicted):
         better = mask[rows, cell] & (cost < best)
-        best[better], target[better], picked[better] = cost[better], place[better], cell[better]
+        best[better], target[better], picked[better], ends[better] = cost[better], place[better], cell[better], end[better]
     if refine:
         chosen = np.flatnonzero(picked >= 0)
         _refine(model, lines[chosen], goal[chosen], point[chosen, picked[chosen]], target, best, chosen, refine)
+        ends[chosen] = apply_unique(model, lines[chosen], point[chosen, picked[chosen]], target[chosen])[0]
     if verify:
         costs = np.vstack([np.where(mask[rows, cells], costs, np.inf), np.where(picked >= 0, best, np.inf)[None]])
         cells, places = np.vstack([cells, np.maximum(picked, 0)[None]]), np.concatenate([places, target[None]])
-        return _verified(world, lines, goal, point, cells, places, costs, min(verify, C + 1), margin)
-    return picked, target
+        return _verified(world, lines, goal, point, cells, places, costs, min(verify, C + 1), margin,
+                         model if lookahead else None)
+    return picked, target, ends
+
+
+def _seen(views: np.ndarray, goal_lines: np.ndarray, players: int, smooth: int, estimate: np.ndarray | None) -> tuple:
+    """What the checks start from, as `checked_move` takes its arguments: the lines (B, n, 2) (traced, or the
+    estimate's where known), the goal lines (B, n, 2), the thread cells (B, R*R) bool, each cell's point (B, R*R)
+    and the shift maps (2, ...) each way round (`counterparts`), B = P * T."""
+    P, (T, n) = players, goal_lines.shape[:2]
+    R, B = views.shape[-1], P * T
+    per_task = lambda a: np.broadcast_to(a, (P, T, *a.shape[-2:])).reshape(B, *a.shape[-2:])  # (P, T) or (T) leading
+    lines, fractions = trace(views.reshape(-1, R, R), n, smooth)
+    lines, fractions = lines.reshape(*views.shape[:-2], n, 2), fractions.reshape(views.shape)
+    if estimate is not None:
+        lines, fractions = _estimated(lines, fractions, estimate, P)
+    point, shifts = counterparts(fractions, goal_lines)
+    return per_task(lines), per_task(goal_lines), per_task(fractions >= 0).reshape(B, -1), per_task(point).reshape(B, -1), shifts
+
+
+def _estimated(lines: np.ndarray, fractions: np.ndarray, estimate: np.ndarray, players: int) -> tuple[np.ndarray, np.ndarray]:
+    """Traced lines (P, T, n, 2) and fractions (P, T, R, R) with the rows of `estimate` (P*T, n, 2) that are known
+    (NaN: not) put in their place, each thread cell's fraction then read off its nearest point of the estimate."""
+    P, T = players, estimate.shape[0] // players
+    if lines.shape[:2] != (P, T):
+        raise ValueError(f"an estimate of the threads needs views (P, T, R, R) = ({P}, {T}, R, R), got {fractions.shape}")
+    known = np.isfinite(estimate[:, 0, 0]).reshape(P, T)
+    lines, fractions = lines.copy(), fractions.copy()
+    lines[known] = estimate.reshape(P, T, *estimate.shape[1:])[known]
+    fractions[known] = fractions_along(lines[known], fractions[known] >= 0)
+    return lines, fractions
 
 
 def _candidates(pick_scores, shifts: np.ndarray, goal: np.ndarray, mask: np.ndarray, point: np.ndarray,
@@ -280,11 +340,38 @@ def _candidates(pick_scores, shifts: np.ndarray, goal: np.ndarray, mask: np.ndar
     return np.stack(cells), np.stack(places)
 
 
+def _second_best(model, lines: np.ndarray, goal: np.ndarray) -> np.ndarray:
+    """The cost after the best second move from lines (A, n, 2) towards goal (A, n, 2): each point onto its
+    counterpart either way round, predicted on `model`; no move counts as one -> (A,)."""
+    A, n = lines.shape[:2]
+    index = np.arange(n)
+    places = np.concatenate([goal[:, index], goal[:, n - 1 - index]], axis=1)  # (A, 2n, 2)
+    nodes = np.tile(index, (A, 2))
+    ends = apply_unique(model, np.repeat(lines, 2 * n, axis=0), nodes.reshape(-1), places.reshape(-1, 2))[0]
+    cost = nearness(ends.reshape(A, 2 * n, n, 2), goal[:, None])
+    return np.minimum(cost.min(axis=1), nearness(lines, goal))
+
+
+def _lookahead(model, predicted: np.ndarray, goal: np.ndarray, costs: np.ndarray, width: int) -> np.ndarray:
+    """The candidates' costs (C, B) (inf: none) with the `width` least of each row replaced by the cost after
+    their best second move on `model`: predicted (C, B, n, 2) the first moves' ends, goal (B, n, 2)."""
+    C, B = costs.shape
+    width = min(width, C)
+    top = np.argpartition(costs, width - 1, axis=0)[:width]  # (width, B)
+    rows = np.broadcast_to(np.arange(B), top.shape)
+    real = np.isfinite(costs[top, rows])
+    out = costs.copy()
+    second = _second_best(model, predicted[top[real], rows[real]], goal[rows[real]])
+    out[top[real], rows[real]] = second
+    return out
+
+
 def _verified(world, lines: np.ndarray, goal: np.ndarray, point: np.ndarray, cells: np.ndarray, places: np.ndarray,
-              costs: np.ndarray, m: int, margin: float) -> tuple[np.ndarray, np.ndarray]:
+              costs: np.ndarray, m: int, margin: float, ahead=None) -> tuple[np.ndarray, np.ndarray]:
     """The move among the `m` candidates of least predicted cost that `world` brings nearest the goal, none
     unless it beats staying by `margin`: lines, goal (B, n, 2); point (B, R*R) the cells' points; candidate
-    cells (C, B), places (C, B, 2), costs (C, B) (inf: no candidate) -> picked (B,) (-1: none), target (B, 2)."""
+    cells (C, B), places (C, B, 2), costs (C, B) (inf: no candidate) -> picked (B,) (-1: none), target (B, 2) and
+    the end on `world` (B, n, 2) (NaN: none). With `ahead` (a model), each end on `world` is valued by the best second move after it on `ahead`."""
     B, n, rows = lines.shape[0], lines.shape[1], np.arange(lines.shape[0])
     top = np.argpartition(costs, m - 1, axis=0)[:m]  # (m, B)
     cell, place, real = cells[top, rows], places[top, rows], np.isfinite(costs[top, rows])
@@ -292,9 +379,13 @@ def _verified(world, lines: np.ndarray, goal: np.ndarray, point: np.ndarray, cel
     ends = apply_unique(world, np.broadcast_to(lines, (m, B, n, 2)).reshape(m * B, n, 2), node.reshape(-1),
                         place.reshape(m * B, 2))[0]
     cost = np.where(real, nearness(ends.reshape(m, B, n, 2), goal), np.inf)
+    if ahead is not None:
+        at = np.nonzero(real)
+        cost[at] = _second_best(ahead, ends.reshape(m, B, n, 2)[at], goal[at[1]])
     k = cost.argmin(axis=0)
     acts = cost[k, rows] < nearness(lines, goal) - margin
-    return np.where(acts, cell[k, rows], -1), np.where(acts[:, None], place[k, rows], 0.0)
+    end = np.where(acts[:, None, None], ends.reshape(m, B, n, 2)[k, rows], np.nan)
+    return np.where(acts, cell[k, rows], -1), np.where(acts[:, None], place[k, rows], 0.0), end
 
 
 COMPASS = np.array([[np.cos(a), np.sin(a)] for a in np.arange(8) * np.pi / 4])

@@ -50,6 +50,12 @@ def _check_flags(command: argparse.ArgumentParser) -> None:
                          "way round (default the policy's)")
     command.add_argument("--verify", type=bounded_int(0, 128), help="a traced policy checks this many of its best moves again "
                          "on the backend itself and takes the best there (default the policy's, 0: none)")
+    command.add_argument("--lookahead", type=bounded_int(0, 128), help="a traced policy values this many of its best moves by "
+                         "the best second move after them (default the policy's, 0: none)")
+    command.add_argument("--track", action="store_const", const=True, help="a traced policy starts each check after its first "
+                         "action from where its last check predicted the thread went, fitted to the raster (default the policy's)")
+    command.add_argument("--smooth", type=bounded_int(0, 64), help="a traced policy smooths the traced walk this many times "
+                         "before resampling it into a line (default the policy's, 0: none)")
 
 
 def parser(handlers: dict) -> argparse.ArgumentParser:

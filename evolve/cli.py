@@ -20,7 +20,7 @@ from evolve.presets import ConfigError
 from mjthread import validate
 from mjthread.files import read_json
 
-CHECK_FLAGS = ("model", "margin", "checks", "verify")
+CHECK_FLAGS = ("model", "margin", "checks", "verify", "lookahead", "track", "smooth")
 """The traced policy's options an evaluation or an episode may change (`Policy.checked_on`)."""
 TRAIN_FLAGS = ("backend", "moves", "actions", "goals", "shapes", "generations", "population", "tasks", "seed", "device")
 
@@ -147,7 +147,7 @@ def evaluate_command(args: argparse.Namespace) -> None:
 
 
 def _checks_given(args: argparse.Namespace) -> dict:
-    """The traced policy's options given on the command line: --model, --margin, --checks, --verify."""
+    """The traced policy's options given on the command line: --model, --margin, --checks, --verify, --lookahead, --track, --smooth."""
     return {k: getattr(args, k) for k in CHECK_FLAGS if getattr(args, k) is not None}
 
 

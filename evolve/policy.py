@@ -89,6 +89,17 @@ class PolicyConfig:
     """The traced policy's `verify` candidates predicted nearest the goal by its model are checked again on the
     backend itself, and the nearest there is taken (a cheaper check on the world than `model` "world"; 0: none)."""
 
+    smooth: int = 0
+    """Passes of a (1, 2, 1) / 4 filter over the traced walk's cell centres before the traced policy's lines are
+    resampled from it (`mjthread.trace.Trace.line`): the staircase of cells is longer than the thread."""
+    track: bool = False
+    """After an action the traced policy starts its next checks from where its check predicted the thread went,
+    fitted to the raster seen then (`mjthread.trace.register`), instead of tracing that raster afresh (within an
+    episode: `Policy.episode`, `evolve solve`, an evaluation; `Policy.act` alone has no memory)."""
+    lookahead: int = 0
+    """The traced policy's `lookahead` candidates predicted nearest are each valued by the best second move after
+    them (every point onto its counterpart, on the model), so that a move that only pays with the next one is seen."""
+
     def __post_init__(self):
         inputs = tuple(self.inputs) if isinstance(self.inputs, (list, tuple)) else self.inputs
         object.__setattr__(self, "inputs", inputs)
@@ -106,6 +117,12 @@ class PolicyConfig:
         validate.number(self.margin, "margin", 0.0, 1.0)
         validate.integer(self.refine, "refine", 0, 16)
         validate.integer(self.verify, "verify", 0, 128)
+        validate.integer(self.lookahead, "lookahead", 0, 128)
+        validate.integer(self.smooth, "smooth", 0, 64)
+        validate.boolean(self.track, "track")
+        if self.lookahead and self.refine:
+            raise ValueError(f"lookahead and refine do not go together (a refined target is valued one move ahead), "
+                             f"got lookahead {self.lookahead} and refine {self.refine}")
         if ("shift" in inputs) != (self.checks > 0) or (self.checks and "pick" in inputs):
             raise ValueError(f"the shift input map and checks > 0 go together (and without the pick map), "
                              f"got inputs {list(inputs)} and checks {self.checks}")

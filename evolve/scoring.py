@@ -111,14 +111,13 @@ def _tasks_record(backend: Backend, batch, moves: int, seed: int, actions: int |
 
 
 def _checks_record(config: TrainConfig) -> dict:
-    """A traced policy's model, margin and checks (and verify, where set), as an evaluation records them ({} for a
-    CNN policy)."""
+    """A traced policy's model, margin and checks (and verify, lookahead, track and smooth, where set), as an evaluation
+    records them ({} for a CNN policy)."""
     policy = config.policy_config
     if not policy.checks:
         return {}
     record = {"model": policy.model, "margin": policy.margin, "checks": policy.checks}
-    if policy.verify:
-        record["verify"] = policy.verify
+    record.update({k: getattr(policy, k) for k in ("verify", "lookahead", "track", "smooth") if getattr(policy, k)})
     return record
 
 

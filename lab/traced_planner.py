@@ -138,7 +138,7 @@ def play_shift_rule_on_world(backend, tasks, actions: int, checks: int) -> tuple
     """`play_shift_rule` with every candidate checked on the world itself (on the cable: its own
     simulation, not the kinematic model): where the cable's gap lies, in the model or the rasters."""
     def choose(state, view, goal_view, goal_lines):
-        cell, target = checked_move(lambda shift: shift, view, goal_lines, backend, checks, 1)
+        cell, target, _ = checked_move(lambda shift: shift, view, goal_lines, backend, checks, 1)
         return np.where(cell >= 0, snap_pick(state, cell_to_point(cell // R, cell % R, R)), -1), target
 
     return play(backend, tasks, actions, choose)

@@ -17,7 +17,7 @@ from collections import deque
 import numpy as np
 
 from mjthread import validate
-from mjthread.geometry import cell_to_point, point_to_cell
+from mjthread.geometry import cell_size, cell_to_point, point_to_cell
 
 NEIGHBOURS = [(dr, dc) for dr in (-1, 0, 1) for dc in (-1, 0, 1) if dr or dc]
 RING2 = [(dr, dc) for dr in range(-2, 3) for dc in range(-2, 3) if max(abs(dr), abs(dc)) == 2]
@@ -109,20 +109,23 @@ class Trace:
             raise ValueError(f"point {point.tolist()} is not on the traced thread (cell {cell})")
         return float(self.fraction[self.index[cell]])
 
-    def line(self, nodes: int) -> np.ndarray:
-        """`nodes` points (x, y) spaced evenly along the walk, (nodes, 2)."""
-        nodes = validate.integer(nodes, "nodes", 2, validate.MAX_BATCH)
+    def line(self, nodes: int, smooth: int = 0) -> np.ndarray:
+        """`nodes` points (x, y) spaced evenly along the walk, (nodes, 2); with `smooth`, along the walk's cell
+        centres after that many passes of a (1, 2, 1) / 4 filter (its ends kept), which cuts the staircase's corners."""
+        nodes, smooth = validate.integer(nodes, "nodes", 2, validate.MAX_BATCH), validate.integer(smooth, "smooth", 0, 64)
         order = np.argsort(self.fraction, kind="stable")
         points = cell_to_point(self.xy[order, 0].astype(int), self.xy[order, 1].astype(int), self.resolution)
+        for _ in range(smooth):
+            points[1:-1] = 0.25 * points[:-2] + 0.5 * points[1:-1] + 0.25 * points[2:]
         s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(points, axis=0), axis=1))])
         u = np.linspace(0.0, s[-1], nodes)
         return np.stack([np.interp(u, s, points[:, 0]), np.interp(u, s, points[:, 1])], axis=1)
 
 
-def trace(rasters: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
+def trace(rasters: np.ndarray, n: int, smooth: int = 0) -> tuple[np.ndarray, np.ndarray]:
     """Each raster traced: rasters (B, R, R) -> lines (B, n, 2) of n points evenly spaced along
-    the walk and fractions (B, R, R), each thread cell's fraction of the way along, -1 off the
-    thread. An empty raster gives a line of zeros and no fractions."""
+    the walk (`smooth` as in `Trace.line`) and fractions (B, R, R), each thread cell's fraction of the
+    way along, -1 off the thread. An empty raster gives a line of zeros and no fractions."""
     rasters = validate.rasters(rasters)
     n = validate.integer(n, "n", 2, validate.MAX_BATCH)
     B, R = rasters.shape[0], rasters.shape[-1]
@@ -133,6 +136,76 @@ def trace(rasters: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
     for k, raster in enumerate(distinct.reshape(-1, R, R)):
         if raster.any():
             walk = Trace(raster)
-            lines[k] = walk.line(n)
+            lines[k] = walk.line(n, smooth)
             fractions[k][tuple(walk.xy.astype(int).T)] = walk.fraction
     return lines[index], fractions[index]
+
+
+def register(rasters: np.ndarray, lines: np.ndarray, spacing: float, rounds: int = 20) -> tuple[np.ndarray, np.ndarray]:
+    """Lines moved to agree with rasters, by alternating projections from the lines given (a prediction of
+    where the thread went): neighbours `spacing` apart, every point into its nearest thread cell, every
+    thread cell without a point given its nearest one. rasters (B, R, R), lines (B, n, 2) -> lines (B, n, 2)
+    and the share of each raster's thread cells still without a point (B,) (1 for an empty raster)."""
+    rasters, lines = validate.rasters(rasters), validate.real(lines, "lines")
+    if lines.ndim != 3 or lines.shape[0] != rasters.shape[0] or lines.shape[-1] != 2:
+        raise ValueError(f"lines must be (B, n, 2) for {rasters.shape[0]} rasters, got {lines.shape}")
+    spacing, rounds = validate.number(spacing, "spacing", 1e-6, 2.0), validate.integer(rounds, "rounds", 0, 1000)
+    B, R = rasters.shape[:2]
+    p, uncovered = lines.astype(np.float64, copy=True), np.ones(B)
+    some = np.flatnonzero(rasters.reshape(B, R * R).any(axis=1))  # an empty raster keeps its line
+    if some.size:
+        p[some], uncovered[some] = _register(rasters[some], p[some], spacing, rounds)
+    return p, uncovered
+
+
+def _register(rasters: np.ndarray, p: np.ndarray, spacing: float, rounds: int) -> tuple[np.ndarray, np.ndarray]:
+    """`register` of rasters (B, R, R) that each show some thread; p (B, n, 2) float64 is changed."""
+    B, R = rasters.shape[:2]
+    half, on = cell_size(R) / 2 * (1 - 1e-9), rasters.reshape(B, R * R).astype(bool)
+    count = on.sum(axis=1)
+    rank = np.cumsum(on, axis=1) - 1
+    which, flat = np.nonzero(on)
+    centre = np.full((B, int(count.max()), 2), np.inf)
+    centre[which, rank[which, flat]] = cell_to_point(flat // R, flat % R, R)
+    rows = np.arange(B)[:, None]
+    for _ in range(rounds):
+        _keep_spacing(p, spacing)
+        gap = np.abs(p[:, :, None] - centre[:, None]).max(axis=-1)  # (B, n, m) Chebyshev; inf for padding
+        j = gap.argmin(axis=2)
+        out = np.take_along_axis(gap, j[..., None], 2)[..., 0] > half
+        box = centre[rows, j]
+        p = np.where(out[..., None], np.clip(p, box - half, box + half), p)
+        gap = np.abs(p[:, :, None] - centre[:, None]).max(axis=-1)
+        empty = np.isfinite(centre[..., 0]) & (gap.min(axis=1) > half)  # (B, m)
+        b, k = np.nonzero(empty)
+        i = gap[b, :, k].argmin(axis=1)
+        p[b, i] = np.clip(p[b, i], centre[b, k] - half, centre[b, k] + half)
+    gap = np.abs(p[:, :, None] - centre[:, None]).max(axis=-1)
+    uncovered = (np.isfinite(centre[..., 0]) & (gap.min(axis=1) > half)).sum(axis=1)
+    return p, uncovered / count
+
+
+def _keep_spacing(p: np.ndarray, spacing: float, sweeps: int = 4) -> None:
+    """Neighbouring points of lines p (B, n, 2) moved towards `spacing` apart, in place (Jacobi sweeps over the
+    even, then the odd links)."""
+    for _ in range(sweeps):
+        for first in (0, 1):
+            a, b = p[:, first:-1:2], p[:, first + 1::2]
+            k = min(a.shape[1], b.shape[1])
+            d = b[:, :k] - a[:, :k]
+            length = np.linalg.norm(d, axis=-1, keepdims=True)
+            fix = (length - spacing) / np.maximum(length, 1e-12) * d / 2
+            p[:, first:first + 2 * k:2] += fix
+            p[:, first + 1:first + 2 * k:2] -= fix
+
+
+def fractions_along(lines: np.ndarray, on: np.ndarray) -> np.ndarray:
+    """Each thread cell's fraction of the way along a line, that of the line's point nearest the cell's centre:
+    lines (B, n, 2), on (B, R, R) bool the thread cells -> fractions (B, R, R), -1 off the thread (as `trace`)."""
+    B, n, R = lines.shape[0], lines.shape[1], on.shape[-1]
+    centres = cell_to_point(*np.meshgrid(np.arange(R), np.arange(R), indexing="ij"), R).reshape(-1, 2)
+    b, flat = np.nonzero(on.reshape(B, R * R))
+    nearest = np.linalg.norm(lines[b] - centres[flat][:, None], axis=-1).argmin(axis=1)
+    fractions = np.full((B, R * R), -1.0)
+    fractions[b, flat] = nearest / (n - 1)
+    return fractions.reshape(B, R, R)

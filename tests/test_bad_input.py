@@ -376,6 +376,9 @@ CLI = [
      "--checks"),
     ("--verify on a CNN policy", lambda w, r: ["evaluate", "--policy", "improved-one-step-s0", "--verify", "2"], "evolve",
      "not a traced policy"),
+    ("--smooth beyond its range", lambda w, r: ["evaluate", "--policy", "closed-loop-traced-shift-k16-s0", "--smooth", "65"], "evolve",
+     "--smooth"),
+    ("--track on a CNN policy", lambda w, r: ["evaluate", "--policy", "improved-one-step-s0", "--track"], "evolve", "not a traced policy"),
     # every check before the first write
     ("video goals without actions, into a new folder", lambda w, r: ["video", "run", "--goals", "random", "--actions", "0",
                                                                      "--out", "new/v.gif"], "evolve", "--goals random"),

@@ -78,6 +78,15 @@ def test_an_episode_played_with_changed_checks_replays_with_them(tmp_path, capsy
     assert plain["actions"] != json.loads(run(capsys, ACCEPTANCE[:-4] + ["--actions", "3", "--seed", "3", *changed, "--json"])[1])["actions"]
 
 
+def test_an_episode_that_tracks_the_thread_replays_bit_identically(tmp_path, capsys):
+    record = tmp_path / "episode.json"
+    tracked = ["--track", "--smooth", "1", "--lookahead", "2"]
+    code, out, _ = run(capsys, ACCEPTANCE[:-4] + ["--actions", "3", "--seed", "3", *tracked, "--record", str(record)])
+    assert code == 0 and json.loads(record.read_text())["policy_checks"] == {"track": True, "smooth": 1, "lookahead": 2}
+    code, again, err = run(capsys, ["solve", "--replay", str(record)])
+    assert code == 0 and "bit-identically" in again, err
+
+
 def test_a_drawn_goal_is_reached_and_the_output_says_how_it_was_scored(tmp_path, capsys):
     backend = make_backend("kinematic")
     drawn = named_shape("s", 32, backend.spacing, backend.angle_limit, pose=(0.1, -0.1, 30.0))

@@ -12,7 +12,7 @@ from evolve.evaluate import Evaluator
 from evolve.policy import PolicyConfig
 from mjthread import make_backend, make_tasks, task_score
 from evolve.actors import checked_move, counterparts, nearness, thread_model
-from mjthread.geometry import cell_to_point, snap_pick
+from mjthread.geometry import cell_to_point, distance, snap_pick
 from mjthread.trace import Trace, trace
 
 BACKEND = make_backend("kinematic", n_nodes=12)
@@ -112,7 +112,7 @@ def test_a_population_plays_as_its_members_do_alone_and_a_solved_task_is_left_al
     np.testing.assert_array_equal(on_world.rollout(population, tasks).per_action, together.per_action)  # the same model here
     views = BACKEND.observe(tasks.start, R)
     scores = lambda shift: np.random.default_rng(9).normal(size=(3, *shift.shape))
-    cell, _ = checked_move(scores, views, trace(views, 12)[0], BACKEND, 2, 3)
+    cell = checked_move(scores, views, trace(views, 12)[0], BACKEND, 2, 3)[0]
     assert (cell == -1).all()  # on the goal already: no move beats staying
 
 
@@ -130,10 +130,10 @@ def test_a_margin_holds_back_small_gains_and_the_place_search_never_predicts_wor
     lines, goal = trace(views, 12)[0], trace(goal_view, 12)[0]
     scores = lambda shift: np.random.default_rng(3).normal(size=(1, *shift.shape))
     predicted = lambda cell, target: nearness(BACKEND.apply(lines, np.where(cell >= 0, _points(views, cell), 0), target), goal)
-    plain, held = checked_move(scores, views, goal, BACKEND, 3, 1), checked_move(scores, views, goal, BACKEND, 3, 1, margin=0.05)
+    plain, held = checked_move(scores, views, goal, BACKEND, 3, 1)[:2], checked_move(scores, views, goal, BACKEND, 3, 1, margin=0.05)[:2]
     gain = nearness(lines, goal) - predicted(*plain)
     assert (held[0][gain <= 0.05] == -1).all() and (held[0][gain > 0.05] == plain[0][gain > 0.05]).all()
-    searched = checked_move(scores, views, goal, BACKEND, 3, 1, refine=3)
+    searched = checked_move(scores, views, goal, BACKEND, 3, 1, refine=3)[:2]
     np.testing.assert_array_equal(searched[0], plain[0])
     acted = plain[0] >= 0
     assert (predicted(*searched)[acted] <= predicted(*plain)[acted] + 1e-12).all()
@@ -159,7 +159,7 @@ def test_checks_verified_on_the_world_take_the_worlds_best_of_the_models_best():
     np.testing.assert_array_equal(every[1][every[0] >= 0], on_world[1][on_world[0] >= 0])
     assert not np.array_equal(checked_move(scores, views, goal, wrong, 3, 1)[0], on_world[0])
     for m, margin in ((1, 0.0), (2, 0.03)):
-        cell, target = checked_move(scores, views, goal, wrong, 3, 1, margin=margin, world=BACKEND, verify=m)
+        cell, target, _ = checked_move(scores, views, goal, wrong, 3, 1, margin=margin, world=BACKEND, verify=m)
         acted = cell >= 0
         ends = BACKEND.apply(lines, np.where(acted, _points(views, cell), -1), target)
         assert (nearness(ends, goal)[acted] < nearness(lines, goal)[acted] - margin).all()
@@ -203,3 +203,99 @@ def test_rows_not_acting_are_neither_checked_nor_moved():
     Counting.moved = 0
     checked_move(scores, views, goal, model, 3, 1, world=model, verify=2, acting=np.zeros(8, bool))
     assert Counting.moved == 0 < half
+
+
+def test_smoothing_the_walk_keeps_its_ends_and_shortens_its_staircase():
+    views = rasters(31, 16)
+    plain, smoothed = trace(views, 12)[0], trace(views, 12, smooth=1)[0]
+    np.testing.assert_array_equal(plain, trace(views, 12, smooth=0)[0])
+    np.testing.assert_allclose(smoothed[:, [0, -1]], plain[:, [0, -1]])
+    length = lambda lines: np.linalg.norm(np.diff(lines, axis=1), axis=-1).sum(axis=1)
+    assert (length(smoothed) <= length(plain) + 1e-9).all() and (length(smoothed) < length(plain)).any()
+
+
+@settings(max_examples=20, deadline=None)
+@given(st.integers(0, 10_000))
+def test_fractions_along_a_line_are_those_of_each_cells_nearest_point(seed):
+    from mjthread.trace import fractions_along
+
+    states = BACKEND.random_states(3, np.random.default_rng(seed))
+    on = BACKEND.observe(states, R).astype(bool)
+    got = fractions_along(states, on)
+    for b in range(3):
+        for row, col in zip(*np.nonzero(on[b])):
+            nearest = np.argmin([np.hypot(*(cell_to_point(row, col, R) - p)) for p in states[b]])
+            assert got[b, row, col] == nearest / 11
+    assert (got[~on] == -1).all()
+
+
+def test_registering_a_line_keeps_the_thread_and_pulls_a_perturbed_one_towards_it():
+    from mjthread.trace import register
+
+    states = BACKEND.random_states(32, np.random.default_rng(8))
+    views, spacing = BACKEND.observe(states, R), BACKEND.config.spacing
+    kept, uncovered = register(views, states, spacing)
+    assert distance(kept, states).max() < 0.01 and (uncovered == 0).all()
+    noisy = states + np.random.default_rng(9).normal(scale=0.02, size=states.shape)
+    pulled, _ = register(views, noisy, spacing)
+    assert distance(pulled, states).mean() < 0.7 * distance(noisy, states).mean()
+    np.testing.assert_array_equal(pulled, register(views, noisy, spacing)[0])
+    assert register(views[:0], states[:0], spacing)[0].shape == (0, 12, 2)
+    assert register(np.zeros_like(views[:2]), states[:2], spacing)[1].tolist() == [1.0, 1.0]
+    with pytest.raises(ValueError, match="lines"):
+        register(views, states[:3], spacing)
+
+
+def test_checks_start_from_an_estimate_where_one_is_known():
+    tasks = make_tasks(BACKEND, 8, moves=1, rng=np.random.default_rng(14))
+    views, goal = BACKEND.observe(tasks.start, R)[None], trace(BACKEND.observe(tasks.goal, R), 12)[0]
+    scores = lambda shift: np.random.default_rng(7).normal(size=(1, *shift.shape[-3:]))
+    unknown = np.full((8, 12, 2), np.nan)
+    plain, none_known = checked_move(scores, views, goal, BACKEND, 3, 1), checked_move(scores, views, goal, BACKEND, 3, 1, estimate=unknown)
+    for a, b in zip(plain, none_known):
+        np.testing.assert_array_equal(a, b)
+    estimate = unknown.copy()
+    estimate[::2] = tasks.start[::2]  # the truth, on every other row
+    cell, target, ends = checked_move(scores, views, goal, BACKEND, 3, 1, estimate=estimate)
+    known = (np.arange(8) % 2 == 0) & (cell >= 0)
+    assert known.any()
+    node = snap_pick(tasks.start[known], cell_to_point(cell[known] // R, cell[known] % R, R), 1.0)
+    np.testing.assert_allclose(ends[known], BACKEND.apply(tasks.start[known], node, target[known]))
+    assert np.isnan(ends[cell < 0]).all()
+    with pytest.raises(ValueError, match="views"):
+        checked_move(scores, views[0], goal, BACKEND, 3, 2, estimate=np.full((16, 12, 2), np.nan))
+
+
+def test_a_lookahead_values_a_move_by_its_best_follow_up_never_worse_than_the_move_alone():
+    from evolve.actors import _lookahead
+
+    tasks = make_tasks(BACKEND, 6, moves=2, rng=np.random.default_rng(15))
+    goal, starts = tasks.goal, np.broadcast_to(tasks.start, (4, 6, 12, 2))
+    predicted = BACKEND.apply(starts.reshape(-1, 12, 2), np.tile(np.arange(4) * 3, 6), goal[:, 5].repeat(4, 0)).reshape(4, 6, 12, 2)
+    costs = nearness(predicted, goal)
+    costs[3, 0] = np.inf  # no candidate there
+    valued = _lookahead(BACKEND, predicted, goal, costs, 2)
+    assert (valued <= costs).all() and ((valued < costs).sum(axis=0) <= 2).all()
+    assert np.isinf(valued[3, 0]) and (valued < costs).any()
+
+
+def test_a_tracking_policy_carries_its_prediction_and_plays_the_same_from_the_same_seed():
+    from evolve import load_policy
+
+    policy = load_policy("closed-loop-traced-shift-k16-s0")
+    tracked = policy.checked_on(track=True, smooth=1, lookahead=2)
+    first, again = (tracked.evaluate(tasks=6, actions=3, goals="random") for _ in range(2))
+    assert first["policy"]["mean"] == again["policy"]["mean"]
+    assert (first["track"], first["smooth"], first["lookahead"]) == (True, 1, 2)
+    assert first["policy"]["mean"] != policy.evaluate(tasks=6, actions=3, goals="random")["policy"]["mean"]
+    task = make_tasks(BACKEND, 1, moves=1, rng=np.random.default_rng(3))
+    episode = tracked.episode(BACKEND.observe(task.goal, R)[0])
+    episode.act(BACKEND.observe(task.start, R)[0])
+    assert np.isfinite(episode._goal.memory["lines"]).all() or episode.stopped.all()
+
+
+def test_lookahead_and_refine_do_not_go_together_and_track_is_a_flag():
+    with pytest.raises(ValueError, match="lookahead and refine"):
+        dataclasses.replace(TRACED, lookahead=2, refine=1)
+    with pytest.raises(ValueError, match="track"):
+        dataclasses.replace(TRACED, track=1)

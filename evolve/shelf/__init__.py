@@ -76,8 +76,8 @@ class Policy:
         return self.episode(goal, backend=backend).act(current, maps=maps)
 
     def episode(self, goal, *, backend: Backend | str | None = None) -> Episode:
-        """This policy acting towards `goal` (rasters as in `act`), remembering what its stop rule needs:
-        call `.act(current)` once per action."""
+        """This policy acting towards `goal` (rasters as in `act`), remembering what its stop rule needs (and a
+        tracking traced policy where its last move left the thread): call `.act(current)` once per action."""
         view = rasters(goal, "goal")
         return Episode(self._actor(view.shape[-1], backend), view)
 
@@ -111,11 +111,15 @@ class Policy:
         return self._actors[key]
 
     def checked_on(self, model: str | None = None, margin: float | None = None, checks: int | None = None,
-                   verify: int | None = None) -> "Policy":
+                   verify: int | None = None, lookahead: int | None = None, track: bool | None = None,
+                   smooth: int | None = None) -> "Policy":
         """This traced policy with its checks predicting on `model`, acting above `margin`, checking its `checks` best
-        cells each way round and its `verify` best moves again on the world (`PolicyConfig`), where given;
+        cells each way round and its `verify` best moves again on the world, valuing its `lookahead` best by their
+        best second move, tracking the thread (`track`) and tracing with `smooth` passes (`PolicyConfig`), where given;
         ValueError naming a bad one."""
-        changes = {k: v for k, v in (("model", model), ("margin", margin), ("checks", checks), ("verify", verify)) if v is not None}
+        given = (("model", model), ("margin", margin), ("checks", checks), ("verify", verify), ("lookahead", lookahead),
+                 ("track", track), ("smooth", smooth))
+        changes = {k: v for k, v in given if v is not None}
         config = dataclasses.replace(self.config, policy={**self.config.policy, **changes})  # checked there
         return dataclasses.replace(self, config=config)
 
