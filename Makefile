@@ -249,3 +249,25 @@ cable-goals: $(STAMP)
 	  $(VENV)/bin/evolve evaluate --policy $(K16)-oncable-s$$s --checks 32 --verify 8 --margin 0.005 --goals $$g --actions 10 \
 	    $(CABLE) > results/$(K16)-oncable-s$$s-cable-verify-margin-$$g.json || exit 1; \
 	done; done
+	$(PY) -m lab.estimate
+	$(PY) -m lab.cable_levers --rows estimate --policy $(K16)-oncable-s0 --out results/cable-levers-estimate.json
+	$(PY) -m lab.cable_levers --rows tracked-margins --policy $(K16)-oncable-s0 --out results/cable-levers-tracked-margins.json
+	for g in random shapes; do for s in $(SEEDS); do \
+	  $(VENV)/bin/evolve evaluate --policy $(K16)-oncable-s$$s --checks 32 --verify 8 --margin 0.005 --track --smooth 1 --goals $$g \
+	    --actions 10 $(CABLE) > results/$(K16)-oncable-s$$s-cable-tracked-$$g.json || exit 1; \
+	done; done
+	for s in $(SEEDS); do for m in 0.02 0.03; do \
+	  tag=$$(test $$m = 0.02 || echo -margin); \
+	  $(VENV)/bin/evolve evaluate --policy $(K16)-oncable-s$$s --checks 32 --verify 8 --track --smooth 1 --margin $$m $(CABLE) \
+	    > results/$(K16)-oncable-s$$s-cable-tracked$$tag.json || exit 1; \
+	done; done
+	for s in $(SEEDS); do for g in "" "--goals random --actions 10" "--goals shapes --actions 10"; do \
+	  tag=$$(echo $$g | sed 's/--goals \([a-z]*\).*/-\1/'); \
+	  $(VENV)/bin/evolve evaluate --policy $(K16)-oncable-s$$s --track --smooth 1 $$g $(CABLE) > results/$(K16)-oncable-s$$s-cable-fitted-tracked$$tag.json || exit 1; \
+	  $(VENV)/bin/evolve evaluate --policy $(K16)-oncable-s$$s --track --smooth 1 --lookahead 2 $$g $(CABLE) \
+	    > results/$(K16)-oncable-s$$s-cable-fitted-lookahead$$tag.json || exit 1; \
+	done; done
+	for shape in line arc u s zigzag loop; do \
+	  $(VENV)/bin/evolve evaluate --policy $(K16)-oncable-s0 --checks 32 --verify 8 --margin 0.005 --track --smooth 1 --goals shapes \
+	    --shapes $$shape --actions 10 --backend mujoco --tasks 64 --seed 20261218 --json > results/$(K16)-oncable-s0-cable-tracked-shape-$$shape.json || exit 1; \
+	done

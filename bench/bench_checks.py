@@ -4,7 +4,7 @@ itself, and the fitted model's best moves checked again on the cable (`verify`).
     .venv/bin/python bench/bench_checks.py [--tasks 16] [--policy closed-loop-traced-shift-k16-s0]
 
 One action of the traced policy (16 checks: 32 candidate moves per task) on one-step cable tasks,
-the actor alone (tracing, the CNN, the checks; not the action's own simulation), with each kind of
+the actor alone (tracing or tracking, the CNN, the checks; not the action's own simulation), with each kind of
 check, beside the baseline in the same run: the cable simulating the action itself once per task.
 Prints milliseconds per task and action and the ratio to that baseline.
 """
@@ -24,8 +24,9 @@ from mjthread import make_backend, make_tasks
 
 
 CHECKS = ({"model": "kinematic"}, {"model": "cable"}, {"model": "world"}, {"model": "cable", "verify": 8},
-          {"model": "cable", "checks": 32, "verify": 8})
-"""The kinds of check measured: policy options over the policy's own."""
+          {"model": "cable", "checks": 32, "verify": 8}, {"model": "cable", "checks": 32, "verify": 8, "track": True, "smooth": 1})
+"""The kinds of check measured: policy options over the policy's own (a tracking one timed on its second action,
+when it fits its first check's prediction to the raster)."""
 
 
 def main() -> None:
@@ -45,6 +46,8 @@ def main() -> None:
     for options in CHECKS:
         actor = make_actor(kernels, policy.config.policy_config.__class__(**{**policy.config.policy, **options}), cable)
         goal = actor.goal(goal_view)
+        if options.get("track"):
+            actor.act(views, goal, states=tasks.start)
         began = time.perf_counter()
         actor.act(views, goal, states=tasks.start)
         ms = 1000 * (time.perf_counter() - began) / args.tasks

@@ -1,6 +1,6 @@
 """Levers of the traced policy on the cable's one-step goals, tried on tasks of their own.
 
-    python -m lab.cable_levers [--tasks 48] [--seed 777] [--rows levers|cable-checks|random-margins] [--policy NAME] [--out FILE]
+    python -m lab.cable_levers [--tasks 48] [--seed 777] [--rows levers|cable-checks|random-margins|estimate|tracked-margins] [--policy NAME] [--out FILE]
 
 The shelf's traced policy with 16 checks (`closed-loop-traced-shift-k16-s0`) on one-step cable tasks
 (4 actions) of a seed apart from the evaluations' (so that no lever is tuned on the tasks it is
@@ -9,7 +9,8 @@ model, the cable itself), more checks, a margin the predicted gain must exceed, 
 the place target on the model, the direct raster instead of the camera. The score after each action
 is kept: whether a lever helps the first action or only stops the later ones from undoing it.
 `--rows cable-checks` tries the checks on the cable for another policy (`--policy`), `--rows random-margins`
-the margin of verified checks on random goals (10 actions).
+the margin of verified checks on random goals (10 actions), `--rows estimate` where the checks start from there,
+`--rows tracked-margins` the margin of tracked checks on one-step goals.
 """
 
 from __future__ import annotations
@@ -63,7 +64,29 @@ MARGIN_ROWS = tuple((f"32 checks, the best 8 again on the cable, margin {m:g}", 
                     for m in (0.02, 0.01, 0.005, 0.0))
 """The margin with verified checks on random goals (10 actions, `--rows random-margins`), where the policy stops early."""
 
-ROW_SETS = {"levers": (ROWS, "moves", 4), "cable-checks": (CABLE_CHECK_ROWS, "moves", 4), "random-margins": (MARGIN_ROWS, "random", 10)}
+VERIFIED = {"checks": 32, "verify": 8, "margin": 0.005}
+ESTIMATE_ROWS = (
+    ("fitted model (the policy's own)", {}, "raster"),
+    ("fitted model, a lookahead of 2", {"lookahead": 2}, "raster"),
+    ("fitted model, the traces smoothed once", {"smooth": 1}, "raster"),
+    ("fitted model, tracking the thread", {"track": True}, "raster"),
+    ("fitted model, tracking, smoothed once", {"track": True, "smooth": 1}, "raster"),
+    ("fitted model, tracking, smoothed once, a lookahead of 2", {"track": True, "smooth": 1, "lookahead": 2}, "raster"),
+    ("32 checks, the best 8 again on the cable, margin 0.005", VERIFIED, "raster"),
+    ("the same, a lookahead of 2", {**VERIFIED, "lookahead": 2}, "raster"),
+    ("the same, the traces smoothed once", {**VERIFIED, "smooth": 1}, "raster"),
+    ("the same, tracking the thread", {**VERIFIED, "track": True}, "raster"),
+    ("the same, tracking, smoothed once", {**VERIFIED, "track": True, "smooth": 1}, "raster"),
+)
+"""Where the checks start from, on random goals (10 actions, `--rows estimate`): the traced line as it is, smoothed,
+or the last check's prediction fitted to the raster (`track`); and a lookahead of one more move."""
+
+TRACKED_MARGIN_ROWS = tuple((f"32 checks, the best 8 again on the cable, tracking, smoothed once, margin {m:g}",
+                             {"checks": 32, "verify": 8, "track": True, "smooth": 1, "margin": m}, "raster") for m in (0.02, 0.03, 0.04))
+"""The margin of tracked, verified checks on one-step goals (`--rows tracked-margins`), whose later actions undo the first."""
+
+ROW_SETS = {"levers": (ROWS, "moves", 4), "cable-checks": (CABLE_CHECK_ROWS, "moves", 4), "random-margins": (MARGIN_ROWS, "random", 10),
+            "estimate": (ESTIMATE_ROWS, "random", 10), "tracked-margins": (TRACKED_MARGIN_ROWS, "moves", 4)}
 """Each `--rows` choice: its rows, the goals of its tasks and the actions of an episode."""
 
 
@@ -73,7 +96,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--seed", type=seed_type, default=777, help="seed of the tasks (default 777, apart from the evaluations')")
     p.add_argument("--policy", default="closed-loop-traced-shift-k16-s0", help="the shelf's traced policy")
     p.add_argument("--rows", choices=sorted(ROW_SETS), default="levers",
-                   help="ROWS (default), CABLE_CHECK_ROWS (the checks on the cable) or MARGIN_ROWS (random goals)")
+                   help="ROWS (default), CABLE_CHECK_ROWS (the checks on the cable), MARGIN_ROWS or ESTIMATE_ROWS (random goals), "
+                        "TRACKED_MARGIN_ROWS")
     p.add_argument("--out", type=out_file, help="JSON output (default results/cable-levers.json)")
     args = p.parse_args(argv)
     policy = shelf.load(args.policy)

@@ -196,8 +196,8 @@ def headline() -> str:
 
 def closed_loop_headline() -> str:
     """The closed-loop summary beside the headline table: the CNN and the traced policies, each pooled over
-    its seeds (results/closed-loop-*.json), with the iterated heuristic on the same tasks (on the cable, as
-    each column's policy observes them: the camera for the traced column, the raster for `-oncable`)."""
+    its seeds (results/closed-loop-*.json), with the iterated heuristic on the same tasks (on the cable, the
+    raster `-oncable` observes)."""
     def pooled_mean(pattern: str):
         runs = [load(f.name) for f in sorted(HERE.glob("closed-loop-*.json")) if re.fullmatch(pattern, f.stem)]
         mean = lambda key: np.mean([r.get("final", r)[key]["mean"] for r in runs])
@@ -209,10 +209,11 @@ def closed_loop_headline() -> str:
     for what, cnn_suffix, columns in (
             ("one-step, 4", "", ((traced, ""), (k16, ""))), ("two-step, 6", None, ((traced, "-two-step"), (k16, "-two-step"))),
             ("random goals (order-free), 10", None, ((traced, "-random"), (k16, "-random"))),
-            ("the cable, one-step, 4 (traced: checks on the cable; k16: `-oncable`, on the fitted model)", "-on-mujoco",
-             ((f"{traced}-world", "-on-mujoco"), (oncable, "-cable-fitted-margin"))),
-            ("the cable, random goals, 10 (the same)", None, ((f"{traced}-world", "-cable-random"), (oncable, "-cable-fitted-margin-random"))),
-            ("the cable, named shapes, 10 (the same)", None, ((f"{traced}-world", "-cable-shapes"), (oncable, "-cable-fitted-margin-shapes")))):
+            ("the cable, one-step, 4 (`-k16-oncable`: checked on the cable, tracking / on the fitted model)", "-on-mujoco",
+             ((oncable, "-cable-tracked"), (oncable, "-cable-fitted-margin"))),
+            ("the cable, random goals, 10 (the same; fitted: `--track --smooth 1 --lookahead 2`)", None,
+             ((oncable, "-cable-tracked-random"), (oncable, "-cable-fitted-lookahead-random"))),
+            ("the cable, named shapes, 10 (the same)", None, ((oncable, "-cable-tracked-shapes"), (oncable, "-cable-fitted-lookahead-shapes")))):
         cnn, _ = pooled_mean(rf"closed-loop-one-step-warm-s\d{cnn_suffix}") if cnn_suffix is not None else ("", None)
         means = [pooled_mean(rf"{group}-s\d{suffix}") for group, suffix in columns]
         heuristics = " / ".join(dict.fromkeys(f"{h:.3f}" for _, h in means if h is not None))  # each column's tasks' own
@@ -379,6 +380,13 @@ def cable_goals() -> str:
                "the same, 32 checks on the fitted model and its best 8 again on the cable (`--checks 32 --verify 8`)"),
               (f"{k16}-oncable", (None, "-cable-verify-margin-random", "-cable-verify-margin-shapes"),
                "the same, margin 0.005 (`--margin 0.005`, chosen on random lever tasks)"),
+              (f"{k16}-oncable", ("-cable-tracked", "-cable-tracked-random", "-cable-tracked-shapes"),
+               "the same, tracking the thread, its traces smoothed once (`--track --smooth 1`)"),
+              (f"{k16}-oncable", ("-cable-tracked-margin", None, None), "the same, margin 0.03 (chosen on one-step lever tasks)"),
+              (f"{k16}-oncable", ("-cable-fitted-tracked", "-cable-fitted-tracked-random", "-cable-fitted-tracked-shapes"),
+               "16 checks on the fitted model, margin 0.02, tracking, smoothed once (`--track --smooth 1`, no simulator)"),
+              (f"{k16}-oncable", ("-cable-fitted-lookahead", "-cable-fitted-lookahead-random", "-cable-fitted-lookahead-shapes"),
+               "the same, a lookahead of 2 (`--lookahead 2`)"),
               ("closed-loop-traced-shift-world", ("-on-mujoco-unseen", "-cable-random", "-cable-shapes"),
                "4 checks on the cable itself (`closed-loop-traced-shift-s*` with `--model world`)"))
     rows = ["| policy `-s*`, checks | " + " | ".join(kinds) + " |", "|---|" + "---|" * len(kinds)]
@@ -394,12 +402,17 @@ def cable_goals() -> str:
 
 
 def cable_shapes() -> str:
-    """Each named shape alone on the cable (results/*-cable-shape-NAME.json: `evolve evaluate --goals shapes --shapes NAME`)."""
-    rows = ["| shape (64 tasks of the unseen seed, 10 actions, order-free) | policy | heuristic | solved (< 0.1) |", "|---|---|---|---|"]
-    for path in sorted(HERE.glob("*-cable-shape-*.json"), key=lambda f: SHAPES.index(f.stem.rsplit("-", 1)[1])):
-        d = load(path.name)
-        rows.append(f"| {d['shapes'][0]} (`{path.stem.split('-cable-shape-')[0]}`) | {d['policy']['mean']:.3f} | "
-                    f"{d['heuristic']['mean']:.3f} | {d['policy']['solved']:.0%} |")
+    """Each named shape alone on the cable (results/K16-oncable-s0-cable[-tracked]-shape-NAME.json, `evolve evaluate
+    --goals shapes --shapes NAME`): checks on the fitted model, and on the cable tracking the thread."""
+    group = "closed-loop-traced-shift-k16-oncable-s0"
+    rows = [f"| shape (`{group}`, 64 tasks of the unseen seed, 10 actions, order-free) | fitted checks | solved (< 0.1) | "
+            "checks on the cable, tracking | solved | heuristic |", "|---|---|---|---|---|---|"]
+    cell = lambda d: f"{d['policy']['mean']:.3f} | {d['policy']['solved']:.0%}" if d else " | "
+    for shape in SHAPES:
+        fitted, tracked = (HERE / f"{group}-cable{tag}-shape-{shape}.json" for tag in ("", "-tracked"))
+        if fitted.exists():
+            d, t = load(fitted.name), load(tracked.name) if tracked.exists() else None
+            rows.append(f"| {shape} | {cell(d)} | {cell(t)} | {d['heuristic']['mean']:.3f} |")
     return "\n".join(rows)
 
 
@@ -415,6 +428,13 @@ def cable_levers(name: str = "cable-levers.json") -> str:
     return "\n".join(rows)
 
 
+def estimate() -> str:
+    """How near each estimate of the cable's thread comes to its nodes (results/estimate.json, `python -m lab.estimate`)."""
+    d = load("estimate.json")
+    rows = [f"| estimate ({d['tasks']} random-goal cable tasks of seed {d['seed']}, the raster) | mean point distance | median |", "|---|---|---|"]
+    return "\n".join(rows + [f"| {r['estimate']} | {r['mean']:.4f} | {r['median']:.4f} |" for r in d["rows"]])
+
+
 TABLES = {"supervised": supervised, "sweep": sweep, "main": main_table, "transfer": transfer, "resolution": resolution,
           "transfer-full-budget": lambda: transfer("transfer-full-budget"), "direct": direct, "scale": scale,
           "setting": lambda: main_table("setting-", "16 extensible nodes, 60 degrees"), "headline": headline, "shelf": shelf, "summary": summary,
@@ -423,7 +443,9 @@ TABLES = {"supervised": supervised, "sweep": sweep, "main": main_table, "transfe
           "drawn": drawn, "cable-model": cable_model, "cable-goals": cable_goals,
           "cable-shapes": cable_shapes, "cable-levers": cable_levers,
           "cable-levers-oncable": lambda: cable_levers("cable-levers-oncable.json"),
-          "cable-levers-margins": lambda: cable_levers("cable-levers-margins.json")}
+          "cable-levers-margins": lambda: cable_levers("cable-levers-margins.json"),
+          "cable-levers-estimate": lambda: cable_levers("cable-levers-estimate.json"), "estimate": estimate,
+          "cable-levers-tracked-margins": lambda: cable_levers("cable-levers-tracked-margins.json")}
 """Table name -> its printer; any other name is a study's (results/NAME.json)."""
 
 
