@@ -361,8 +361,7 @@ def _lookahead(model, predicted: np.ndarray, goal: np.ndarray, costs: np.ndarray
     rows = np.broadcast_to(np.arange(B), top.shape)
     real = np.isfinite(costs[top, rows])
     out = costs.copy()
-    second = _second_best(model, predicted[top[real], rows[real]], goal[rows[real]])
-    out[top[real], rows[real]] = second
+    out[top[real], rows[real]] = _second_best(model, predicted[top[real], rows[real]], goal[rows[real]])
     return out
 
 
@@ -371,7 +370,8 @@ def _verified(world, lines: np.ndarray, goal: np.ndarray, point: np.ndarray, cel
     """The move among the `m` candidates of least predicted cost that `world` brings nearest the goal, none
     unless it beats staying by `margin`: lines, goal (B, n, 2); point (B, R*R) the cells' points; candidate
     cells (C, B), places (C, B, 2), costs (C, B) (inf: no candidate) -> picked (B,) (-1: none), target (B, 2) and
-    the end on `world` (B, n, 2) (NaN: none). With `ahead` (a model), each end on `world` is valued by the best second move after it on `ahead`."""
+    the end on `world` (B, n, 2) (NaN: none). With `ahead` (a model), each end on `world` is valued by the best
+    second move after it on `ahead`."""
     B, n, rows = lines.shape[0], lines.shape[1], np.arange(lines.shape[0])
     top = np.argpartition(costs, m - 1, axis=0)[:m]  # (m, B)
     cell, place, real = cells[top, rows], places[top, rows], np.isfinite(costs[top, rows])

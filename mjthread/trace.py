@@ -6,7 +6,8 @@ each cell its fraction of the way along; `trace` does that for a batch, resampli
 into a line of n evenly spaced points. Two traced lines then correspond point by point, one
 way round or the other: the traced policy (`evolve.actors.TracedActor`) acts on that
 correspondence. Pure Python per raster (under a millisecond for a 48 x 48 one); `trace` traces each
-distinct raster once.
+distinct raster once. `register` instead fits lines already in the nodes' order (a prediction of where
+a thread went) to rasters, batched, and `fractions_along` reads each thread cell's fraction off such a line.
 """
 
 from __future__ import annotations
@@ -202,6 +203,10 @@ def _keep_spacing(p: np.ndarray, spacing: float, sweeps: int = 4) -> None:
 def fractions_along(lines: np.ndarray, on: np.ndarray) -> np.ndarray:
     """Each thread cell's fraction of the way along a line, that of the line's point nearest the cell's centre:
     lines (B, n, 2), on (B, R, R) bool the thread cells -> fractions (B, R, R), -1 off the thread (as `trace`)."""
+    lines, on = validate.real(lines, "lines"), np.asarray(on, bool)
+    if lines.ndim != 3 or lines.shape[-1] != 2 or lines.shape[1] < 2 or on.ndim != 3 or on.shape[0] != lines.shape[0] \
+            or on.shape[1] != on.shape[2]:
+        raise ValueError(f"fractions_along: lines must be (B, n, 2) and on (B, R, R), got {lines.shape} and {on.shape}")
     B, n, R = lines.shape[0], lines.shape[1], on.shape[-1]
     centres = cell_to_point(*np.meshgrid(np.arange(R), np.arange(R), indexing="ij"), R).reshape(-1, 2)
     b, flat = np.nonzero(on.reshape(B, R * R))
