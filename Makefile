@@ -261,6 +261,8 @@ cable-goals: $(STAMP)
 	  $(VENV)/bin/evolve evaluate --policy $(K16)-oncable-s$$s --checks 32 --verify 8 --track --smooth 1 --margin $$m $(CABLE) \
 	    > results/$(K16)-oncable-s$$s-cable-tracked$$tag.json || exit 1; \
 	done; done
+	for s in $(SEEDS); do $(VENV)/bin/evolve evaluate --policy $(K16)-oncable-s$$s --checks 32 --verify 16 --track --smooth 1 $(CABLE) \
+	  > results/$(K16)-oncable-s$$s-cable-tracked-verify16.json || exit 1; done
 	for s in $(SEEDS); do for g in "" "--goals random --actions 10" "--goals shapes --actions 10"; do \
 	  tag=$$(echo $$g | sed 's/--goals \([a-z]*\).*/-\1/'); \
 	  $(VENV)/bin/evolve evaluate --policy $(K16)-oncable-s$$s --track --smooth 1 $$g $(CABLE) > results/$(K16)-oncable-s$$s-cable-fitted-tracked$$tag.json || exit 1; \

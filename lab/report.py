@@ -383,6 +383,8 @@ def cable_goals() -> str:
               (f"{k16}-oncable", ("-cable-tracked", "-cable-tracked-random", "-cable-tracked-shapes"),
                "the same, tracking the thread, its traces smoothed once (`--track --smooth 1`)"),
               (f"{k16}-oncable", ("-cable-tracked-margin", None, None), "the same, margin 0.03 (chosen on one-step lever tasks)"),
+              (f"{k16}-oncable", ("-cable-tracked-verify16", None, None),
+               "32 checks on the fitted model, its best 16 again on the cable, tracking (`--verify 16 --track --smooth 1`)"),
               (f"{k16}-oncable", ("-cable-fitted-tracked", "-cable-fitted-tracked-random", "-cable-fitted-tracked-shapes"),
                "16 checks on the fitted model, margin 0.02, tracking, smoothed once (`--track --smooth 1`, no simulator)"),
               (f"{k16}-oncable", ("-cable-fitted-lookahead", "-cable-fitted-lookahead-random", "-cable-fitted-lookahead-shapes"),
