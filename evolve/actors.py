@@ -289,7 +289,8 @@ def checked_move(pick_scores, views: np.ndarray, goal_lines: np.ndarray, model, 
     if refine:
         chosen = np.flatnonzero(picked >= 0)
         _refine(model, lines[chosen], goal[chosen], point[chosen, picked[chosen]], target, best, chosen, refine)
-        ends[chosen] = apply_unique(model, lines[chosen], point[chosen, picked[chosen]], target[chosen])[0]
+        if not verify:  # the verified move's end comes from the world
+            ends[chosen] = apply_unique(model, lines[chosen], point[chosen, picked[chosen]], target[chosen])[0]
     if verify:
         costs = np.vstack([np.where(mask[rows, cells], costs, np.inf), np.where(picked >= 0, best, np.inf)[None]])
         cells, places = np.vstack([cells, np.maximum(picked, 0)[None]]), np.concatenate([places, target[None]])
@@ -320,7 +321,6 @@ def _estimated(lines: np.ndarray, fractions: np.ndarray, estimate: np.ndarray, p
     if lines.shape[:2] != (P, T):
         raise ValueError(f"an estimate of the threads needs views (P, T, R, R) = ({P}, {T}, R, R), got {fractions.shape}")
     known = np.isfinite(estimate[:, 0, 0]).reshape(P, T)
-    lines, fractions = lines.copy(), fractions.copy()
     lines[known] = estimate.reshape(P, T, *estimate.shape[1:])[known]
     fractions[known] = fractions_along(lines[known], fractions[known] >= 0)
     return lines, fractions

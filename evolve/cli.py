@@ -16,12 +16,10 @@ from pathlib import Path
 import numpy as np
 
 from evolve import arguments
-from evolve.presets import ConfigError
+from evolve.presets import CHECK_OPTIONS, ConfigError
 from mjthread import validate
 from mjthread.files import read_json
 
-CHECK_FLAGS = ("model", "margin", "checks", "verify", "lookahead", "track", "smooth")
-"""The traced policy's options an evaluation or an episode may change (`Policy.checked_on`)."""
 TRAIN_FLAGS = ("backend", "moves", "actions", "goals", "shapes", "generations", "population", "tasks", "seed", "device")
 
 
@@ -147,12 +145,12 @@ def evaluate_command(args: argparse.Namespace) -> None:
 
 
 def _checks_given(args: argparse.Namespace) -> dict:
-    """The traced policy's options given on the command line: --model, --margin, --checks, --verify, --lookahead, --track, --smooth."""
-    return {k: getattr(args, k) for k in CHECK_FLAGS if getattr(args, k) is not None}
+    """The traced policy's options given on the command line (CHECK_OPTIONS)."""
+    return {k: getattr(args, k) for k in CHECK_OPTIONS if getattr(args, k) is not None}
 
 
 def _checked_on(policy, args: argparse.Namespace):
-    """`policy` with the CHECK_FLAGS given (a traced policy only)."""
+    """`policy` with the CHECK_OPTIONS given (a traced policy only)."""
     given = _checks_given(args)
     if not given:
         return policy
@@ -244,7 +242,7 @@ def _replayed(args: argparse.Namespace) -> _Request:
     """The episode --replay's record holds, checked to be this code's and this policy's."""
     from evolve import shelf, solve as play
 
-    given = [f"--{k}" for k in ("policy", "start", "goal", "backend", "actions", "seed", *CHECK_FLAGS) if getattr(args, k) is not None]
+    given = [f"--{k}" for k in ("policy", "start", "goal", "backend", "actions", "seed", *CHECK_OPTIONS) if getattr(args, k) is not None]
     if given:
         raise ConfigError(f"--replay plays the recorded policy, backend, start and goal; drop {', '.join(given)}")
     record = play.read_record(args.replay)

@@ -8,6 +8,10 @@ class ConfigError(ValueError):
     """A configuration value or file is wrong; the message names it."""
 
 
+CHECK_OPTIONS = ("model", "margin", "checks", "verify", "lookahead", "track", "smooth")
+"""The traced policy's options (`PolicyConfig` fields) an evaluation or an episode may change (`Policy.checked_on`);
+an evaluation records the first three always, the others where set."""
+
 EXECUTORS = ("local", "processes", "ray")
 """Where generations are evaluated (`evolve.executors.make_executor`)."""
 MIN_TIMEOUT = 10.0

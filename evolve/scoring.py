@@ -16,6 +16,7 @@ from evolve.baselines import CLOSED_LOOP_DESCRIPTIONS, DESCRIPTIONS, baselines, 
 from evolve.config import TrainConfig
 from evolve.ensemble import Ensemble
 from evolve.evaluate import Evaluator
+from evolve.presets import CHECK_OPTIONS
 from mjthread import Backend, make_backend, make_tasks, validate
 from mjthread.shapes import check_shapes
 from mjthread.tasks import fingerprint
@@ -111,14 +112,12 @@ def _tasks_record(backend: Backend, batch, moves: int, seed: int, actions: int |
 
 
 def _checks_record(config: TrainConfig) -> dict:
-    """A traced policy's model, margin and checks (and verify, lookahead, track and smooth, where set), as an evaluation
-    records them ({} for a CNN policy)."""
+    """A traced policy's CHECK_OPTIONS as an evaluation records them: model, margin and checks, the others where
+    set ({} for a CNN policy)."""
     policy = config.policy_config
     if not policy.checks:
         return {}
-    record = {"model": policy.model, "margin": policy.margin, "checks": policy.checks}
-    record.update({k: getattr(policy, k) for k in ("verify", "lookahead", "track", "smooth") if getattr(policy, k)})
-    return record
+    return {k: getattr(policy, k) for k in CHECK_OPTIONS if k in ("model", "margin", "checks") or getattr(policy, k)}
 
 
 def format_evaluation(result: dict) -> str:

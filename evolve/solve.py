@@ -77,7 +77,7 @@ class Solution:
 
     def to_record(self, *, specs: dict, seed: int, limit: int, digest: str, options: dict, checks: dict | None = None) -> dict:
         """The episode as a JSON-ready record, sealed by the digest of its content; `checks`: the traced policy's
-        options changed for the episode (model, margin, checks, verify; `Policy.checked_on`)."""
+        options changed for the episode (`evolve.presets.CHECK_OPTIONS`, `Policy.checked_on`)."""
         record = {"format": FORMAT, "policy": self.policy, "policy_checks": checks or {}, "policy_digest": digest, "backend": self.backend,
                   "backend_options": options, "start_spec": specs["start"], "goal_spec": specs["goal"], "seed": seed,
                   "actions": limit, "score": "order-free", "start": self.start.tolist(), "goal": self.goal.tolist(),

@@ -208,9 +208,8 @@ def fractions_along(lines: np.ndarray, on: np.ndarray) -> np.ndarray:
             or on.shape[1] != on.shape[2]:
         raise ValueError(f"fractions_along: lines must be (B, n, 2) and on (B, R, R), got {lines.shape} and {on.shape}")
     B, n, R = lines.shape[0], lines.shape[1], on.shape[-1]
-    centres = cell_to_point(*np.meshgrid(np.arange(R), np.arange(R), indexing="ij"), R).reshape(-1, 2)
     b, flat = np.nonzero(on.reshape(B, R * R))
-    nearest = np.linalg.norm(lines[b] - centres[flat][:, None], axis=-1).argmin(axis=1)
+    nearest = np.linalg.norm(lines[b] - cell_to_point(flat // R, flat % R, R)[:, None], axis=-1).argmin(axis=1)
     fractions = np.full((B, R * R), -1.0)
     fractions[b, flat] = nearest / (n - 1)
     return fractions.reshape(B, R, R)
